@@ -1,0 +1,49 @@
+// Curvature at the base-mesh scale: the restriction of a texel map onto the welded base-mesh
+// vertices (hat-function weighted means), a graph Laplacian smoother on those vertices, and the
+// prolongation back to texels by barycentric interpolation. The simulation measures the
+// curvature that drives erosion this way (docs/simulation.md, "Stability"): the explicit
+// update is unstable at texel scale for any visible erosion per step, and the base mesh is a
+// seam-free coarse level every model has. Built once per run on the host; the kernels
+// restrict_to_base, smooth_base and prolong_from_base apply it every step.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "windworn/bundle.h"
+
+namespace windworn {
+
+struct BaseProjection {
+  uint32_t vertex_count = 0;  // welded base-mesh vertices
+  // Prolongation: per texel, 3 welded vertex ids and barycentric weights (all zero for texels
+  // no base triangle covers, i.e. empty texels).
+  std::vector<uint32_t> texel_vertices;  // 3 per texel
+  std::vector<float> texel_weights;      // 3 per texel
+  // Restriction (CSR over vertices): the texels each vertex's hat function touches.
+  std::vector<uint32_t> restrict_offsets;  // vertex_count + 1
+  std::vector<uint32_t> restrict_texels;
+  std::vector<float> restrict_weights;
+  // Vertex adjacency (CSR) with weights 1/|edge|^2, for the smoother (isotropic in model
+  // units on anisotropic meshes).
+  std::vector<uint32_t> adjacency_offsets;  // vertex_count + 1
+  std::vector<uint32_t> adjacency;
+  std::vector<float> adjacency_weights;
+  double median_edge = 0;             // median base edge length, model units
+  double iteration_variance = 0;      // variance one smoother iteration adds (10th percentile over
+                                      //   vertices), model units^2
+  size_t uncovered_valid_texels = 0;  // valid texels filled from a neighbouring triangle
+};
+
+/// Builds the projection of `model`'s atlas onto its base mesh. Positions closer than 1e-6 of
+/// the bbox diagonal are welded, so UV seams do not cut the graph.
+BaseProjection buildBaseProjection(const ModelBundle& model);
+
+inline constexpr float kSmoothingLambda = 0.5f;  // Jacobi step of the base smoother
+
+/// Smoother iterations that keep the explicit erosion update stable: the diffusion coefficient
+/// of the curvature feedback, `diffusion` (model units^2 per step), must not exceed e/2 times
+/// the variance of the whole smoothing kernel (see docs/simulation.md). At most 256.
+int stableSmoothingIterations(double diffusion, const BaseProjection& projection);
+
+}  // namespace windworn

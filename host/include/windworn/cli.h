@@ -1,0 +1,10 @@
+// The windworn command line (DESIGN.md §6): subcommands run, preprocess, simulate, info, bench.
+#pragma once
+
+namespace windworn {
+
+/// Parses and runs one command line. Returns the exit code: 0 success, 2 bad input or usage
+/// (a one-line message on stderr naming the file and the problem), 1 internal failure.
+int runCli(int argc, char** argv);
+
+}  // namespace windworn

@@ -1,0 +1,84 @@
+// Scene description: one plain parameter struct per stage, defaults in the struct, each field
+// with unit, range and default (after pbrt-v4's options.h). The scene TOML file maps onto these
+// structs one to one (docs/scene.md); command-line flags override single fields.
+#pragma once
+
+#include <array>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "windworn_shared.h"
+
+namespace windworn {
+
+/// A soil material: R(kappa) through (0, basicW/Emin), (0.5, Emedium), (1, (1+basicW)/Emax).
+struct MaterialSpec {
+  int id = 0;                      // material id in the model's material map, [0, 15]
+  std::string name = "sandstone";  // label for reports
+  double e_min = 42.0;             // Emin: soil loss at curvature 0 under basic wind, > 0
+  double e_max = 100.0;            // Emax: soil loss at curvature 1 facing the wind, > e_min
+  std::optional<double> e_medium;  // Emedium = R(0.5); empty = "auto" (see docs/simulation.md)
+};
+
+struct WindSpec {
+  std::array<double, 3> from = {-1.0, 0.0, 0.0};  // direction the wind comes FROM (the wind
+                                                  // source ball), any non-zero length
+  std::optional<double> basic;                    // basicW, > Emin/(Emax-Emin); empty = "auto"
+};
+
+struct SimulationSpec {
+  int steps = 10;                         // erosion steps, [0, 100000]
+  std::optional<double> erosion_scale;    // model units per soil unit; empty = "auto":
+                                          //   kAutoErosionScale * bbox diagonal
+  double deposition_rate = 0.5;           // concave texels: H = -rate*|kappa|*Wt/R(0), [0, 10]
+  std::optional<double> curvature_scale;  // 1/model units; empty = "auto": the
+                                          //   curvature_percentile of |H| on the initial model
+  double curvature_percentile = 0.95;     // for the auto curvature scale, (0, 1]
+  double smoothing = 1.0;                 // low-pass blend, [0, 1]
+};
+
+inline constexpr double kAutoErosionScale = 2.0e-5;  // of the bbox diagonal per soil unit
+
+/// Everything `windworn run` / `simulate` take; the TOML file holds all of it.
+struct Scene {
+  std::filesystem::path file;           // where it was read from (empty = defaults/flags)
+  std::string model = "builtin:torus";  // mesh file, builtin:NAME or a model bundle directory
+  int resolution = 1024;                // atlas size when the model is preprocessed, [64, 8192]
+  WindSpec wind;
+  SimulationSpec simulation;
+  std::vector<MaterialSpec> materials = {MaterialSpec{}};
+};
+
+/// Reads and validates a scene file. Unknown keys, wrong types, non-finite numbers and out-of-
+/// range values throw InputError("FILE: field: problem"). Relative model paths are resolved
+/// against the scene file's directory.
+Scene readScene(const std::filesystem::path& file);
+
+/// Validates a scene built from defaults and flags (same checks as readScene).
+void validateScene(const Scene& scene);
+
+/// The scene as JSON (stored in state bundles and profiles).
+std::string sceneToJson(const Scene& scene);
+Scene sceneFromJson(const std::string& json, const std::filesystem::path& origin);
+
+/// Kernel parameters for a scene: R(kappa) coefficients per material with the bounds
+/// correction of DESIGN.md §4 (each correction appends a one-line warning), auto values
+/// resolved. `diagonal` is the model's bbox diagonal, `curvature_scale` the resolved scale.
+struct ResolvedParams {
+  WwSimParams params{};
+  std::vector<std::string> warnings;
+  double basic_wind = 0, erosion_scale = 0;
+  std::vector<double> e_medium;  // per material entry, after correction
+};
+ResolvedParams resolveParams(const Scene& scene, int width, int height, double diagonal,
+                             double max_displacement, double curvature_scale);
+
+/// The monotonicity interval of Emedium for (Emin, Emax, basicW): R is monotonic on [0, 1] iff
+/// Emedium lies in [(y0 + 3 y2)/4, (3 y0 + y2)/4].
+std::array<double, 2> emediumBounds(double e_min, double e_max, double basic_wind);
+/// basicW must exceed Emin / (Emax - Emin) for R to decrease (y0 > y2).
+double basicWindLowerBound(double e_min, double e_max);
+
+}  // namespace windworn

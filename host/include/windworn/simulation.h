@@ -1,0 +1,117 @@
+// The erosion simulation on an OpenCL device (seed §3.4, DESIGN.md §4): the model's maps live in
+// device buffers; each step runs the six kernels of kernels/ in order with the gutter refreshes
+// between them, and every enqueue is timed with OpenCL profiling events.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <CL/opencl.hpp>
+#include <nlohmann/json.hpp>
+
+#include "windworn/base_projection.h"
+#include "windworn/bundle.h"
+#include "windworn/opencl_context.h"
+#include "windworn/reference.h"
+#include "windworn/scene.h"
+
+namespace windworn {
+
+/// Timing of one kernel over a run, from profiling events (milliseconds).
+struct KernelProfile {
+  std::string name;
+  uint64_t count = 0;
+  double total_ms = 0, min_ms = 0, max_ms = 0;
+  double mean_ms() const { return count ? total_ms / double(count) : 0.0; }
+};
+
+/// Per-texel flags for the kernels: valid bit from the model, gutter bit from its seam table.
+std::vector<uint8_t> simulationFlags(const ModelBundle& model);
+
+/// The bbox diagonal recorded in a model's manifest (model units); 1 if absent.
+double modelDiagonal(const ModelBundle& model);
+
+class Simulation {
+ public:
+  /// Uploads the model. With `resume`, continues from that state (same scene parameters,
+  /// curvature scale and step) bit-identically; otherwise starts at step 0 from d0.
+  Simulation(OpenClContext& cl, const ModelBundle& model, const Scene& scene,
+             const StateData* resume = nullptr);
+
+  /// Runs one step: erosion_height, write_erosion, refresh, lowpass, add_erosion, refresh,
+  /// update_normals, update_curvature.
+  void step();
+  int stepIndex() const { return step_; }
+
+  /// The state after the last step (reads device buffers back; blocks).
+  StateData state() const;
+  /// The maps `--dump-maps` writes: displacement, erosion, normal, mean_curvature, curvature.
+  std::vector<NamedMap> dumpMaps() const;
+  /// Reads back one device map by name ("offset", "normal", "mean_curvature", "curvature",
+  /// "height", "erosion", "filtered", "eroded_total", "deposited_total").
+  PlanarImage readMap(const std::string& name) const;
+
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  double curvatureScale() const { return curvature_scale_; }
+  const WwSimParams& params() const { return params_; }
+  /// Base-mesh smoother iterations per curvature update (from the stability bound).
+  int smoothingIterations() const { return smoothing_iterations_; }
+  /// Diffusion coefficient of the curvature feedback, model units^2 per step.
+  double feedbackDiffusion() const { return diffusion_; }
+  const BaseProjection& projection() const { return projection_; }
+
+  /// A host mirror of the initial device state for the scalar reference (tests, bench).
+  reference::State referenceState(const ModelBundle& model) const;
+
+  /// Per-kernel profile since construction (the init pass excluded), in launch order.
+  std::vector<KernelProfile> profile() const;
+  /// profile.json contents: device, per-kernel count/total/mean/min/max, per-step totals.
+  nlohmann::json profileJson() const;
+  /// Chrome trace-event JSON (opens in Perfetto / chrome://tracing).
+  nlohmann::json traceJson() const;
+  /// Bytes the six kernels and the refreshes read and write per step (counting each buffer
+  /// element once per texel touched).
+  double bytesPerStep() const;
+  /// Drops collected timings (bench warm-up).
+  void resetProfile();
+
+ private:
+  struct Launch {
+    std::string name;
+    int step;
+    cl::Event event;
+  };
+  struct Timing {
+    std::string name;
+    int step;
+    cl_ulong start, end;
+  };
+  cl::Buffer& buffer(const std::string& name);
+  const cl::Buffer& buffer(const std::string& name) const;
+  void enqueue(const std::string& name, cl::Kernel& k, const cl::NDRange& global);
+  void refresh(cl::Buffer& map, cl_uint channels);
+  void updateGeometry();  // update_normals, update_curvature, base-scale curvature
+  void restrictCurvature();
+  void collectTimings() const;
+
+  OpenClContext& cl_;
+  int width_, height_;
+  size_t texels_;
+  cl_uint seam_count_;
+  int step_ = 0;
+  double curvature_scale_ = 1.0;
+  double diffusion_ = 0.0;
+  int smoothing_iterations_ = 0;
+  BaseProjection projection_;
+  Scene scene_;
+  WwSimParams params_{};
+  std::vector<std::string> warnings_;
+  std::map<std::string, cl::Buffer> buffers_;
+  cl::Buffer params_buffer_, seams_buffer_;
+  std::map<std::string, cl::Kernel> kernels_;
+  mutable std::vector<Launch> pending_;
+  mutable std::vector<Timing> timings_;
+  bool record_ = false;
+};
+
+}  // namespace windworn

@@ -1,0 +1,107 @@
+// `windworn bench` (DESIGN.md §7): per atlas size, ms per step of the six kernels and the
+// refreshes from profiling events after warm-up, per-kernel ms, bytes moved per step, the
+// bandwidth of a triad kernel on the same device in the same run, their ratio, and the scalar
+// C++ reference's ms per step. One JSON object per line on stdout.
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "windworn/bench.h"
+#include "windworn/opencl_context.h"
+#include "windworn/parametric.h"
+#include "windworn/reference.h"
+#include "windworn/simulation.h"
+
+namespace windworn {
+namespace {
+
+/// Best-of-N triad bandwidth in GB/s (12 bytes per element: two reads and a write).
+double triadBandwidth(OpenClContext& cl, size_t elements, int repetitions) {
+  const cl::Context& ctx = cl.context();
+  const std::vector<float> ones(elements, 1.0f);
+  cl::Buffer a(ctx, CL_MEM_READ_WRITE, elements * sizeof(float));
+  cl::Buffer b(ctx, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, elements * sizeof(float),
+               const_cast<float*>(ones.data()));
+  cl::Buffer c(ctx, CL_MEM_READ_WRITE | CL_MEM_COPY_HOST_PTR, elements * sizeof(float),
+               const_cast<float*>(ones.data()));
+  cl::Kernel k = cl.kernel("triad");
+  k.setArg(0, a);
+  k.setArg(1, b);
+  k.setArg(2, c);
+  k.setArg(3, 3.0f);
+  double best = 1e30;
+  for (int r = 0; r < repetitions + 1; ++r) {  // the first launch is warm-up
+    cl::Event e;
+    cl.queue().enqueueNDRangeKernel(k, cl::NullRange, cl::NDRange(elements), cl::NullRange, nullptr,
+                                    &e);
+    e.wait();
+    const double s = double(e.getProfilingInfo<CL_PROFILING_COMMAND_END>() -
+                            e.getProfilingInfo<CL_PROFILING_COMMAND_START>()) *
+                     1e-9;
+    if (r > 0) best = std::min(best, s);
+  }
+  return 12.0 * double(elements) / best * 1e-9;
+}
+
+}  // namespace
+
+int runBench(const BenchOptions& options) {
+  OpenClContext cl;
+  const DeviceInfo info = cl.info();
+  const std::vector<int> sizes = {512, 1024, 2048};
+  const int steps = options.quick ? 3 : 10;
+  // Triad arrays: 3 x 128 MiB, far beyond any cache, measured once per size next to the steps.
+  const size_t triad_elements = options.quick ? (size_t(1) << 24) : (size_t(1) << 25);
+  for (int size : sizes) {
+    ParametricOptions popt;
+    popt.shape = "torus";
+    popt.resolution = size;
+    const ModelBundle model = makeParametricModel(popt);
+    Scene scene;
+    Simulation sim(cl, model, scene);
+    sim.step();  // warm-up: first launches build and JIT the work-group functions
+    sim.step();
+    sim.resetProfile();
+    for (int s = 0; s < steps; ++s) sim.step();
+    const nlohmann::json profile = sim.profileJson();
+    const double step_ms = profile["step_ms"]["mean"].get<double>();
+    const double triad_gbps = triadBandwidth(cl, triad_elements, options.quick ? 3 : 5);
+    const double bytes = sim.bytesPerStep();
+    const double limit_ms = bytes / (triad_gbps * 1e9) * 1e3;
+
+    // The scalar reference for the same step (single thread, double where the kernels use
+    // float); fewer repetitions at the large sizes.
+    reference::State ref = sim.referenceState(model);
+    const int ref_steps = size >= 2048 || options.quick ? 1 : 2;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int s = 0; s < ref_steps; ++s) reference::step(ref);
+    const double ref_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
+        ref_steps;
+
+    nlohmann::json line;
+    line["bench"] = "simulation";
+    line["device"] = info.device;
+    line["atlas"] = size;
+    line["texels"] = size_t(size) * size;
+    line["steps_timed"] = steps;
+    line["step_ms"] = step_ms;
+    line["step_ms_min"] = profile["step_ms"]["min"];
+    nlohmann::json kernels;
+    for (const auto& k : profile["kernels"]) kernels[k["name"].get<std::string>()] = k["mean_ms"];
+    line["kernel_ms"] = kernels;
+    line["bytes_per_step"] = bytes;
+    line["achieved_gbps"] = bytes / (step_ms * 1e-3) * 1e-9;
+    line["triad_gbps"] = triad_gbps;
+    line["bandwidth_limit_ms"] = limit_ms;
+    line["ratio_to_bandwidth_limit"] = step_ms / limit_ms;
+    line["reference_ms_per_step"] = ref_ms;
+    line["speedup_vs_reference"] = ref_ms / step_ms;
+    std::cout << line.dump() << std::endl;
+  }
+  return 0;
+}
+
+}  // namespace windworn

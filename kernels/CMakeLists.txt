@@ -1,0 +1,34 @@
+# windworn::kernels — the OpenCL C sources (valid standalone .cl files), embedded at build time
+# into a registry name -> source, and their scalar C++ references used by the tests and the
+# benchmark. A development switch (WINDWORN_KERNEL_DIR) makes the host load them from disk.
+set(WINDWORN_KERNEL_FILES
+  ${CMAKE_CURRENT_SOURCE_DIR}/windworn_shared.h
+  ${CMAKE_CURRENT_SOURCE_DIR}/common.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/erosion_height.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/write_erosion.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/lowpass.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/add_erosion.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/update_normals.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/update_curvature.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/restrict_to_base.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/smooth_base.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/prolong_from_base.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/refresh_gutters.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/triad.cl
+)
+set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp)
+add_custom_command(
+  OUTPUT ${embedded}
+  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded} "-DINPUTS=${WINDWORN_KERNEL_FILES}"
+          -P ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  DEPENDS ${WINDWORN_KERNEL_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  COMMENT "Embedding OpenCL kernels"
+  VERBATIM)
+
+add_library(windworn_kernels ${embedded} src/kernel_sources.cpp src/reference.cpp)
+add_library(windworn::kernels ALIAS windworn_kernels)
+target_include_directories(windworn_kernels PUBLIC
+  ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(windworn_kernels PUBLIC
+  WINDWORN_KERNEL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+target_link_libraries(windworn_kernels PRIVATE windworn::warnings)

@@ -1,0 +1,66 @@
+// Scalar C++ references of the six simulation kernels and the gutter refresh: straightforward
+// loops, in double where the kernels use float, written independently of the OpenCL sources.
+// The tests compare every kernel against them; `windworn bench` times a whole step with them.
+// Layouts are those of windworn_shared.h (planar maps, texel i = y * width + x).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "windworn_shared.h"
+
+namespace windworn::reference {
+
+void erosionHeight(const WwSimParams& p, const float* normal, const float* curvature,
+                   const uint8_t* material, const uint8_t* flags, float* height);
+void writeErosion(const WwSimParams& p, const float* height, const uint8_t* flags, float* erosion);
+void lowpass(const WwSimParams& p, const float* erosion, const uint8_t* flags, float* filtered);
+void addErosion(const WwSimParams& p, const float* filtered, const float* d0, const uint8_t* flags,
+                float* offset, float* eroded_total, float* deposited_total);
+void updateNormals(const WwSimParams& p, const float* offset, const float* base_normal,
+                   const float* surface_derivatives, const uint8_t* flags, float* normal);
+void updateCurvature(const WwSimParams& p, const float* offset, const float* base_normal,
+                     const float* surface_derivatives, const float* normal, const uint8_t* flags,
+                     float* mean_curvature);
+/// Base-scale curvature: restriction (CSR gather), one smoother iteration, prolongation + kappa.
+void restrictToBase(const uint32_t* offsets, const uint32_t* texels, const float* weights,
+                    const float* mean_curvature, uint32_t vertex_count, float* vertex_value);
+void smoothBase(const uint32_t* offsets, const uint32_t* neighbours, const float* weights,
+                const float* in, uint32_t vertex_count, float lambda, float* out);
+void prolongFromBase(const WwSimParams& p, const uint32_t* texel_vertices,
+                     const float* texel_weights, const float* vertex_value, const uint8_t* flags,
+                     float* curvature);
+void refreshGutters(const WwSeam* seams, size_t seam_count, size_t texel_count, int channels,
+                    float* map);
+
+/// R(kappa) of a material for kappa in [0, 1].
+double erosionResistance(const WwMaterial& m, double kappa);
+
+}  // namespace windworn::reference
+
+#include <vector>
+
+namespace windworn::reference {
+
+/// Host mirror of the device state, for whole-step references (tests, bench).
+struct State {
+  WwSimParams params{};
+  std::vector<float> offset, d0, base_normal, surface_derivatives, normal, mean_curvature,
+      curvature, height, erosion, filtered, eroded_total, deposited_total;
+  std::vector<uint8_t> material, flags;
+  std::vector<WwSeam> seams;
+  // Base-scale curvature (see host/include/windworn/base_projection.h).
+  uint32_t vertex_count = 0;
+  int smoothing_iterations = 0;
+  float smoothing_lambda = 0.5f;
+  std::vector<uint32_t> texel_vertices, restrict_offsets, restrict_texels, adjacency_offsets,
+      adjacency;
+  std::vector<float> texel_weights, restrict_weights, adjacency_weights, vertex_value;
+};
+
+/// update_normals, update_curvature and the base-scale curvature on the current offset.
+void updateGeometry(State& s);
+/// One whole step in the device's order (the six kernels and both gutter refreshes).
+void step(State& s);
+
+}  // namespace windworn::reference

@@ -1,0 +1,53 @@
+/* Host <-> kernel layouts, written in the common subset of C++ and OpenCL C (after embree's
+ * *_device.h headers). The host static_asserts sizes and offsets (kernels/include/windworn/
+ * kernel_layout.h); the kernels read SimParams from a __constant buffer.
+ *
+ * Map layout: every map is planar (channel c of texel i at c * texel_count + i), row-major,
+ * texel i = y * width + x. Flags: bit 0 = valid (a simulated chart texel), bit 1 = gutter (a
+ * texel refreshed from the seam table every step). */
+#ifndef WINDWORN_SHARED_H
+#define WINDWORN_SHARED_H
+
+#ifdef __OPENCL_C_VERSION__
+typedef int ww_int;
+typedef uint ww_uint;
+#else
+#include <cstdint>
+typedef int32_t ww_int;
+typedef uint32_t ww_uint;
+#endif
+
+#define WW_MAX_MATERIALS 16
+#define WW_FLAG_VALID 1
+#define WW_FLAG_GUTTER 2
+
+/* R(kappa) = r[0] + r[1] * kappa + r[2] * kappa^2 for kappa in [0, 1] (the quadratic through
+ * (0, y0), (0.5, Emedium), (1, y2), DESIGN.md §4); r[3] = 1 / R(0). */
+typedef struct {
+  float r[4];
+} WwMaterial;
+
+typedef struct {
+  ww_int width;              /* atlas width, texels */
+  ww_int height;             /* atlas height, texels */
+  ww_int texel_count;        /* width * height */
+  ww_int material_count;     /* entries used in materials[], >= 1 */
+  float wind[4];             /* W_d: unit vector to where the wind comes FROM; [3] unused */
+  float basic_wind;          /* basicW, soil units, > Emin / (Emax - Emin) */
+  float erosion_scale;       /* model units per soil unit */
+  float deposition_rate;     /* concave texels: H = -rate * |kappa| * Wt / R(0) */
+  float inv_curvature_scale; /* kappa = clamp(H * inv_curvature_scale, -1, 1) */
+  float max_displacement;    /* shell depth: d = d0 + offset is kept in [0, max] */
+  float smoothing;           /* low-pass blend in [0, 1]: 0 = off, 1 = full 3x3 binomial */
+  float pad[2];
+  WwMaterial materials[WW_MAX_MATERIALS];
+} WwSimParams;
+
+/* One gutter texel: map[dst] = sum_k weight[k] * map[src[k]] (taps are valid texels only). */
+typedef struct {
+  ww_uint dst;
+  ww_uint src[4];
+  float weight[4];
+} WwSeam;
+
+#endif /* WINDWORN_SHARED_H */

@@ -1,0 +1,192 @@
+// Scene files and parameter resolution: R(kappa) through its three points, monotonic after the
+// bounds correction, auto rules, and the one-line errors for bad scenes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "windworn/error.h"
+#include "windworn/reference.h"
+#include "windworn/scene.h"
+
+namespace windworn {
+namespace {
+namespace fs = std::filesystem;
+
+double resistance(const WwSimParams& p, int m, double k) {
+  return reference::erosionResistance(p.materials[m], k);
+}
+
+Scene seedScene(double e_min, double e_max, double e_medium, double basic) {
+  Scene s;
+  s.materials = {MaterialSpec{0, "seed", e_min, e_max, e_medium}};
+  s.wind.basic = basic;
+  return s;
+}
+
+TEST(Params, RPassesThroughItsThreePoints) {
+  // Seed figure 3.2 and 3.3 values.
+  for (auto [emin, emax, emed, basic] :
+       {std::array<double, 4>{42, 100, 0.08, 3.95}, std::array<double, 4>{20, 55, 0.117, 3.80}}) {
+    const ResolvedParams r = resolveParams(seedScene(emin, emax, emed, basic), 8, 8, 1, 1, 1);
+    EXPECT_TRUE(r.warnings.empty()) << r.warnings.front();
+    EXPECT_NEAR(resistance(r.params, 0, 0.0), basic / emin, 1e-6);
+    EXPECT_NEAR(resistance(r.params, 0, 0.5), emed, 1e-6);
+    EXPECT_NEAR(resistance(r.params, 0, 1.0), (1 + basic) / emax, 1e-6);
+    // H = Wt / R: the extremes of the seed's definitions.
+    EXPECT_NEAR(basic / resistance(r.params, 0, 0.0), emin, 1e-3);
+    EXPECT_NEAR((1 + basic) / resistance(r.params, 0, 1.0), emax, 1e-3);
+  }
+}
+
+TEST(Params, EmediumOutOfBoundsIsCorrectedToAMonotonicR) {
+  // Seed-style bound [y2, y0] would accept 0.09 for (42, 100, 3.95) but R would rise near 0.
+  for (double emed : {0.09, 0.051, 1.0, 1e-4}) {
+    const ResolvedParams r = resolveParams(seedScene(42, 100, emed, 3.95), 8, 8, 1, 1, 1);
+    ASSERT_EQ(r.warnings.size(), 1u) << emed;
+    EXPECT_NE(r.warnings[0].find("e_medium"), std::string::npos);
+    double prev = resistance(r.params, 0, 0.0);
+    for (int i = 1; i <= 100; ++i) {
+      const double v = resistance(r.params, 0, i / 100.0);
+      EXPECT_LE(v, prev + 1e-7) << "emed " << emed << " kappa " << i / 100.0;
+      prev = v;
+    }
+    // Still passes through the end points.
+    EXPECT_NEAR(resistance(r.params, 0, 0.0), 3.95 / 42, 1e-6);
+    EXPECT_NEAR(resistance(r.params, 0, 1.0), 4.95 / 100, 1e-6);
+  }
+}
+
+TEST(Params, MonotonicBoundsAreExact) {
+  // At the bounds R'(0) = 0 or R'(1) = 0; just outside, R rises.
+  const auto [lo, hi] = emediumBounds(42, 100, 3.95);
+  for (double emed : {lo, hi}) {
+    const ResolvedParams r = resolveParams(seedScene(42, 100, emed, 3.95), 8, 8, 1, 1, 1);
+    EXPECT_TRUE(r.warnings.empty());
+    const double b = r.params.materials[0].r[1], c = r.params.materials[0].r[2];
+    const double d0 = b, d1 = b + 2 * c;  // R'(0), R'(1)
+    EXPECT_LE(std::max(d0, d1), 1e-6);
+    EXPECT_NEAR(std::max(d0, d1), 0.0, 1e-5);
+  }
+}
+
+TEST(Params, BasicWindBelowBoundIsCorrected) {
+  const double bound = basicWindLowerBound(42, 100);
+  EXPECT_NEAR(bound, 42.0 / 58.0, 1e-12);
+  Scene s = seedScene(42, 100, 0.08, 0.5);
+  s.materials[0].e_medium.reset();
+  const ResolvedParams r = resolveParams(s, 8, 8, 1, 1, 1);
+  ASSERT_FALSE(r.warnings.empty());
+  EXPECT_NE(r.warnings[0].find("wind.basic"), std::string::npos);
+  EXPECT_GT(r.basic_wind, bound);
+  EXPECT_GT(r.params.materials[0].r[0], r.params.materials[0].r[0] + r.params.materials[0].r[1] +
+                                            r.params.materials[0].r[2]);  // R(0) > R(1)
+}
+
+TEST(Params, AutoValuesAreDocumentedRules) {
+  Scene s;
+  s.materials = {MaterialSpec{0, "a", 42, 100, std::nullopt}};
+  const ResolvedParams r = resolveParams(s, 8, 8, 2.0, 1, 1);
+  EXPECT_NEAR(r.basic_wind, 5.0 * 42.0 / 58.0, 1e-9);
+  EXPECT_NEAR(r.erosion_scale, kAutoErosionScale * 2.0, 1e-15);
+  // auto Emedium: H(0.5) is the mean of H(0) and H(1).
+  const double y0 = r.basic_wind / 42, y2 = (1 + r.basic_wind) / 100;
+  EXPECT_NEAR(1.0 / resistance(r.params, 0, 0.5), 0.5 * (1 / y0 + 1 / y2), 1e-4);
+}
+
+TEST(Params, MaterialTableIndexedById) {
+  Scene s;
+  s.materials = {MaterialSpec{0, "soft", 42, 100, 0.08}, MaterialSpec{2, "hard", 20, 55, 0.117}};
+  s.wind.basic = 3.95;
+  const ResolvedParams r = resolveParams(s, 8, 8, 1, 1, 1);
+  EXPECT_EQ(r.params.material_count, 3);
+  EXPECT_NEAR(resistance(r.params, 2, 0.0), 3.95 / 20, 1e-6);
+  EXPECT_NEAR(resistance(r.params, 1, 0.0), 3.95 / 42, 1e-6);  // missing id: first material
+}
+
+class SceneFile : public ::testing::Test {
+ protected:
+  fs::path dir = fs::temp_directory_path() / ("windworn-scene-" + std::to_string(::getpid()));
+  void SetUp() override { fs::create_directories(dir); }
+  void TearDown() override { fs::remove_all(dir); }
+  fs::path write(const std::string& text) {
+    const fs::path f = dir / "scene.toml";
+    std::ofstream(f) << text;
+    return f;
+  }
+  std::string error(const std::string& text) {
+    try {
+      readScene(write(text));
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  }
+};
+
+TEST_F(SceneFile, ReadsEveryField) {
+  const Scene s = readScene(write(R"(
+model = "builtin:sphere"
+resolution = 256
+[wind]
+from = [0, 1, 0]
+basic = 3.8
+[simulation]
+steps = 4
+erosion_scale = 1e-4
+deposition_rate = 0.25
+curvature_scale = "auto"
+curvature_percentile = 0.9
+smoothing = 0.5
+[[material]]
+id = 1
+name = "hard"
+e_min = 20
+e_medium = "auto"
+e_max = 55
+)"));
+  EXPECT_EQ(s.model, "builtin:sphere");
+  EXPECT_EQ(s.resolution, 256);
+  EXPECT_EQ(s.wind.from[1], 1.0);
+  EXPECT_EQ(*s.wind.basic, 3.8);
+  EXPECT_EQ(s.simulation.steps, 4);
+  EXPECT_EQ(*s.simulation.erosion_scale, 1e-4);
+  EXPECT_EQ(s.simulation.deposition_rate, 0.25);
+  EXPECT_FALSE(s.simulation.curvature_scale);
+  EXPECT_EQ(s.simulation.curvature_percentile, 0.9);
+  EXPECT_EQ(s.simulation.smoothing, 0.5);
+  ASSERT_EQ(s.materials.size(), 1u);
+  EXPECT_EQ(s.materials[0].id, 1);
+  EXPECT_FALSE(s.materials[0].e_medium);
+  // Round trip through the JSON stored in states.
+  const Scene back = sceneFromJson(sceneToJson(s), "x");
+  EXPECT_EQ(sceneToJson(back), sceneToJson(s));
+}
+
+TEST_F(SceneFile, BadScenesNameTheFileAndField) {
+  const std::string file = (dir / "scene.toml").string();
+  EXPECT_EQ(error("[wind]\nfrom = [nan, 0, 0]\n"), file + ": wind.from: must be finite");
+  EXPECT_EQ(error("[[material]]\ne_min = 100\ne_max = 42\n"),
+            file + ": material[0].e_min: must be smaller than e_max");
+  EXPECT_EQ(error("[[material]]\ne_min = 42\ne_max = 42\n"),
+            file + ": material[0].e_min: must be smaller than e_max");
+  EXPECT_EQ(error("[simulation]\nsteps = -3\n"),
+            file + ": simulation.steps: must be in [0, 100000]");
+  EXPECT_EQ(error("[simulation]\nstpes = 3\n"), file + ": simulation.stpes: unknown key");
+  EXPECT_EQ(error("colour = 3\n"), file + ": colour: unknown key");
+  EXPECT_EQ(error("[wind]\nfrom = [0, 0, 0]\n"), file + ": wind.from: must be a non-zero vector");
+  EXPECT_EQ(error("[wind]\nbasic = inf\n"), file + ": wind.basic: must be finite");
+  EXPECT_EQ(error("[simulation]\nsteps = \"ten\"\n"),
+            file + ": simulation.steps: must be an integer");
+  EXPECT_NE(error("[wind\n").find(file + ": line 1"), std::string::npos);
+  try {
+    readScene(dir / "missing.toml");
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_EQ(std::string(e.what()), (dir / "missing.toml").string() + ": no such scene file");
+  }
+}
+
+}  // namespace
+}  // namespace windworn

@@ -1,0 +1,304 @@
+// The simulation on the OpenCL device against analytic geometry and the seed's equations:
+// torus and sphere curvature and normals, the wind rules, deposition, invariance under rotating
+// model and wind together, determinism and bit-identical resume.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "test_models.h"
+#include "windworn/parametric.h"
+#include "windworn/reference.h"
+#include "windworn/simulation.h"
+
+namespace windworn {
+namespace {
+namespace fs = std::filesystem;
+
+OpenClContext& context() {
+  static OpenClContext cl;
+  return cl;
+}
+
+ModelBundle torus(int resolution, double major = 1.0, double minor = 0.4) {
+  ParametricOptions o;
+  o.shape = "torus";
+  o.resolution = resolution;
+  o.major_radius = major;
+  o.minor_radius = minor;
+  return makeParametricModel(o);
+}
+
+/// The rest surface S = B - d0 * N_B at texel i.
+std::array<double, 3> restPoint(const ModelBundle& m, size_t i) {
+  const size_t n = size_t(m.width) * m.height;
+  std::array<double, 3> s;
+  for (int k = 0; k < 3; ++k)
+    s[size_t(k)] = double(m.base_position.data[k * n + i]) -
+                   double(m.displacement.data[i]) * double(m.base_normal.data[k * n + i]);
+  return s;
+}
+
+struct TorusAnalytic {
+  double major, minor;
+  /// Mean curvature at a torus point: H = (R + 2 r cos v) / (2 r (R + r cos v)).
+  double meanCurvature(const std::array<double, 3>& p) const {
+    const double cos_v = (std::hypot(p[0], p[1]) - major) / minor;
+    return (major + 2 * minor * cos_v) / (2 * minor * (major + minor * cos_v));
+  }
+  std::array<double, 3> normal(const std::array<double, 3>& p) const {
+    const double rho = std::hypot(p[0], p[1]);
+    std::array<double, 3> c = {major * p[0] / rho, major * p[1] / rho, 0.0};
+    std::array<double, 3> n = {p[0] - c[0], p[1] - c[1], p[2] - c[2]};
+    const double len = std::hypot(n[0], n[1], n[2]);
+    return {n[0] / len, n[1] / len, n[2] / len};
+  }
+};
+
+double torusCurvatureError(int resolution) {
+  const ModelBundle m = torus(resolution);
+  Simulation sim(context(), m, Scene{});
+  const PlanarImage h = sim.readMap("mean_curvature");
+  const TorusAnalytic t{1.0, 0.4};
+  double sum = 0;
+  size_t count = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const double exact = t.meanCurvature(restPoint(m, i));
+    const double rel = (h.data[i] - exact) / exact;
+    sum += rel * rel;
+    ++count;
+  }
+  EXPECT_GT(count, size_t(resolution) * resolution / 2);
+  return std::sqrt(sum / double(count));
+}
+
+TEST(Geometry, TorusMeanCurvatureMatchesClosedFormAndConverges) {
+  const double e256 = torusCurvatureError(256);
+  const double e512 = torusCurvatureError(512);
+  const double e1024 = torusCurvatureError(1024);
+  std::printf("torus mean-curvature nRMS: 256: %.3e  512: %.3e  1024: %.3e\n", e256, e512, e1024);
+  EXPECT_LE(e512, 0.01);
+  EXPECT_LT(e512, e256);
+  EXPECT_LT(e1024, e512);
+}
+
+TEST(Geometry, TorusNormalsMatchAnalyticNormals) {
+  const ModelBundle m = torus(512);
+  Simulation sim(context(), m, Scene{});
+  const PlanarImage n = sim.readMap("normal");
+  const TorusAnalytic t{1.0, 0.4};
+  double worst = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const auto exact = t.normal(restPoint(m, i));
+    const double dot = n.data[i] * exact[0] + n.data[n.pixels() + i] * exact[1] +
+                       n.data[2 * n.pixels() + i] * exact[2];
+    worst = std::max(worst, std::acos(std::min(1.0, dot)));
+  }
+  EXPECT_LT(worst, 1e-3) << "worst normal error (radians)";
+}
+
+TEST(Geometry, SphereMeanCurvatureIsConstantAcrossSeams) {
+  ParametricOptions o;
+  o.shape = "sphere";
+  o.resolution = 384;
+  o.radius = 1.5;
+  const ModelBundle m = makeParametricModel(o);
+  Simulation sim(context(), m, Scene{});
+  const PlanarImage h = sim.readMap("mean_curvature");
+  const std::vector<uint8_t> flags = simulationFlags(m);
+  double seam_sum = 0, interior_sum = 0;
+  size_t seam_count = 0, interior_count = 0;
+  for (int y = 1; y < m.height - 1; ++y)
+    for (int x = 1; x < m.width - 1; ++x) {
+      const size_t i = size_t(y) * m.width + x;
+      if (!m.valid[i]) continue;
+      bool near_seam = false;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          near_seam |= (flags[i + dy * m.width + dx] & WW_FLAG_GUTTER) != 0;
+      const double rel = (h.data[i] - 1.0 / 1.5) * 1.5;
+      (near_seam ? seam_sum : interior_sum) += rel * rel;
+      ++(near_seam ? seam_count : interior_count);
+    }
+  ASSERT_GT(seam_count, 100u);
+  const double seam = std::sqrt(seam_sum / double(seam_count));
+  const double interior = std::sqrt(interior_sum / double(interior_count));
+  std::printf("sphere H nRMS: interior %.3e, next to seams %.3e\n", interior, seam);
+  EXPECT_LT(interior, 2e-3);
+  EXPECT_LT(seam, 2e-3);
+}
+
+Scene flatScene(std::array<double, 3> wind_from) {
+  Scene s;
+  s.wind.from = wind_from;
+  s.wind.basic = 3.95;
+  s.materials = {MaterialSpec{0, "seed", 42, 100, 0.08}};
+  s.simulation.erosion_scale = 1e-4;
+  return s;
+}
+
+TEST(Equations, ZeroWindOnFlatRegionErodesOnlyByBasicWind) {
+  const ModelBundle m = testing::flatPatch(48);
+  // Wind parallel to the surface: W_d . N_d = 0, and a flat surface has kappa = 0, so
+  // H = basicW / R(0) = Emin everywhere; the low-pass keeps a constant map constant.
+  for (auto wind : {std::array<double, 3>{1, 0, 0}, std::array<double, 3>{0, -1, 0},
+                    std::array<double, 3>{0, 0, -1}}) {  // the last is pure backwind
+    Simulation sim(context(), m, flatScene(wind));
+    sim.step();
+    const PlanarImage off = sim.readMap("offset");
+    for (size_t i = 0; i < m.valid.size(); ++i)
+      if (m.valid[i]) {
+        ASSERT_NEAR(off.data[i], 1e-4 * 42.0, 1e-4 * 42.0 * 1e-5) << i;
+      }
+  }
+  // Wind straight onto the surface: H = (1 + basicW) / R(0) > Emin.
+  Simulation sim(context(), m, flatScene({0, 0, 1}));
+  sim.step();
+  const PlanarImage off = sim.readMap("offset");
+  const size_t centre = size_t(24) * 48 + 24;
+  EXPECT_NEAR(off.data[centre], 1e-4 * 4.95 / (3.95 / 42.0), 1e-8);
+}
+
+TEST(Equations, BackwindTexelsGetBasicWindOnly) {
+  const ModelBundle m = torus(256);
+  Scene scene;  // wind from -x
+  Simulation sim(context(), m, scene);
+  const PlanarImage normal = sim.readMap("normal");
+  const PlanarImage kappa = sim.readMap("curvature");
+  sim.step();
+  const PlanarImage height = sim.readMap("height");
+  const WwSimParams& p = sim.params();
+  size_t back = 0, front = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i] || kappa.data[i] < 0) continue;
+    const double facing = p.wind[0] * normal.data[i] +
+                          p.wind[1] * normal.data[normal.pixels() + i] +
+                          p.wind[2] * normal.data[2 * normal.pixels() + i];
+    const double r = reference::erosionResistance(p.materials[0], kappa.data[i]);
+    const double expected = facing < 0 ? p.basic_wind / r : (facing + p.basic_wind) / r;
+    ASSERT_NEAR(height.data[i], expected, 1e-4 * expected);
+    ++(facing < 0 ? back : front);
+  }
+  EXPECT_GT(back, 1000u);
+  EXPECT_GT(front, 1000u);
+}
+
+TEST(Equations, ConcaveTexelsDeposit) {
+  // R < 2r: the inner side of the tube has negative mean curvature.
+  const ModelBundle m = torus(256, 1.0, 0.6);
+  Scene scene;
+  Simulation sim(context(), m, scene);
+  sim.step();
+  const PlanarImage kappa = sim.readMap("curvature");  // what the next step's H uses
+  sim.step();
+  const PlanarImage height = sim.readMap("height");
+  const PlanarImage offset = sim.readMap("offset");
+  const PlanarImage deposited = sim.readMap("deposited_total");
+  size_t concave = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    if (kappa.data[i] < 0) {
+      ASSERT_LT(height.data[i], 0.0f);
+    }
+    if (kappa.data[i] < -0.2f) {
+      EXPECT_LT(offset.data[i], 0.0f);  // the surface grew outward: filled with dust
+      EXPECT_GT(deposited.data[i], 0.0f);
+      ++concave;
+    }
+    if (kappa.data[i] > 0.2f) {
+      EXPECT_GT(offset.data[i], 0.0f);
+    }
+  }
+  EXPECT_GT(concave, 1000u);
+}
+
+TEST(Equations, RotatingModelAndWindTogetherLeavesResultsUnchanged) {
+  const ModelBundle m = torus(256);
+  ModelBundle rotated = m;
+  const testing::Mat3 r = testing::rotation({0.3, -0.5, 0.8}, 1.1);
+  testing::rotateModel(rotated, r);
+  Scene scene;
+  scene.wind.from = {-1.0, 0.3, 0.2};
+  Scene scene_rot = scene;
+  scene_rot.wind.from = testing::apply(r, scene.wind.from);
+  Simulation a(context(), m, scene), b(context(), rotated, scene_rot);
+  for (int s = 0; s < 3; ++s) {
+    a.step();
+    b.step();
+  }
+  const PlanarImage oa = a.readMap("offset"), ob = b.readMap("offset");
+  double peak = 0, worst = 0;
+  for (size_t i = 0; i < oa.data.size(); ++i) {
+    peak = std::max(peak, double(std::abs(oa.data[i])));
+    worst = std::max(worst, double(std::abs(oa.data[i] - ob.data[i])));
+  }
+  ASSERT_GT(peak, 0.0);
+  EXPECT_LT(worst, 1e-3 * peak);
+}
+
+TEST(Determinism, TwoRunsGiveIdenticalMaps) {
+  const ModelBundle m = torus(256);
+  Simulation a(context(), m, Scene{}), b(context(), m, Scene{});
+  for (int s = 0; s < 4; ++s) {
+    a.step();
+    b.step();
+  }
+  for (const char* name : {"offset", "normal", "mean_curvature", "eroded_total"}) {
+    const PlanarImage x = a.readMap(name), y = b.readMap(name);
+    EXPECT_EQ(0, std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(float))) << name;
+  }
+}
+
+TEST(Determinism, ResumeFromAStateBundleEqualsUninterrupted) {
+  const fs::path dir = fs::temp_directory_path() / ("windworn-resume-" + std::to_string(getpid()));
+  fs::create_directories(dir);
+  const ModelBundle m = torus(256);
+  writeModelBundle(dir / "model", m);
+  const ModelBundle model = readModelBundle(dir / "model");
+  Scene scene;
+  scene.wind.from = {-0.7, 0.7, 0.1};
+  Simulation whole(context(), model, scene);
+  for (int s = 0; s < 6; ++s) whole.step();
+
+  Simulation first(context(), model, scene);
+  for (int s = 0; s < 3; ++s) first.step();
+  writeStateBundle(dir / "state", model, first.state(), {});
+  const ModelBundle reread = readModelBundle(dir / "state");
+  const StateData state = readState(dir / "state", reread);
+  EXPECT_EQ(state.step, 3);
+  Simulation second(context(), reread, scene, &state);
+  for (int s = 0; s < 3; ++s) second.step();
+  EXPECT_EQ(second.stepIndex(), 6);
+  for (const char* name : {"offset", "eroded_total", "deposited_total", "normal"}) {
+    const PlanarImage x = whole.readMap(name), y = second.readMap(name);
+    EXPECT_EQ(0, std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(float))) << name;
+  }
+  fs::remove_all(dir);
+}
+
+TEST(Simulation, WholeStepMatchesTheScalarReference) {
+  const ModelBundle m = torus(128);
+  Scene scene;
+  scene.wind.from = {-1, 0.2, 0.5};
+  Simulation sim(context(), m, scene);
+  reference::State ref = sim.referenceState(m);
+  const size_t n = size_t(m.width) * m.height;
+  for (int s = 0; s < 3; ++s) {
+    sim.step();
+    reference::step(ref);
+  }
+  const PlanarImage off = sim.readMap("offset");
+  double peak = 0, worst = 0;
+  for (size_t i = 0; i < n; ++i) {
+    peak = std::max(peak, double(std::abs(ref.offset[i])));
+    worst = std::max(worst, double(std::abs(off.data[i] - ref.offset[i])));
+  }
+  ASSERT_GT(peak, 0.0);
+  EXPECT_LT(worst, 1e-4 * peak);
+}
+
+}  // namespace
+}  // namespace windworn

@@ -1,0 +1,3 @@
+windworn_add_test(test_kernels
+  SOURCES test_kernels.cpp
+  LIBS windworn::host windworn::kernels)

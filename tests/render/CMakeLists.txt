@@ -1,0 +1,1 @@
+# The renderer (issue 3) is not in this commit yet.
