@@ -9,32 +9,63 @@
 
 #include "windworn_shared.h"
 
-inline float3 ww_load3(__global const float* map, int n, int i) {
-  return (float3)(map[i], map[n + i], map[2 * n + i]);
-}
+/* Scalar 3-vectors: PoCL's loop vectorizer (the work-items of a work-group become SIMD lanes)
+ * gives up on calls that return vector types, so the per-texel math is written on scalars. */
+typedef struct {
+  float x, y, z;
+} WwVec;
 
-inline void ww_store3(__global float* map, int n, int i, float3 v) {
+inline WwVec ww_vec(float x, float y, float z) {
+  WwVec v;
+  v.x = x;
+  v.y = y;
+  v.z = z;
+  return v;
+}
+inline WwVec ww_load(__global const float* map, int n, int i) {
+  return ww_vec(map[i], map[n + i], map[2 * n + i]);
+}
+inline void ww_store(__global float* map, int n, int i, WwVec v) {
   map[i] = v.x;
   map[n + i] = v.y;
   map[2 * n + i] = v.z;
 }
-
-/* D = e * N_B at texel i. */
-inline float3 ww_offset_vector(__global const float* offset, __global const float* base_normal,
-                               int n, int i) {
-  return offset[i] * ww_load3(base_normal, n, i);
+inline WwVec ww_sub(WwVec a, WwVec b) {
+  return ww_vec(a.x - b.x, a.y - b.y, a.z - b.z);
+}
+inline WwVec ww_add(WwVec a, WwVec b) {
+  return ww_vec(a.x + b.x, a.y + b.y, a.z + b.z);
+}
+inline WwVec ww_scale(WwVec a, float s) {
+  return ww_vec(a.x * s, a.y * s, a.z * s);
+}
+inline float ww_dot(WwVec a, WwVec b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline WwVec ww_cross(WwVec a, WwVec b) {
+  return ww_vec(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
 
-/* First derivatives of P at texel i (texel-step units, central differences). */
-inline void ww_first_derivatives(__global const float* offset, __global const float* base_normal,
-                                 __global const float* sd, int n, int width, int i, float3* pu,
-                                 float3* pv) {
-  const float3 de = ww_offset_vector(offset, base_normal, n, i + 1);
-  const float3 dw = ww_offset_vector(offset, base_normal, n, i - 1);
-  const float3 dn = ww_offset_vector(offset, base_normal, n, i + width);
-  const float3 ds = ww_offset_vector(offset, base_normal, n, i - width);
-  *pu = ww_load3(sd, n, i) - 0.5f * (de - dw);
-  *pv = ww_load3(sd + 3 * n, n, i) - 0.5f * (dn - ds);
+/* D = e * N_B at texel i. */
+inline WwVec ww_offset_vector(__global const float* offset, __global const float* base_normal,
+                              int n, int i) {
+  return ww_scale(ww_load(base_normal, n, i), offset[i]);
+}
+
+/* Offsets of the 3x3 neighbourhood of texel (x, y), clamped into the atlas so that kernels can
+ * run branch-free over every texel (only never-valid border texels clamp): west, east, south,
+ * north in linear-index units. */
+typedef struct {
+  int w, e, s, n;
+} WwNeighbours;
+
+inline WwNeighbours ww_neighbours(int x, int y, int width, int height) {
+  WwNeighbours o;
+  o.w = max(x - 1, 0) - x;
+  o.e = min(x + 1, width - 1) - x;
+  o.s = (max(y - 1, 0) - y) * width;
+  o.n = (min(y + 1, height - 1) - y) * width;
+  return o;
 }
 
 #endif /* WINDWORN_COMMON_CL */

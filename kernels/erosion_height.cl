@@ -16,19 +16,13 @@ __kernel void erosion_height(__constant WwSimParams* params, __global const floa
     height[i] = 0.0f;
     return;
   }
-  const float3 nd = ww_load3(normal, n, i);
-  const float3 wd = (float3)(params->wind[0], params->wind[1], params->wind[2]);
-  const float facing = dot(wd, nd);
+  const float facing = params->wind[0] * normal[i] + params->wind[1] * normal[n + i] +
+                       params->wind[2] * normal[2 * n + i];
   const float wt = params->basic_wind + fmax(facing, 0.0f);
   const int m = min((int)material[i], params->material_count - 1);
-  const float4 r = (float4)(params->materials[m].r[0], params->materials[m].r[1],
-                            params->materials[m].r[2], params->materials[m].r[3]);
+  __constant const float* r = params->materials[m].r;
   const float k = curvature[i];
-  float h;
-  if (k >= 0.0f) {
-    h = wt / (r.x + k * (r.y + k * r.z));
-  } else {
-    h = -params->deposition_rate * (-k) * wt * r.w;
-  }
-  height[i] = h;
+  const float erode = wt / (r[0] + k * (r[1] + k * r[2]));
+  const float deposit = -params->deposition_rate * (-k) * wt * r[3];
+  height[i] = k >= 0.0f ? erode : deposit;
 }

@@ -3,7 +3,7 @@
  * against the normal, H = -(E N - 2 F M + G L) / (2 (E G - F^2)), the sign chosen so that convex
  * is positive with outward normals. Exact for non-conformal (area-preserving) maps. This is the
  * texel-scale curvature; the erosion uses it measured at the base-mesh scale (restrict_to_base,
- * smooth_base, prolong_from_base). Valid texels only. */
+ * smooth_base, prolong_from_base). Valid texels get H; others are left untouched. */
 #include "common.cl"
 
 __kernel void update_curvature(__constant WwSimParams* params, __global const float* offset,
@@ -11,28 +11,30 @@ __kernel void update_curvature(__constant WwSimParams* params, __global const fl
                                __global const float* surface_derivatives,
                                __global const float* normal, __global const uchar* flags,
                                __global float* mean_curvature) {
-  const int i = get_global_id(0);
+  const int x = get_global_id(0);
+  const int y = get_global_id(1);
   const int n = params->texel_count;
-  const int w = params->width;
-  if (i >= n || !(flags[i] & WW_FLAG_VALID)) return;
+  const int i = y * params->width + x;
+  const WwNeighbours o = ww_neighbours(x, y, params->width, params->height);
   __global const float* sd = surface_derivatives;
-  const float3 dc = ww_offset_vector(offset, base_normal, n, i);
-  const float3 de = ww_offset_vector(offset, base_normal, n, i + 1);
-  const float3 dw = ww_offset_vector(offset, base_normal, n, i - 1);
-  const float3 dn = ww_offset_vector(offset, base_normal, n, i + w);
-  const float3 ds = ww_offset_vector(offset, base_normal, n, i - w);
-  const float3 dne = ww_offset_vector(offset, base_normal, n, i + w + 1);
-  const float3 dnw = ww_offset_vector(offset, base_normal, n, i + w - 1);
-  const float3 dse = ww_offset_vector(offset, base_normal, n, i - w + 1);
-  const float3 dsw = ww_offset_vector(offset, base_normal, n, i - w - 1);
-  const float3 pu = ww_load3(sd, n, i) - 0.5f * (de - dw);
-  const float3 pv = ww_load3(sd + 3 * n, n, i) - 0.5f * (dn - ds);
-  const float3 puu = ww_load3(sd + 6 * n, n, i) - (de - 2.0f * dc + dw);
-  const float3 puv = ww_load3(sd + 9 * n, n, i) - 0.25f * ((dne - dse) - (dnw - dsw));
-  const float3 pvv = ww_load3(sd + 12 * n, n, i) - (dn - 2.0f * dc + ds);
-  const float3 nrm = ww_load3(normal, n, i);
-  const float e = dot(pu, pu), f = dot(pu, pv), g = dot(pv, pv);
-  const float l = dot(puu, nrm), m = dot(puv, nrm), nn = dot(pvv, nrm);
+  const WwVec dc = ww_offset_vector(offset, base_normal, n, i);
+  const WwVec de = ww_offset_vector(offset, base_normal, n, i + o.e);
+  const WwVec dw = ww_offset_vector(offset, base_normal, n, i + o.w);
+  const WwVec dn = ww_offset_vector(offset, base_normal, n, i + o.n);
+  const WwVec ds = ww_offset_vector(offset, base_normal, n, i + o.s);
+  const WwVec dne = ww_offset_vector(offset, base_normal, n, i + o.n + o.e);
+  const WwVec dnw = ww_offset_vector(offset, base_normal, n, i + o.n + o.w);
+  const WwVec dse = ww_offset_vector(offset, base_normal, n, i + o.s + o.e);
+  const WwVec dsw = ww_offset_vector(offset, base_normal, n, i + o.s + o.w);
+  const WwVec pu = ww_sub(ww_load(sd, n, i), ww_scale(ww_sub(de, dw), 0.5f));
+  const WwVec pv = ww_sub(ww_load(sd + 3 * n, n, i), ww_scale(ww_sub(dn, ds), 0.5f));
+  const WwVec puu = ww_sub(ww_load(sd + 6 * n, n, i), ww_add(ww_sub(de, ww_scale(dc, 2.0f)), dw));
+  const WwVec puv = ww_sub(ww_load(sd + 9 * n, n, i),
+                           ww_scale(ww_sub(ww_sub(dne, dse), ww_sub(dnw, dsw)), 0.25f));
+  const WwVec pvv = ww_sub(ww_load(sd + 12 * n, n, i), ww_add(ww_sub(dn, ww_scale(dc, 2.0f)), ds));
+  const WwVec nrm = ww_load(normal, n, i);
+  const float e = ww_dot(pu, pu), f = ww_dot(pu, pv), g = ww_dot(pv, pv);
+  const float l = ww_dot(puu, nrm), m = ww_dot(puv, nrm), nn = ww_dot(pvv, nrm);
   const float h = -(e * nn - 2.0f * f * m + g * l) / (2.0f * (e * g - f * f));
-  mean_curvature[i] = h;
+  if (flags[i] & WW_FLAG_VALID) mean_curvature[i] = h;
 }

@@ -2,17 +2,26 @@
  * differences, n = normalize(P_u x P_v) (seed §3.4 step 5, GPU method: from the position map).
  * The cross product of the central differences equals the sum of the four fan triangles'
  * area-weighted normals around the texel, i.e. the averaged vertex normal N_d of eq. 3.3.
- * Valid texels only. */
+ * Valid texels get the normal; others are left untouched. */
 #include "common.cl"
 
 __kernel void update_normals(__constant WwSimParams* params, __global const float* offset,
                              __global const float* base_normal,
                              __global const float* surface_derivatives, __global const uchar* flags,
                              __global float* normal) {
-  const int i = get_global_id(0);
+  const int x = get_global_id(0);
+  const int y = get_global_id(1);
   const int n = params->texel_count;
-  if (i >= n || !(flags[i] & WW_FLAG_VALID)) return;
-  float3 pu, pv;
-  ww_first_derivatives(offset, base_normal, surface_derivatives, n, params->width, i, &pu, &pv);
-  ww_store3(normal, n, i, normalize(cross(pu, pv)));
+  const int i = y * params->width + x;
+  const WwNeighbours o = ww_neighbours(x, y, params->width, params->height);
+  const WwVec de = ww_offset_vector(offset, base_normal, n, i + o.e);
+  const WwVec dw = ww_offset_vector(offset, base_normal, n, i + o.w);
+  const WwVec dn = ww_offset_vector(offset, base_normal, n, i + o.n);
+  const WwVec ds = ww_offset_vector(offset, base_normal, n, i + o.s);
+  const WwVec pu = ww_sub(ww_load(surface_derivatives, n, i), ww_scale(ww_sub(de, dw), 0.5f));
+  const WwVec pv =
+      ww_sub(ww_load(surface_derivatives + 3 * n, n, i), ww_scale(ww_sub(dn, ds), 0.5f));
+  const WwVec c = ww_cross(pu, pv);
+  const WwVec nd = ww_scale(c, rsqrt(fmax(ww_dot(c, c), 1e-30f)));
+  if (flags[i] & WW_FLAG_VALID) ww_store(normal, n, i, nd);
 }

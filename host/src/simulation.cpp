@@ -244,7 +244,7 @@ void Simulation::updateGeometry() {
   normals.setArg(3, buffer("surface_derivatives"));
   normals.setArg(4, buffer("flags"));
   normals.setArg(5, buffer("normal"));
-  enqueue("update_normals", normals, cl::NDRange(texels_));
+  enqueue("update_normals", normals, cl::NDRange(size_t(width_), size_t(height_)));
 
   cl::Kernel& curvature = kernels_["update_curvature"];
   curvature.setArg(0, params_buffer_);
@@ -254,7 +254,7 @@ void Simulation::updateGeometry() {
   curvature.setArg(4, buffer("normal"));
   curvature.setArg(5, buffer("flags"));
   curvature.setArg(6, buffer("mean_curvature"));
-  enqueue("update_curvature", curvature, cl::NDRange(texels_));
+  enqueue("update_curvature", curvature, cl::NDRange(size_t(width_), size_t(height_)));
   restrictCurvature();
 }
 

@@ -265,7 +265,7 @@ TEST(Kernels, UpdateNormalsAndCurvatureMatchReference) {
   normals.setArg(3, sd);
   normals.setArg(4, flags);
   normals.setArg(5, nrm);
-  run(normals, cl::NDRange(f.n));
+  run(normals, cl::NDRange(size_t(f.w), size_t(f.h)));
   expectClose(download<float>(nrm, 3 * f.n), r.normal, 1e-5, 1e-4, "normal");
   cl::Kernel curvature = context().kernel("update_curvature");
   curvature.setArg(0, p);
@@ -275,7 +275,7 @@ TEST(Kernels, UpdateNormalsAndCurvatureMatchReference) {
   curvature.setArg(4, nrm);
   curvature.setArg(5, flags);
   curvature.setArg(6, h);
-  run(curvature, cl::NDRange(f.n));
+  run(curvature, cl::NDRange(size_t(f.w), size_t(f.h)));
   // Curvature divides by the first form and differences offsets: looser, still tight.
   expectClose(download<float>(h, f.n), r.mean_curvature, 1e-3, 2e-3, "mean_curvature");
 }
