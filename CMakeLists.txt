@@ -54,10 +54,10 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(kernels)
 add_subdirectory(preprocess)
-add_subdirectory(host)
 if(WINDWORN_BUILD_RENDER)
-  add_subdirectory(render)
+  add_subdirectory(render)  # before host: host links it when present
 endif()
+add_subdirectory(host)
 
 if(WINDWORN_BUILD_TESTS)
   enable_testing()

@@ -18,5 +18,10 @@ target_link_libraries(windworn_host
   PUBLIC windworn::preprocess windworn::kernels OpenCL::OpenCL OpenCL::HeadersCpp
   PRIVATE tomlplusplus::tomlplusplus CLI11::CLI11 fmt::fmt Threads::Threads windworn::warnings)
 
+if(TARGET windworn_render)
+  target_link_libraries(windworn_host PUBLIC windworn::render)
+  target_compile_definitions(windworn_host PUBLIC WINDWORN_WITH_RENDER=1)
+endif()
+
 add_executable(windworn src/main.cpp)
 target_link_libraries(windworn PRIVATE windworn::host windworn::warnings)

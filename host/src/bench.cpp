@@ -93,6 +93,7 @@ int runBench(const BenchOptions& options) {
     for (const auto& k : profile["kernels"]) kernels[k["name"].get<std::string>()] = k["mean_ms"];
     line["kernel_ms"] = kernels;
     line["bytes_per_step"] = bytes;
+    line["smoothing_iterations"] = sim.smoothingIterations();
     line["achieved_gbps"] = bytes / (step_ms * 1e-3) * 1e-9;
     line["triad_gbps"] = triad_gbps;
     line["bandwidth_limit_ms"] = limit_ms;

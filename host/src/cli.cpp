@@ -18,6 +18,9 @@
 #include "windworn/opencl_context.h"
 #include "windworn/parametric.h"
 #include "windworn/simulation.h"
+#ifdef WINDWORN_WITH_RENDER
+#include "windworn/render_command.h"
+#endif
 
 namespace windworn {
 namespace fs = std::filesystem;
@@ -50,6 +53,14 @@ nlohmann::json runIdentity(const ModelBundle& model, const Scene& scene) {
 }
 
 }  // namespace
+
+bool haveRenderer() {
+#ifdef WINDWORN_WITH_RENDER
+  return true;
+#else
+  return false;
+#endif
+}
 
 ModelBundle loadModelSource(const std::string& source, int resolution) {
   if (source.rfind("builtin:", 0) == 0) {
@@ -105,6 +116,17 @@ std::string simulateCommand(const SimulateOptions& o) {
     start = std::move(previous);
   }
 
+#ifdef WINDWORN_WITH_RENDER
+  std::optional<FrameWriter> frames;
+  if (o.frames) {
+    RenderOptions ro;
+    ro.width = o.frame_width;
+    ro.height = o.frame_height;
+    frames.emplace(model, *o.frames, ro);
+  }
+#else
+  if (o.frames) throw InputError("--frames", "this build has no renderer (WINDWORN_BUILD_RENDER)");
+#endif
   OpenClContext cl;
   Simulation sim(cl, model, scene, start ? &*start : nullptr);
   for (const std::string& w : sim.warnings()) progress(o.quiet, "windworn: warning: " + w);
@@ -133,6 +155,13 @@ std::string simulateCommand(const SimulateOptions& o) {
       std::cerr << fmt::format("\rwindworn: step {}/{}  {:.1f} s", sim.stepIndex(), target, s)
                 << std::flush;
     }
+#ifdef WINDWORN_WITH_RENDER
+    if (frames) {
+      const StateData now = sim.state();
+      frames->write(sim.stepIndex(), now.displacement, scene.wind.from, &now.eroded_total,
+                    &now.deposited_total);
+    }
+#endif
     if (o.checkpoint > 0 && sim.stepIndex() % o.checkpoint == 0 && sim.stepIndex() < target)
       write_state(false);
     if (sim.stepIndex() == abort_after) std::raise(SIGKILL);
@@ -253,8 +282,40 @@ int runCli(int argc, char** argv) {
   simc->add_option("--trace", sim_trace, "Write a Chrome trace-event file (Perfetto)");
   simc->add_flag("--resume", sopt.resume, "Continue the run recorded in the output bundle");
   simc->add_option("--checkpoint", sopt.checkpoint, "Write the state every N steps");
+  std::string sim_frames, sim_frame_size = "800x800";
+  simc->add_option("--frames", sim_frames, "Render step.NNNN.png into DIR after every step");
+  simc->add_option("--frame-size", sim_frame_size, "Frame size WxH")->capture_default_str();
   simc->add_flag("--json", sim_json, "Print a JSON summary on stdout");
   simc->add_flag("-q,--quiet", sopt.quiet, "No progress on stderr");
+
+#ifdef WINDWORN_WITH_RENDER
+  // render
+  CLI::App* rend = app.add_subcommand("render", "Render frames of a model or state (OSMesa)");
+  RenderCommandOptions ropt;
+  std::string rend_size = "800x800", rend_wind;
+  bool rend_no_marker = false, rend_no_sheet = false, rend_json = false;
+  rend->add_option("input", ropt.input, "Model or state bundle")->required();
+  rend->add_option("-o,--output", ropt.output, "Frame directory")->required();
+  rend->add_option("--size", rend_size, "Frame size WxH")->capture_default_str();
+  rend->add_option("--turntable", ropt.turntable, "Turntable frames (0: none)");
+  rend->add_option("--mode", ropt.mode, "relief | mesh (tessellated reference)")
+      ->capture_default_str();
+  rend->add_option("--camera", ropt.camera, "azimuth=..,elevation=..,distance=..,fov=..");
+  rend->add_option("--format", ropt.format, "png | exr (EXR adds Z and N channels)")
+      ->capture_default_str();
+  rend->add_option("--background", ropt.background, "gradient | transparent | R,G,B | #rrggbb")
+      ->capture_default_str();
+  rend->add_flag("--heatmap", ropt.heatmap, "Tint by cumulative erosion / deposition");
+  rend->add_flag("--shadows", ropt.self_shadows, "Self-shadowing (relief mode)");
+  rend->add_flag("--no-marker", rend_no_marker, "No wind-source ball");
+  rend->add_option("--wind-from", rend_wind, "Wind-source direction X,Y,Z (default: the state's)");
+  rend->add_option("--supersample", ropt.supersample, "Supersampling factor [1, 4]");
+  rend->add_option("--linear-steps", ropt.linear_steps, "Relief linear search steps");
+  rend->add_option("--binary-steps", ropt.binary_steps, "Relief binary refinement steps");
+  rend->add_flag("--no-contact-sheet", rend_no_sheet, "No contact_sheet.png");
+  rend->add_flag("--json", rend_json, "Print a JSON summary on stdout");
+  rend->add_flag("-q,--quiet", ropt.quiet, "No progress on stderr");
+#endif
 
   // info
   CLI::App* info = app.add_subcommand("info", "Versions, OpenCL platforms and devices");
@@ -304,10 +365,28 @@ int runCli(int argc, char** argv) {
       if (!sim_wind.empty()) sopt.wind_from = parseVector(sim_wind, "--wind-from");
       if (!sim_profile.empty()) sopt.profile = sim_profile;
       if (!sim_trace.empty()) sopt.trace = sim_trace;
+      if (!sim_frames.empty()) {
+        sopt.frames = sim_frames;
+#ifdef WINDWORN_WITH_RENDER
+        std::tie(sopt.frame_width, sopt.frame_height) =
+            parseFrameSize(sim_frame_size, "--frame-size");
+#endif
+      }
       const std::string summary = simulateCommand(sopt);
       if (sim_json) std::cout << summary << "\n";
       return 0;
     }
+#ifdef WINDWORN_WITH_RENDER
+    if (*rend) {
+      std::tie(ropt.width, ropt.height) = parseFrameSize(rend_size, "--size");
+      if (!rend_wind.empty()) ropt.wind_from = parseVector(rend_wind, "--wind-from");
+      ropt.wind_marker = !rend_no_marker;
+      ropt.contact_sheet = !rend_no_sheet;
+      const nlohmann::json summary = renderCommand(ropt);
+      if (rend_json) std::cout << summary.dump() << "\n";
+      return 0;
+    }
+#endif
     if (*run) return runDemo(run_scene, run_out, run_json);
     if (*info) return infoCommand(info_json);
     if (*bench) return runBench(bopt);

@@ -1,13 +1,19 @@
 // `windworn run`: preprocess (or load) the scene's model, simulate it, write the state bundle,
 // the per-kernel profile and the trace into one output directory.
 #include <chrono>
+#include <vector>
+
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include <fmt/format.h>
 
 #include "windworn/bench.h"
 #include "windworn/commands.h"
 #include "windworn/error.h"
+#ifdef WINDWORN_WITH_RENDER
+#include "windworn/render_command.h"
+#endif
 
 namespace windworn {
 namespace fs = std::filesystem;
@@ -44,7 +50,24 @@ int runDemo(const std::string& scene_file, const std::string& out_dir, bool json
     sim.steps = scene.simulation.steps;
   sim.profile = out / "profile.json";
   sim.trace = out / "trace.json";
+  if (haveRenderer()) sim.frames = out;  // step.0001.png ... after every step
   const std::string summary = simulateCommand(sim);
+#ifdef WINDWORN_WITH_RENDER
+  // The seed's figure conventions: a frame per step, then a turntable of the result, and a
+  // contact sheet of the steps.
+  std::vector<fs::path> step_frames;
+  const int last = nlohmann::json::parse(summary)["step"].get<int>();
+  for (int s = 1; s <= last; ++s)
+    if (fs::exists(out / stepFrameName(s))) step_frames.push_back(out / stepFrameName(s));
+  RenderCommandOptions turntable;
+  turntable.input = out / "state";
+  turntable.output = out;
+  turntable.turntable = 36;
+  turntable.contact_sheet = false;
+  std::cerr << "windworn: rendering a 36-frame turntable\n";
+  renderCommand(turntable);
+  writeContactSheet(step_frames, out / "contact_sheet.png");
+#endif
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cerr << fmt::format(

@@ -453,9 +453,7 @@ double Simulation::bytesPerStep() const {
   for (const KernelTraffic& k : kTraffic) bytes += k.bytes_per_texel * double(texels_);
   // Two refreshes: the entry (36 bytes) + 4 taps read + 1 written.
   bytes += 2.0 * double(seam_count_) * (36.0 + 5.0 * 4.0);
-  // Smoother: per iteration and vertex, its adjacency (8 bytes per neighbour), value in/out.
-  bytes += double(smoothing_iterations_) *
-           (double(projection_.adjacency.size()) * 12.0 + 8.0 * projection_.vertex_count);
+  // The base-mesh smoother works on a few thousand vertices that stay in cache: not counted.
   return bytes;
 }
 

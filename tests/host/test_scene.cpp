@@ -87,6 +87,7 @@ TEST(Params, BasicWindBelowBoundIsCorrected) {
 TEST(Params, AutoValuesAreDocumentedRules) {
   Scene s;
   s.materials = {MaterialSpec{0, "a", 42, 100, std::nullopt}};
+  s.wind.basic.reset();
   const ResolvedParams r = resolveParams(s, 8, 8, 2.0, 1, 1);
   EXPECT_NEAR(r.basic_wind, 5.0 * 42.0 / 58.0, 1e-9);
   EXPECT_NEAR(r.erosion_scale, kAutoErosionScale * 2.0, 1e-15);

@@ -25,8 +25,13 @@ struct SimulateOptions {
   bool resume = false;  // continue the run recorded in `output`, if any
   int checkpoint = 0;   // write the state every N steps (0: only at the end)
   std::optional<std::filesystem::path> profile, trace;
-  bool quiet = false;  // no progress on stderr
+  std::optional<std::filesystem::path> frames;  // render step.NNNN.png after every step
+  int frame_width = 800, frame_height = 800;    // frame size, pixels
+  bool quiet = false;                           // no progress on stderr
 };
+
+/// True when this build has the renderer (OSMesa).
+bool haveRenderer();
 
 /// `windworn simulate`. Returns a JSON summary (steps, ms per step, output).
 std::string simulateCommand(const SimulateOptions& options);

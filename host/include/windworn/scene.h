@@ -25,7 +25,8 @@ struct MaterialSpec {
 struct WindSpec {
   std::array<double, 3> from = {-1.0, 0.0, 0.0};  // direction the wind comes FROM (the wind
                                                   // source ball), any non-zero length
-  std::optional<double> basic;                    // basicW, > Emin/(Emax-Emin); empty = "auto"
+  std::optional<double> basic = 3.95;             // basicW, > Emin/(Emax-Emin); empty = "auto";
+                                                  //   default: the seed's figure 3.2 value
 };
 
 struct SimulationSpec {
@@ -48,7 +49,8 @@ struct Scene {
   int resolution = 1024;                // atlas size when the model is preprocessed, [64, 8192]
   WindSpec wind;
   SimulationSpec simulation;
-  std::vector<MaterialSpec> materials = {MaterialSpec{}};
+  std::vector<MaterialSpec> materials = {  // default: the seed's figure 3.2 material
+      MaterialSpec{0, "sandstone", 42.0, 100.0, 0.08}};
 };
 
 /// Reads and validates a scene file. Unknown keys, wrong types, non-finite numbers and out-of-

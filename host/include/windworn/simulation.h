@@ -69,8 +69,9 @@ class Simulation {
   nlohmann::json profileJson() const;
   /// Chrome trace-event JSON (opens in Perfetto / chrome://tracing).
   nlohmann::json traceJson() const;
-  /// Bytes the six kernels and the refreshes read and write per step (counting each buffer
-  /// element once per texel touched).
+  /// Bytes the per-texel kernels and the refreshes read and write per step, counting each
+  /// buffer element once per texel touched (the memory traffic that bounds a step). The base
+  /// smoother's few-thousand-vertex buffers stay in cache and are not counted.
   double bytesPerStep() const;
   /// Drops collected timings (bench warm-up).
   void resetProfile();

@@ -1,0 +1,38 @@
+// Plain triangle meshes passed between the stages of the mesh pipeline (issue 4): loading and
+// cleaning, the outer shell, the simplified base, and the atlas/bake stage. Double precision;
+// CGAL and OpenMesh types stay inside the .cpp files that use them.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace windworn {
+
+struct TriMesh {
+  std::vector<std::array<double, 3>> positions;
+  std::vector<std::array<uint32_t, 3>> faces;  // counter-clockwise seen from outside
+  std::vector<uint8_t> face_material;          // per face material id (empty = all 0)
+};
+
+/// What the mesh pipeline measured and decided; written into manifest.json ("quality",
+/// "seconds", "input" sections).
+struct PreprocessReport {
+  // Input
+  size_t input_vertices = 0, input_faces = 0;
+  size_t merged_vertices = 0, degenerate_faces = 0;
+  size_t boundary_edges = 0, non_manifold_edges = 0;
+  std::vector<std::string> material_names;  // index = material id
+  // Quality (DESIGN.md §3)
+  double hausdorff_rel = 0;       // displaced surface vs input, relative to the bbox diagonal
+  double ray_hit_fraction = 0;    // valid texels whose inward ray hit the input
+  double atlas_coverage = 0;      // valid texels / atlas texels
+  size_t heightfield_violations = 0;
+  size_t base_faces = 0, charts = 0;
+  bool base_watertight = false, base_self_intersects = true;
+  // Seconds per stage, in order
+  std::vector<std::pair<std::string, double>> seconds;
+};
+
+}  // namespace windworn
