@@ -210,6 +210,18 @@ int infoCommand(bool json) {
                        {"global_memory_mib", d.global_memory >> 20},
                        {"compute_units", d.compute_units}});
   j["opencl"] = devices;
+#ifdef WINDWORN_WITH_RENDER
+  try {
+    RenderOptions ro;
+    ro.width = ro.height = 8;
+    Renderer probe(ro);
+    j["gl"] = probe.glDescription();
+  } catch (const std::exception& e) {
+    j["gl"] = std::string("unavailable: ") + e.what();
+  }
+#else
+  j["gl"] = "not built (WINDWORN_BUILD_RENDER=OFF)";
+#endif
   if (json) {
     std::cout << j.dump() << "\n";
     return 0;
@@ -217,6 +229,7 @@ int infoCommand(bool json) {
   std::cout << "windworn " << WINDWORN_VERSION << " (" << j["build"]["compiler"].get<std::string>()
             << ", OpenCL target " << CL_HPP_TARGET_OPENCL_VERSION << ")\n";
   std::cout << "OpenImageIO " << OIIO_VERSION_STRING << "\n";
+  std::cout << "GL: " << j["gl"].get<std::string>() << "\n";
   if (devices.empty()) std::cout << "OpenCL: no platform (install pocl-opencl-icd)\n";
   for (const auto& d : devices)
     std::cout << "OpenCL: " << d["platform"].get<std::string>() << " / "

@@ -227,109 +227,50 @@ void Simulation::enqueue(const std::string& name, cl::Kernel& k, const cl::NDRan
 
 void Simulation::refresh(cl::Buffer& map, cl_uint channels) {
   if (seam_count_ == 0) return;
-  cl::Kernel& k = kernels_["refresh_gutters"];
-  k.setArg(0, seams_buffer_);
-  k.setArg(1, seam_count_);
-  k.setArg(2, cl_uint(texels_));
-  k.setArg(3, channels);
-  k.setArg(4, map);
-  enqueue("refresh_gutters", k, cl::NDRange(seam_count_));
+  launch("refresh_gutters", cl::NDRange(seam_count_), seams_buffer_, seam_count_, cl_uint(texels_),
+         channels, map);
 }
 
 void Simulation::updateGeometry() {
-  cl::Kernel& normals = kernels_["update_normals"];
-  normals.setArg(0, params_buffer_);
-  normals.setArg(1, buffer("offset"));
-  normals.setArg(2, buffer("base_normal"));
-  normals.setArg(3, buffer("surface_derivatives"));
-  normals.setArg(4, buffer("flags"));
-  normals.setArg(5, buffer("normal"));
-  enqueue("update_normals", normals, cl::NDRange(size_t(width_), size_t(height_)));
-
-  cl::Kernel& curvature = kernels_["update_curvature"];
-  curvature.setArg(0, params_buffer_);
-  curvature.setArg(1, buffer("offset"));
-  curvature.setArg(2, buffer("base_normal"));
-  curvature.setArg(3, buffer("surface_derivatives"));
-  curvature.setArg(4, buffer("normal"));
-  curvature.setArg(5, buffer("flags"));
-  curvature.setArg(6, buffer("mean_curvature"));
-  enqueue("update_curvature", curvature, cl::NDRange(size_t(width_), size_t(height_)));
+  const cl::NDRange grid{size_t(width_), size_t(height_)};
+  launch("update_normals", grid, params_buffer_, buffer("offset"), buffer("base_normal"),
+         buffer("surface_derivatives"), buffer("flags"), buffer("normal"));
+  launch("update_curvature", grid, params_buffer_, buffer("offset"), buffer("base_normal"),
+         buffer("surface_derivatives"), buffer("normal"), buffer("flags"),
+         buffer("mean_curvature"));
   restrictCurvature();
 }
 
 void Simulation::restrictCurvature() {
   const cl_uint vertices = projection_.vertex_count;
-  cl::Kernel& restrict_k = kernels_["restrict_to_base"];
-  restrict_k.setArg(0, buffer("restrict_offsets"));
-  restrict_k.setArg(1, buffer("restrict_texels"));
-  restrict_k.setArg(2, buffer("restrict_weights"));
-  restrict_k.setArg(3, buffer("mean_curvature"));
-  restrict_k.setArg(4, vertices);
-  restrict_k.setArg(5, buffer("vertex_a"));
-  enqueue("restrict_to_base", restrict_k, cl::NDRange(vertices));
-
-  cl::Kernel& smooth = kernels_["smooth_base"];
-  smooth.setArg(0, buffer("adjacency_offsets"));
-  smooth.setArg(1, buffer("adjacency"));
-  smooth.setArg(2, buffer("adjacency_weights"));
-  smooth.setArg(4, vertices);
-  smooth.setArg(5, kSmoothingLambda);
+  launch("restrict_to_base", cl::NDRange(vertices), buffer("restrict_offsets"),
+         buffer("restrict_texels"), buffer("restrict_weights"), buffer("mean_curvature"), vertices,
+         buffer("vertex_a"));
+  // Ping-pong between the two vertex buffers; prolongation reads whichever holds the result.
   for (int it = 0; it < smoothing_iterations_; ++it) {
-    // Ping-pong between the two vertex buffers; prolongation reads whichever holds the result.
     const bool even = it % 2 == 0;
-    smooth.setArg(3, buffer(even ? "vertex_a" : "vertex_b"));
-    smooth.setArg(6, buffer(even ? "vertex_b" : "vertex_a"));
-    enqueue("smooth_base", smooth, cl::NDRange(vertices));
+    launch("smooth_base", cl::NDRange(vertices), buffer("adjacency_offsets"), buffer("adjacency"),
+           buffer("adjacency_weights"), buffer(even ? "vertex_a" : "vertex_b"), vertices,
+           kSmoothingLambda, buffer(even ? "vertex_b" : "vertex_a"));
   }
   const bool in_b = smoothing_iterations_ % 2 == 1;
-
-  cl::Kernel& prolong = kernels_["prolong_from_base"];
-  prolong.setArg(0, params_buffer_);
-  prolong.setArg(1, buffer("texel_vertices"));
-  prolong.setArg(2, buffer("texel_weights"));
-  prolong.setArg(3, buffer(in_b ? "vertex_b" : "vertex_a"));
-  prolong.setArg(4, buffer("flags"));
-  prolong.setArg(5, buffer("curvature"));
-  enqueue("prolong_from_base", prolong, cl::NDRange(texels_));
+  launch("prolong_from_base", cl::NDRange(texels_), params_buffer_, buffer("texel_vertices"),
+         buffer("texel_weights"), buffer(in_b ? "vertex_b" : "vertex_a"), buffer("flags"),
+         buffer("curvature"));
 }
 
 void Simulation::step() {
   ++step_;  // every launch of this step is tagged with its 1-based index
   try {
-    cl::Kernel& height = kernels_["erosion_height"];
-    height.setArg(0, params_buffer_);
-    height.setArg(1, buffer("normal"));
-    height.setArg(2, buffer("curvature"));
-    height.setArg(3, buffer("material"));
-    height.setArg(4, buffer("flags"));
-    height.setArg(5, buffer("height"));
-    enqueue("erosion_height", height, cl::NDRange(texels_));
-
-    cl::Kernel& write = kernels_["write_erosion"];
-    write.setArg(0, params_buffer_);
-    write.setArg(1, buffer("height"));
-    write.setArg(2, buffer("flags"));
-    write.setArg(3, buffer("erosion"));
-    enqueue("write_erosion", write, cl::NDRange(texels_));
+    const cl::NDRange texels{texels_}, grid{size_t(width_), size_t(height_)};
+    launch("erosion_height", texels, params_buffer_, buffer("normal"), buffer("curvature"),
+           buffer("material"), buffer("flags"), buffer("height"));
+    launch("write_erosion", texels, params_buffer_, buffer("height"), buffer("flags"),
+           buffer("erosion"));
     refresh(buffer("erosion"), 1);
-
-    cl::Kernel& lowpass = kernels_["lowpass"];
-    lowpass.setArg(0, params_buffer_);
-    lowpass.setArg(1, buffer("erosion"));
-    lowpass.setArg(2, buffer("flags"));
-    lowpass.setArg(3, buffer("filtered"));
-    enqueue("lowpass", lowpass, cl::NDRange(size_t(width_), size_t(height_)));
-
-    cl::Kernel& add = kernels_["add_erosion"];
-    add.setArg(0, params_buffer_);
-    add.setArg(1, buffer("filtered"));
-    add.setArg(2, buffer("d0"));
-    add.setArg(3, buffer("flags"));
-    add.setArg(4, buffer("offset"));
-    add.setArg(5, buffer("eroded_total"));
-    add.setArg(6, buffer("deposited_total"));
-    enqueue("add_erosion", add, cl::NDRange(texels_));
+    launch("lowpass", grid, params_buffer_, buffer("erosion"), buffer("flags"), buffer("filtered"));
+    launch("add_erosion", texels, params_buffer_, buffer("filtered"), buffer("d0"), buffer("flags"),
+           buffer("offset"), buffer("eroded_total"), buffer("deposited_total"));
     refresh(buffer("offset"), 1);
     updateGeometry();
     // Keep the event list short on long runs: resolve timings every few steps.

@@ -90,6 +90,14 @@ class Simulation {
   cl::Buffer& buffer(const std::string& name);
   const cl::Buffer& buffer(const std::string& name) const;
   void enqueue(const std::string& name, cl::Kernel& k, const cl::NDRange& global);
+  /// Sets the kernel's arguments in order and enqueues it.
+  template <typename... Args>
+  void launch(const std::string& name, const cl::NDRange& global, const Args&... args) {
+    cl::Kernel& k = kernels_.at(name);
+    cl_uint index = 0;
+    (k.setArg(index++, args), ...);
+    enqueue(name, k, global);
+  }
   void refresh(cl::Buffer& map, cl_uint channels);
   void updateGeometry();  // update_normals, update_curvature, base-scale curvature
   void restrictCurvature();
