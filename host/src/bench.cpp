@@ -13,6 +13,9 @@
 #include "windworn/parametric.h"
 #include "windworn/reference.h"
 #include "windworn/simulation.h"
+#ifdef WINDWORN_WITH_RENDER
+#include "windworn/render_bench.h"
+#endif
 
 namespace windworn {
 namespace {
@@ -102,6 +105,23 @@ int runBench(const BenchOptions& options) {
     line["speedup_vs_reference"] = ref_ms / step_ms;
     std::cout << line.dump() << std::endl;
   }
+#ifdef WINDWORN_WITH_RENDER
+  // Rendering: relief vs the tessellated reference on the torus after 10 real erosion steps,
+  // at two atlas resolutions, and a 36-frame turntable with PNG encoding.
+  for (int size : {512, 1024}) {
+    ParametricOptions popt;
+    popt.shape = "torus";
+    popt.resolution = size;
+    const ModelBundle model = makeParametricModel(popt);
+    Simulation sim(cl, model, Scene{});
+    for (int s = 0; s < 10; ++s) sim.step();
+    RenderBenchOptions ro;
+    ro.repetitions = options.quick ? 2 : 5;
+    ro.turntable_frames = size == 1024 ? 36 : 0;
+    for (const nlohmann::json& line : renderBenchmark(model, sim.state().displacement, ro))
+      std::cout << line.dump() << std::endl;
+  }
+#endif
   return 0;
 }
 

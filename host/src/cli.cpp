@@ -15,6 +15,10 @@
 #include "windworn/bench.h"
 #include "windworn/commands.h"
 #include "windworn/error.h"
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+#include "windworn/export.h"
+#include "windworn/mesh_preprocess.h"
+#endif
 #include "windworn/opencl_context.h"
 #include "windworn/parametric.h"
 #include "windworn/simulation.h"
@@ -72,9 +76,13 @@ ModelBundle loadModelSource(const std::string& source, int resolution) {
   const fs::path path(source);
   if (fs::is_directory(path)) return readModelBundle(path);
   if (!fs::exists(path)) throw InputError(source, "no such file or bundle");
-  throw InputError(source,
-                   "mesh files need `windworn preprocess` with the mesh pipeline, which "
-                   "this build does not have yet; use builtin:NAME or a model bundle");
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+  MeshPreprocessOptions options;
+  options.resolution = resolution;
+  return preprocessMesh(path, options);
+#else
+  throw InputError(source, "this build has no mesh pipeline; use builtin:NAME or a bundle");
+#endif
 }
 
 std::string simulateCommand(const SimulateOptions& o) {
@@ -262,8 +270,8 @@ int runCli(int argc, char** argv) {
   std::string pre_out;
   ParametricOptions popt;
   pre->add_option("source", pre_source,
-                  "builtin:NAME (torus, sphere, cylinder, cggm-cylinder, "
-                  "relief-cylinder)")
+                  "Mesh file (OBJ, PLY, OFF, STL) or builtin:NAME (torus, sphere, cylinder, "
+                  "cggm-cylinder, relief-cylinder)")
       ->required();
   pre->add_option("-o,--output", pre_out, "Model bundle directory to write")->required();
   pre->add_option("--resolution", popt.resolution, "Atlas size in texels (N x N)")
@@ -276,6 +284,36 @@ int runCli(int argc, char** argv) {
   pre->add_option("--radius", popt.radius, "Sphere radius (cylinder: 2x its radius)")
       ->capture_default_str();
   pre->add_option("--height", popt.height, "Cylinder height")->capture_default_str();
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+  MeshPreprocessOptions mopt;
+  bool pre_quiet = false;
+  pre->add_option("--base-faces", mopt.base_faces, "Mesh: target base faces")
+      ->capture_default_str();
+  pre->add_option("--alpha", mopt.alpha_rel, "Mesh: alpha_wrap_3 alpha / bbox diagonal")
+      ->capture_default_str();
+  pre->add_option("--offset", mopt.offset_rel, "Mesh: shell offset / bbox diagonal")
+      ->capture_default_str();
+  pre->add_option("--outer-bound", mopt.outer_rel, "Mesh: max base height / bbox diagonal")
+      ->capture_default_str();
+  pre->add_option("--heightfield-angle", mopt.heightfield_angle,
+                  "Mesh: max input-to-base normal angle, degrees")
+      ->capture_default_str();
+  pre->add_option("--retries", mopt.retries, "Mesh: stricter re-simplifications")
+      ->capture_default_str();
+  pre->add_option("--shell-retries", mopt.shell_retries, "Mesh: finer re-wraps")
+      ->capture_default_str();
+  pre->add_option("--threads", mopt.threads, "Mesh: worker threads (0: all cores)");
+  pre->add_flag("-q,--quiet", pre_quiet, "No progress on stderr");
+
+  // export
+  CLI::App* exp = app.add_subcommand("export", "Write the (eroded) surface as a mesh");
+  std::string exp_in, exp_out;
+  ExportOptions eopt;
+  exp->add_option("input", exp_in, "Model or state bundle")->required();
+  exp->add_option("-o,--output", exp_out, "Output mesh (.ply or .obj)")->required();
+  exp->add_option("--density", eopt.density, "Vertices per texel along base edges (0, 4]")
+      ->capture_default_str();
+#endif
 
   // simulate
   CLI::App* simc = app.add_subcommand("simulate", "Run erosion steps on a model or state");
@@ -357,11 +395,23 @@ int runCli(int argc, char** argv) {
 
   try {
     if (*pre) {
-      if (pre_source.rfind("builtin:", 0) != 0)
-        (void)loadModelSource(pre_source, popt.resolution);  // throws the mesh-pipeline error
-      popt.shape = pre_source.substr(8);
       const auto t0 = std::chrono::steady_clock::now();
-      ModelBundle model = makeParametricModel(popt);
+      ModelBundle model;
+      if (pre_source.rfind("builtin:", 0) == 0) {
+        popt.shape = pre_source.substr(8);
+        model = makeParametricModel(popt);
+      } else {
+        if (!fs::exists(pre_source)) throw InputError(pre_source, "no such file");
+#ifndef WINDWORN_WITH_MESH_PIPELINE
+        throw InputError(pre_source, "this build has no mesh pipeline (builtin:NAME only)");
+#else
+        mopt.resolution = popt.resolution;
+        if (pre->count("--gutter")) mopt.gutter = popt.gutter;
+        mopt.progress = !pre_quiet;
+        validateOptions(mopt, pre_source);
+        model = preprocessMesh(pre_source, mopt);
+#endif
+      }
       writeModelBundle(pre_out, model);
       std::cerr << fmt::format(
           "windworn: wrote {} ({}x{} atlas, {} charts) in {:.2f} s\n", pre_out, model.width,
@@ -369,6 +419,13 @@ int runCli(int argc, char** argv) {
           std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       return 0;
     }
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+    if (*exp) {
+      exportSurface(fs::path(exp_in), fs::path(exp_out), eopt);
+      std::cerr << "windworn: wrote " << exp_out << "\n";
+      return 0;
+    }
+#endif
     if (*simc) {
       if (!sim_scene.empty()) sopt.scene_file = sim_scene;
       if (sim_steps >= 0)

@@ -24,10 +24,20 @@ struct PreprocessReport {
   size_t merged_vertices = 0, degenerate_faces = 0;
   size_t boundary_edges = 0, non_manifold_edges = 0;
   std::vector<std::string> material_names;  // index = material id
+
+  // Cleaning and shell/base stages (mesh pipeline)
+  size_t duplicate_faces = 0;        // faces dropped because another had the same 3 vertices
+  size_t triangulated_polygons = 0;  // input polygons with more than 3 vertices
+  size_t unreferenced_vertices = 0;  // vertices no kept face uses (dropped)
+  size_t flipped_faces = 0;          // faces reoriented (consistency, outward orientation)
+  size_t shell_faces = 0;            // faces of the alpha-wrap outer shell
+  double diagonal = 0;               // bbox diagonal of the cleaned input (model units)
+  size_t base_attempts = 0;          // simplifications tried before the base validated
+
   // Quality (DESIGN.md §3)
-  double hausdorff_rel = 0;       // displaced surface vs input, relative to the bbox diagonal
-  double ray_hit_fraction = 0;    // valid texels whose inward ray hit the input
-  double atlas_coverage = 0;      // valid texels / atlas texels
+  double hausdorff_rel = 0;     // displaced surface vs input, relative to the bbox diagonal
+  double ray_hit_fraction = 0;  // valid texels whose inward ray hit the input
+  double atlas_coverage = 0;    // valid texels / atlas texels
   size_t heightfield_violations = 0;
   size_t base_faces = 0, charts = 0;
   bool base_watertight = false, base_self_intersects = true;

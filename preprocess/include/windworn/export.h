@@ -1,0 +1,55 @@
+// `windworn export STATE|MODEL -o FILE.ply|.obj`: the (eroded) displaced surface as a triangle
+// mesh at texel density, for any bundle (mesh pipeline or built-in shapes).
+//
+// The surface is the bundle's own reconstruction, P = B - d * N_B per texel, interpolated
+// bilinearly between texel centres (gutter texels take their value from the seam table, so
+// samples next to a chart border see the surface across the seam). Each base triangle is
+// tessellated on a barycentric grid whose edge points are snapped to a per-edge subdivision
+// shared by both triangles of the edge, so the output is welded across every seam (one vertex
+// per surface point, watertight when the base is) and needs no vertex merging afterwards.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <vector>
+
+#include "windworn/bundle.h"
+
+namespace windworn {
+
+struct ExportOptions {
+  double density = 1.0;  // output vertices per texel along base edges; (0, 4]
+};
+
+/// A triangle mesh with per-vertex normals and per-face material ids.
+struct SurfaceMesh {
+  std::vector<std::array<double, 3>> positions;
+  std::vector<std::array<float, 3>> normals;   // unit, area-weighted over the incident faces
+  std::vector<std::array<uint32_t, 3>> faces;  // counter-clockwise seen from outside
+  std::vector<uint8_t> face_material;          // one per face
+  size_t unsampled_vertices = 0;  // vertices over base triangles without texel data (a chart
+                                  //   the atlas gave no texels): filled from their neighbours
+};
+
+/// The displaced surface of `model` with displacement `displacement` (1 channel, atlas size;
+/// nullptr = the model's own d0, the un-eroded surface).
+SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displacement = nullptr,
+                             const ExportOptions& options = {});
+
+/// Writes `mesh` as binary little-endian PLY (x y z nx ny nz floats, faces with a uchar
+/// `material` property) or OBJ (v, vn, f v//vn, `usemtl material_K` groups), chosen by the
+/// extension (.ply, .obj). Atomic (temporary sibling, then rename). InputError on an unknown
+/// extension or an unwritable directory.
+void writeSurface(const SurfaceMesh& mesh, const std::filesystem::path& file);
+
+/// displacedSurface + writeSurface.
+void exportSurface(const ModelBundle& model, const PlanarImage* displacement,
+                   const std::filesystem::path& file, const ExportOptions& options = {});
+
+/// Reads a model or state bundle directory and exports its surface (a state's current
+/// displacement, a model's d0). InputError for unreadable bundles or bad output names.
+void exportSurface(const std::filesystem::path& bundle, const std::filesystem::path& file,
+                   const ExportOptions& options = {});
+
+}  // namespace windworn

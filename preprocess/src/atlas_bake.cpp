@@ -1,0 +1,158 @@
+// The original mesh's ray and distance queries for the bake (DESIGN.md §2 step 6): a CGAL AABB
+// tree over its triangles (Epick). The only translation unit of the atlas stages that includes
+// CGAL. The tree and its distance-acceleration KD-tree are built up front, so the const
+// queries run concurrently from the bake's worker threads.
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+
+#include <cmath>
+#include <optional>
+#include <vector>
+
+#include "atlas_internal.h"
+#include "windworn/error.h"
+
+namespace windworn::atlas {
+
+namespace {
+
+using K = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Triangles = std::vector<K::Triangle_3>;
+using Primitive = CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>;
+using Traits = CGAL::AABB_traits<K, Primitive>;
+using Tree = CGAL::AABB_tree<Traits>;
+
+K::Point_3 toPoint(V3 p) {
+  return {p.x, p.y, p.z};
+}
+V3 toV3(const K::Point_3& p) {
+  return {p.x(), p.y(), p.z()};
+}
+
+}  // namespace
+
+struct OriginalMesh::Impl {
+  Triangles triangles;
+  std::vector<V3> normal;  // unnormalized face normals (CCW, outward)
+  Tree tree;
+
+  struct RayHit {
+    double t;
+    uint32_t face;
+    V3 point;
+  };
+
+  /// First hit of origin + t * dir, t >= 0.
+  std::optional<RayHit> first(V3 origin, V3 dir) const {
+    const K::Ray_3 ray(toPoint(origin), K::Vector_3(dir.x, dir.y, dir.z));
+    const auto hit = tree.first_intersection(ray);
+    if (!hit) return std::nullopt;
+    const uint32_t face = uint32_t(hit->second - triangles.begin());
+    V3 p;
+    if (const K::Point_3* q = boost::get<K::Point_3>(&hit->first)) {
+      p = toV3(*q);
+    } else if (const K::Segment_3* s = boost::get<K::Segment_3>(&hit->first)) {
+      const V3 a = toV3(s->source()), b = toV3(s->target());
+      p = dot(a - origin, dir) <= dot(b - origin, dir) ? a : b;
+    } else {
+      return std::nullopt;
+    }
+    return RayHit{std::max(0.0, dot(p - origin, dir)), face, p};
+  }
+};
+
+OriginalMesh::OriginalMesh(const TriMesh& mesh) : impl_(std::make_unique<Impl>()) {
+  impl_->triangles.reserve(mesh.faces.size());
+  impl_->normal.reserve(mesh.faces.size());
+  for (const auto& f : mesh.faces) {
+    const V3 a = toV3(mesh.positions[f[0]]), b = atlas::toV3(mesh.positions[f[1]]),
+             c = atlas::toV3(mesh.positions[f[2]]);
+    impl_->triangles.emplace_back(toPoint(a), toPoint(b), toPoint(c));
+    impl_->normal.push_back(cross(b - a, c - a));
+  }
+  if (impl_->triangles.empty()) throw Error("original mesh has no faces");
+  impl_->tree.insert(impl_->triangles.cbegin(), impl_->triangles.cend());
+  impl_->tree.build();
+  impl_->tree.accelerate_distance_queries();
+  // One query of each kind on this thread, so nothing is built lazily under the workers.
+  const K::Point_3 probe = impl_->triangles.front().vertex(0);
+  (void)impl_->tree.closest_point(probe);
+  (void)impl_->tree.first_intersection(K::Ray_3(probe, K::Vector_3(0, 0, 1)));
+}
+
+OriginalMesh::~OriginalMesh() = default;
+
+OriginalMesh::Query OriginalMesh::castInward(V3 origin, V3 dir, double outward_limit) const {
+  Query q;
+  if (const auto hit = impl_->first(origin, -dir)) {
+    const bool front = dot(impl_->normal[hit->face], dir) > 0;
+    if (front) {
+      q.kind = Kind::kHit;
+      q.t = hit->t;
+      q.face = hit->face;
+      q.point = hit->point;
+      return q;
+    }
+    q.back_face = true;
+  }
+  if (const auto out = impl_->first(origin, dir); out && out->t <= outward_limit) {
+    q.kind = Kind::kOutward;
+    q.t = 0;
+    q.face = out->face;
+    q.point = out->point;
+    return q;
+  }
+  // No usable hit: the point of the inward ray closest to the mesh. Samples over twice the
+  // origin's distance find the best stretch of the ray; alternating projections from there
+  // (closest mesh point of the ray point, then the ray point closest to that; each step lowers
+  // the distance) settle on the local minimum. Queries start from the last closest point.
+  K::Point_3 hint = impl_->tree.closest_point(toPoint(origin));
+  const double reach = 2.0 * length(origin - toV3(hint)) + 1e-300;
+  auto closestAt = [&](double t) {
+    const K::Point_3 p = toPoint(origin - t * dir);
+    hint = impl_->tree.closest_point(p, hint);
+    return CGAL::squared_distance(p, hint);
+  };
+  constexpr int kSamples = 8;
+  double t = 0, best = CGAL::squared_distance(toPoint(origin), hint);
+  K::Point_3 best_point = hint;
+  for (int k = 1; k <= kSamples; ++k) {
+    const double tk = reach * k / kSamples;
+    const double d = closestAt(tk);
+    if (d < best) {
+      best = d;
+      t = tk;
+      best_point = hint;
+    }
+  }
+  hint = best_point;
+  for (int it = 0; it < 8; ++it) {
+    const double next = std::max(0.0, dot(origin - toV3(hint), dir));
+    if (std::abs(next - t) <= 1e-9 * reach) break;
+    const K::Point_3 previous = hint;
+    const double d = closestAt(next);
+    if (!(d < best)) {
+      hint = previous;
+      break;
+    }
+    best = d;
+    t = next;
+  }
+  const auto cp = impl_->tree.closest_point_and_primitive(toPoint(origin - t * dir));
+  q.kind = Kind::kClosest;
+  q.point = toV3(cp.first);
+  q.face = uint32_t(cp.second - impl_->triangles.begin());
+  q.t = t;
+  return q;
+}
+
+double OriginalMesh::distance(V3 p, V3* closest) const {
+  const K::Point_3 c = impl_->tree.closest_point(toPoint(p));
+  const V3 cv = toV3(c);
+  if (closest) *closest = cv;
+  return length(p - cv);
+}
+
+}  // namespace windworn::atlas

@@ -1,0 +1,261 @@
+// Private vocabulary of the atlas stages (atlas.h): double vectors, the base mesh's topology,
+// charts and their parameterization, the packed atlas with its texel classification and seam
+// walks, the original mesh's ray/distance queries (the only CGAL part, atlas_bake.cpp), and a
+// small parallel loop. Stages:
+//   atlas_charts.cpp       buildBaseTopology, segmentCharts, buildChartMesh
+//   atlas_parameterize.cpp parameterizeChart (mean-value on a circle + Yoshizawa reweighting)
+//   atlas_pack.cpp         packAtlas (density search, skyline packing, texel classes, seams)
+//   atlas_bake.cpp         OriginalMesh (CGAL AABB tree: rays with fallbacks, distances)
+//   atlas_model.cpp        buildDisplacedModel: the bake loop, derivatives, metrics, bundle
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "windworn/atlas.h"
+#include "windworn/bundle.h"
+#include "windworn/mesh_types.h"
+
+namespace windworn::atlas {
+
+// ---------------------------------------------------------------------------------------------
+// Vectors.
+
+struct V2 {
+  double x = 0, y = 0;
+};
+inline V2 operator+(V2 a, V2 b) {
+  return {a.x + b.x, a.y + b.y};
+}
+inline V2 operator-(V2 a, V2 b) {
+  return {a.x - b.x, a.y - b.y};
+}
+inline V2 operator*(double s, V2 a) {
+  return {s * a.x, s * a.y};
+}
+inline double dot(V2 a, V2 b) {
+  return a.x * b.x + a.y * b.y;
+}
+inline double cross(V2 a, V2 b) {
+  return a.x * b.y - a.y * b.x;
+}
+/// Twice the signed area of (a, b, c): > 0 when counter-clockwise (x right, y up).
+inline double orient(V2 a, V2 b, V2 c) {
+  return cross(b - a, c - a);
+}
+
+struct V3 {
+  double x = 0, y = 0, z = 0;
+};
+inline V3 operator+(V3 a, V3 b) {
+  return {a.x + b.x, a.y + b.y, a.z + b.z};
+}
+inline V3 operator-(V3 a, V3 b) {
+  return {a.x - b.x, a.y - b.y, a.z - b.z};
+}
+inline V3 operator-(V3 a) {
+  return {-a.x, -a.y, -a.z};
+}
+inline V3 operator*(double s, V3 a) {
+  return {s * a.x, s * a.y, s * a.z};
+}
+inline double dot(V3 a, V3 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+inline V3 cross(V3 a, V3 b) {
+  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
+}
+inline double length(V3 a) {
+  return std::sqrt(dot(a, a));
+}
+inline V3 normalize(V3 a) {
+  const double l = length(a);
+  return l > 0 ? (1.0 / l) * a : V3{};
+}
+inline V3 toV3(const std::array<double, 3>& a) {
+  return {a[0], a[1], a[2]};
+}
+
+/// Barycentric coordinates of p in the 2D triangle (a, b, c); false when it is degenerate.
+inline bool barycentric(V2 p, V2 a, V2 b, V2 c, double out[3]) {
+  const double area = orient(a, b, c);
+  if (!(std::abs(area) > 0)) return false;
+  out[1] = orient(a, p, c) / area;
+  out[2] = orient(a, b, p) / area;
+  out[0] = 1.0 - out[1] - out[2];
+  return true;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Parallel loop over [0, count): workers pull indices from a counter; bodies write disjoint
+// outputs, so results do not depend on the schedule.
+
+inline int workerCount(int requested) {
+  const int hw = static_cast<int>(std::thread::hardware_concurrency());
+  return std::clamp(requested > 0 ? requested : hw, 1, 64);
+}
+
+template <class Body>
+void parallelFor(int count, int workers, const Body& body) {
+  workers = std::min(workers, count);
+  if (workers <= 1) {
+    for (int k = 0; k < count; ++k) body(k);
+    return;
+  }
+  std::atomic<int> next{0};
+  std::exception_ptr failure;
+  std::mutex failure_mutex;
+  auto run = [&] {
+    for (;;) {
+      const int k = next.fetch_add(1);
+      if (k >= count) return;
+      try {
+        body(k);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(failure_mutex);
+        if (!failure) failure = std::current_exception();
+        next.store(count);
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < workers; ++w) pool.emplace_back(run);
+  run();
+  for (auto& t : pool) t.join();
+  if (failure) std::rethrow_exception(failure);
+}
+
+// ---------------------------------------------------------------------------------------------
+// The base mesh with its adjacency.
+
+struct BaseTopology {
+  std::vector<V3> position;
+  std::vector<std::array<uint32_t, 3>> face;
+  // adjacent[f][k]: the face across edge k = (face[f][k], face[f][k+1 mod 3]), -1 on a
+  // boundary; adjacent_edge[f][k]: that edge's index in the neighbour.
+  std::vector<std::array<int32_t, 3>> adjacent;
+  std::vector<std::array<int8_t, 3>> adjacent_edge;
+  std::vector<V3> face_normal;    // unit
+  std::vector<double> face_area;  // model units^2
+  std::vector<V3> vertex_normal;  // N_B: angle-weighted mean of the face normals, unit
+  size_t boundary_edges = 0;
+  double total_area = 0;
+};
+
+/// Builds the topology of `base`. Throws Error on non-manifold or inconsistently oriented
+/// edges, out-of-range indices, non-finite positions and degenerate triangles.
+BaseTopology buildBaseTopology(const TriMesh& base);
+
+// ---------------------------------------------------------------------------------------------
+// Charts.
+
+struct Chart {
+  std::vector<uint32_t> faces;                       // base faces
+  std::vector<uint32_t> vertices;                    // base vertex of each local vertex
+  std::vector<std::array<uint32_t, 3>> local_faces;  // local vertex indices, same order as faces
+  std::vector<uint32_t> boundary;                    // local vertices of the boundary loop, CCW
+  std::vector<V2> uv;  // per local vertex; normalized: the uv area equals the 3D area
+  double area = 0;     // 3D area
+  // Parameterization quality (Sander et al. 2001 L2 stretch, normalized; 1 = isometric).
+  double stretch_initial = 0;  // of the mean-value map
+  double stretch = 0;          // after the reweighting
+  double stretch_max = 0;      // largest per-triangle L2 stretch
+  int iterations = 0;          // accepted reweighting iterations
+  bool one_to_one = false;     // every uv triangle has positive area
+};
+
+/// Segments the base into charts by region growing (a few Lloyd rounds): each chart is a
+/// topological disk, its faces' normals within `chart_max_normal_deviation` of its axis.
+/// Returns the faces of each chart.
+std::vector<std::vector<uint32_t>> segmentCharts(const BaseTopology& topo,
+                                                 const AtlasOptions& options);
+
+/// Fills the local mesh (vertices, local_faces, boundary) of a chart from its faces. Returns
+/// false when the faces are not a topological disk.
+bool buildChartMesh(const BaseTopology& topo, Chart& chart);
+
+/// Flattens a disk chart: mean-value coordinates with the boundary on a circle (one-to-one),
+/// then Yoshizawa-Belyaev-Seidel stretch reweighting, rejecting any iteration that folds.
+/// Fills uv (normalized to the chart's 3D area) and the quality fields.
+void parameterizeChart(const BaseTopology& topo, Chart& chart, const AtlasOptions& options);
+
+// ---------------------------------------------------------------------------------------------
+// The packed atlas.
+
+/// Where a valid or gutter texel's base point lies.
+struct BasePoint {
+  int32_t face = -1;    // base face
+  double bary[3] = {};  // barycentric coordinates in that face
+};
+
+struct GutterTexel {
+  uint32_t texel = 0;          // linear texel index
+  BasePoint point;             // the unfolded point on the neighbouring surface
+  int32_t partner_chart = -1;  // chart that owns the point
+  V2 partner;                  // its atlas texel-index position (integer = texel centre)
+  bool walked = true;          // false when the walk failed and the point was extrapolated
+};
+
+struct AtlasLayout {
+  int width = 0, height = 0, gutter = 0;
+  double density = 0;  // texels per model unit
+  int margin = 0;      // footprint dilation the packing used (gutter, or gutter + 1)
+  // Per chart, per local vertex: atlas texel-index coordinates (from the float uvs).
+  std::vector<std::vector<V2>> texel_uv;
+  std::vector<std::array<float, 2>> uvs;  // base-mesh uvs, all charts concatenated
+  std::vector<uint32_t> uv_offset;        // first uv of each chart in `uvs`
+  std::vector<int32_t> chart_of;          // per texel: chart (valid or gutter), -1
+  std::vector<uint8_t> valid;             // per texel
+  std::vector<BasePoint> valid_point;     // per texel (face -1 unless valid)
+  std::vector<GutterTexel> gutters;       // in texel order
+  std::vector<SeamEntry> seams;           // one per gutter texel, same order
+  size_t failed_walks = 0;
+  size_t clamped_seams = 0;  // partner chart without a valid texel near: own nearest texel
+};
+
+/// Scales every chart to one texel density (the largest that packs), packs them with gutters
+/// into the W x H atlas, classifies texels, unfolds every gutter texel across the seam and
+/// builds the seam table. Throws Error when the charts do not fit.
+AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts,
+                      const AtlasOptions& options, const std::vector<int32_t>& face_chart,
+                      int workers);
+
+// ---------------------------------------------------------------------------------------------
+// The original mesh's queries (CGAL AABB tree; atlas_bake.cpp).
+
+class OriginalMesh {
+ public:
+  explicit OriginalMesh(const TriMesh& mesh);
+  ~OriginalMesh();
+  OriginalMesh(const OriginalMesh&) = delete;
+  OriginalMesh& operator=(const OriginalMesh&) = delete;
+
+  enum class Kind : uint8_t { kHit, kOutward, kClosest };
+  struct Query {
+    Kind kind = Kind::kClosest;
+    bool back_face = false;  // the inward ray's first hit was the back of a face
+    double t = 0;            // displacement along -dir (>= 0)
+    uint32_t face = 0;       // original face of `point`
+    V3 point;                // the surface point found
+  };
+  /// The ray origin - t * dir (t >= 0, dir unit) against the mesh: the first front-facing hit;
+  /// otherwise (no hit, or a back-face hit) an outward hit within `outward_limit` (t = 0), else
+  /// the point of the inward ray closest to the mesh (t >= 0; `point` = the closest mesh point).
+  Query castInward(V3 origin, V3 dir, double outward_limit) const;
+  /// Distance from p to the mesh, and the closest point.
+  double distance(V3 p, V3* closest = nullptr) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace windworn::atlas

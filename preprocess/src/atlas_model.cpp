@@ -1,0 +1,607 @@
+// buildDisplacedModel (atlas.h): charts -> parameterization -> packing and seams -> bake ->
+// derivatives and metrics -> the model bundle, mirroring the parametric producer's maps.
+//
+// Bake: every valid texel's base point B (barycentric in its base triangle, double) and
+// N_B = normalize(interpolated vertex normals) cast the ray B - t N_B against the original
+// (OriginalMesh, atlas_bake.cpp); d0 = t, the original's normal at the hit (corner normals
+// averaged within the crease angle, interpolated), the hit face's material. Gutter texels cast
+// from their unfolded base point on the neighbouring triangle, so the rest surface
+// S = B - d0 N_B continues across the seam exactly; where that ray finds no hit, d0 is the
+// partner taps' bilinear d0. Misses fall back to an outward hit (d0 = 0) or the closest point.
+// S is kept in double for the surface derivatives (central differences per texel step).
+// Metrics: ray_hit_fraction (valid texels with a front-facing inward hit), heightfield
+// violations (grazing hits; back-face hits on a closed original), atlas coverage, and the
+// two-sided Hausdorff distance between the displaced surface sampled at the texels and the
+// original, relative to the bbox diagonal.
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <numbers>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include <fmt/format.h>
+
+#include "atlas_internal.h"
+#include "windworn/atlas.h"
+#include "windworn/error.h"
+
+namespace windworn {
+
+using namespace atlas;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+void validateOptions(const AtlasOptions& o) {
+  const std::string& s = o.source;
+  auto range = [&](double v, double lo, double hi, const char* name, bool open_lo = false) {
+    if (!std::isfinite(v) || v > hi || (open_lo ? v <= lo : v < lo))
+      throw InputError(
+          s, fmt::format("{} {} outside {}{}, {}]", name, v, open_lo ? "(" : "[", lo, hi));
+  };
+  if (o.resolution < 64 || o.resolution > 8192)
+    throw InputError(s, fmt::format("resolution {} outside [64, 8192]", o.resolution));
+  if (o.gutter < 2 || o.gutter > 64)
+    throw InputError(s, fmt::format("gutter {} outside [2, 64]", o.gutter));
+  range(o.chart_max_normal_deviation, 0, 89.9, "chart_max_normal_deviation", true);
+  range(o.chart_max_area_fraction, 0, 1, "chart_max_area_fraction", true);
+  range(o.chart_max_elongation, 1, 10, "chart_max_elongation");
+  if (o.stretch_iterations < 0 || o.stretch_iterations > 1000)
+    throw InputError(s,
+                     fmt::format("stretch_iterations {} outside [0, 1000]", o.stretch_iterations));
+  range(o.stretch_exponent, 0, 2, "stretch_exponent", true);
+  range(o.grazing_angle, 0, 45, "grazing_angle");
+  range(o.crease_angle, 0, 180, "crease_angle");
+  range(o.displacement_margin, 0, 10, "displacement_margin");
+  if (o.threads < 0 || o.threads > 256)
+    throw InputError(s, fmt::format("threads {} outside [0, 256]", o.threads));
+}
+
+void validateOriginal(const TriMesh& m, const std::string& source) {
+  if (m.faces.empty() || m.positions.empty()) throw InputError(source, "the mesh has no triangles");
+  for (const auto& p : m.positions)
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
+      throw InputError(source, "the mesh has non-finite coordinates");
+  for (const auto& f : m.faces)
+    for (const uint32_t v : f)
+      if (v >= m.positions.size()) throw InputError(source, "a face has a bad vertex index");
+  if (!m.face_material.empty() && m.face_material.size() != m.faces.size())
+    throw Error("original mesh: face_material size differs from the face count");
+}
+
+/// Per-corner normals of the original: angle-weighted face normals around the vertex, over the
+/// faces within `crease` degrees of the corner's face.
+std::vector<std::array<V3, 3>> cornerNormals(const TriMesh& m, double crease) {
+  const size_t nf = m.faces.size(), nv = m.positions.size();
+  std::vector<V3> fn(nf);
+  std::vector<std::array<double, 3>> angle(nf);
+  for (size_t f = 0; f < nf; ++f) {
+    const auto& F = m.faces[f];
+    V3 p[3];
+    for (int k = 0; k < 3; ++k) p[k] = toV3(m.positions[F[size_t(k)]]);
+    fn[f] = normalize(cross(p[1] - p[0], p[2] - p[0]));
+    for (int k = 0; k < 3; ++k) {
+      const V3 u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
+      angle[f][size_t(k)] = std::atan2(length(cross(u, v)), dot(u, v));
+    }
+  }
+  std::vector<std::array<V3, 3>> out(nf);
+  if (crease <= 0) {
+    for (size_t f = 0; f < nf; ++f) out[f] = {fn[f], fn[f], fn[f]};
+    return out;
+  }
+  std::vector<uint32_t> offset(nv + 1, 0), list;
+  for (const auto& F : m.faces)
+    for (const uint32_t v : F) ++offset[v + 1];
+  for (size_t v = 0; v < nv; ++v) offset[v + 1] += offset[v];
+  list.resize(offset.back());
+  std::vector<uint32_t> cursor(offset.begin(), offset.end() - 1);
+  for (size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) list[cursor[m.faces[f][size_t(k)]]++] = uint32_t(3 * f + size_t(k));
+  const double cos_crease = std::cos(crease * std::numbers::pi / 180.0);
+  for (size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t v = m.faces[f][size_t(k)];
+      V3 n;
+      for (uint32_t i = offset[v]; i < offset[v + 1]; ++i) {
+        const uint32_t g = list[i] / 3, corner = list[i] % 3;
+        if (g != f && dot(fn[g], fn[f]) < cos_crease) continue;
+        n = n + angle[g][corner] * fn[g];
+      }
+      const V3 u = normalize(n);
+      out[f][size_t(k)] = length(u) > 0 ? u : fn[f];
+    }
+  return out;
+}
+
+/// True when every undirected edge of the mesh has exactly two faces.
+bool isClosed(const TriMesh& m) {
+  std::unordered_map<uint64_t, int> count;
+  count.reserve(3 * m.faces.size());
+  for (const auto& F : m.faces)
+    for (int k = 0; k < 3; ++k) {
+      uint64_t a = F[size_t(k)], b = F[size_t((k + 1) % 3)];
+      if (a > b) std::swap(a, b);
+      ++count[(a << 32) | b];
+    }
+  for (const auto& [edge, n] : count)
+    if (n != 2) return false;
+  return true;
+}
+
+/// Barycentric coordinates of the projection of p onto the triangle (a, b, c), clamped.
+std::array<double, 3> pointBarycentric(V3 p, V3 a, V3 b, V3 c) {
+  const V3 v0 = b - a, v1 = c - a, v2 = p - a;
+  const double d00 = dot(v0, v0), d01 = dot(v0, v1), d11 = dot(v1, v1);
+  const double d20 = dot(v2, v0), d21 = dot(v2, v1);
+  const double den = d00 * d11 - d01 * d01;
+  if (!(std::abs(den) > 0)) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
+  double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den;
+  double u = 1.0 - v - w;
+  u = std::max(u, 0.0);
+  v = std::max(v, 0.0);
+  w = std::max(w, 0.0);
+  const double s = u + v + w;
+  return {u / s, v / s, w / s};
+}
+
+/// Distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
+double pointTriangleDistance(V3 p, V3 a, V3 b, V3 c) {
+  const V3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return length(p - a);
+  const V3 bp = p - b;
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return length(p - b);
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return length(p - (a + (d1 / (d1 - d3)) * ab));
+  const V3 cp = p - c;
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return length(p - c);
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return length(p - (a + (d2 / (d2 - d6)) * ac));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return length(p - (b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)));
+  const double den = 1.0 / (va + vb + vc);
+  const double v = vb * den, w = vc * den;
+  return length(p - (a + v * ab + w * ac));
+}
+
+/// Points of the displaced surface (valid texels) in a sorted uniform grid, for the
+/// original -> displaced half of the Hausdorff distance.
+class TexelGrid {
+ public:
+  TexelGrid(const std::vector<V3>& points, const std::vector<uint32_t>& ids, double cell)
+      : points_(points), cell_(cell) {
+    V3 lo{1e300, 1e300, 1e300};
+    for (const uint32_t i : ids) {
+      lo.x = std::min(lo.x, points[i].x);
+      lo.y = std::min(lo.y, points[i].y);
+      lo.z = std::min(lo.z, points[i].z);
+    }
+    origin_ = lo - V3{cell, cell, cell};
+    entries_.reserve(ids.size());
+    for (const uint32_t i : ids) entries_.push_back({key(cellOf(points[i])), i});
+    std::sort(entries_.begin(), entries_.end());
+  }
+  /// Nearest point id within `max_rings` cells (false when none).
+  bool nearest(V3 p, int max_rings, uint32_t& best, double& best_d) const {
+    const std::array<int64_t, 3> c = cellOf(p);
+    best_d = std::numeric_limits<double>::max();
+    bool found = false;
+    for (int r = 0; r <= max_rings; ++r) {
+      for (int64_t dz = -r; dz <= r; ++dz)
+        for (int64_t dy = -r; dy <= r; ++dy)
+          for (int64_t dx = -r; dx <= r; ++dx) {
+            if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;
+            const uint64_t k = key({c[0] + dx, c[1] + dy, c[2] + dz});
+            auto it =
+                std::lower_bound(entries_.begin(), entries_.end(), std::make_pair(k, uint32_t(0)));
+            for (; it != entries_.end() && it->first == k; ++it) {
+              const double d = length(points_[it->second] - p);
+              if (d < best_d) {
+                best_d = d;
+                best = it->second;
+                found = true;
+              }
+            }
+          }
+      if (found && best_d <= r * cell_) return true;
+    }
+    return found;
+  }
+
+ private:
+  std::array<int64_t, 3> cellOf(V3 p) const {
+    return {int64_t(std::floor((p.x - origin_.x) / cell_)),
+            int64_t(std::floor((p.y - origin_.y) / cell_)),
+            int64_t(std::floor((p.z - origin_.z) / cell_))};
+  }
+  static uint64_t key(std::array<int64_t, 3> c) {
+    auto part = [](int64_t v) { return uint64_t(v + (1 << 20)) & 0x1fffff; };
+    return (part(c[0]) << 42) | (part(c[1]) << 21) | part(c[2]);
+  }
+  const std::vector<V3>& points_;
+  double cell_;
+  V3 origin_;
+  std::vector<std::pair<uint64_t, uint32_t>> entries_;
+};
+
+}  // namespace
+
+ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
+                                const AtlasOptions& options, PreprocessReport* report) {
+  validateOptions(options);
+  validateOriginal(original, options.source);
+  const auto t_begin = Clock::now();
+  auto stage_start = t_begin;
+  std::vector<std::pair<std::string, double>> seconds;
+  auto endStage = [&](const char* name, const std::string& detail) {
+    const auto now = Clock::now();
+    seconds.emplace_back(name, std::chrono::duration<double>(now - stage_start).count());
+    stage_start = now;
+    if (options.progress)
+      std::fprintf(stderr, "windworn: %-13s %6.2f s  %s\n", name, seconds.back().second,
+                   detail.c_str());
+  };
+  const int workers = workerCount(options.threads);
+  const int W = options.resolution, H = options.resolution, g = options.gutter;
+  const size_t texels = size_t(W) * H;
+
+  V3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  for (const auto& f : original.faces)
+    for (const uint32_t v : f) {
+      const V3 p = toV3(original.positions[v]);
+      lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+      hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+    }
+  const double diagonal = length(hi - lo);
+  if (!(diagonal > 0)) throw InputError(options.source, "the mesh has zero extent");
+
+  // Charts.
+  const BaseTopology topo = buildBaseTopology(base);
+  std::vector<Chart> charts;
+  for (auto& faces : segmentCharts(topo, options)) {
+    Chart c;
+    c.faces = faces;
+    if (buildChartMesh(topo, c)) {
+      charts.push_back(std::move(c));
+      continue;
+    }
+    for (const uint32_t f : faces) {  // not a disk (should not happen): one chart per face
+      Chart single;
+      single.faces = {f};
+      WINDWORN_CHECK(buildChartMesh(topo, single));
+      charts.push_back(std::move(single));
+    }
+  }
+  std::vector<int32_t> face_chart(topo.face.size(), -1);
+  std::vector<uint32_t> face_local(topo.face.size(), 0);
+  for (size_t c = 0; c < charts.size(); ++c)
+    for (size_t t = 0; t < charts[c].faces.size(); ++t) {
+      WINDWORN_CHECK(face_chart[charts[c].faces[t]] < 0);
+      face_chart[charts[c].faces[t]] = int32_t(c);
+      face_local[charts[c].faces[t]] = uint32_t(t);
+    }
+  for (const int32_t c : face_chart) WINDWORN_CHECK(c >= 0);
+  endStage("charts", fmt::format("{} charts on {} base faces", charts.size(), topo.face.size()));
+
+  // Parameterization.
+  parallelFor(int(charts.size()), workers,
+              [&](int c) { parameterizeChart(topo, charts[size_t(c)], options); });
+  double stretch_sum = 0, stretch_initial_sum = 0, stretch_max = 0;
+  for (const Chart& c : charts) {
+    if (!c.one_to_one)
+      throw Error(fmt::format("chart of {} faces folded in the parameterization", c.faces.size()));
+    stretch_sum += c.area * c.stretch * c.stretch;
+    stretch_initial_sum += c.area * c.stretch_initial * c.stretch_initial;
+    stretch_max = std::max(stretch_max, c.stretch_max);
+  }
+  const double stretch = std::sqrt(stretch_sum / topo.total_area);
+  const double stretch_initial = std::sqrt(stretch_initial_sum / topo.total_area);
+  endStage("parameterize", fmt::format("L2 stretch {:.4f} (mean-value {:.4f}), max {:.3f}", stretch,
+                                       stretch_initial, stretch_max));
+
+  // Packing and seams.
+  const AtlasLayout layout = packAtlas(topo, charts, options, face_chart, workers);
+  endStage("pack", fmt::format("{:.1f} texels per unit, {} seam entries{}", layout.density,
+                               layout.seams.size(),
+                               layout.margin > g ? " (packed twice: uv rounding)" : ""));
+
+  // Bake.
+  const OriginalMesh mesh(original);
+  const auto corner_normal = cornerNormals(original, options.crease_angle);
+  const bool closed = isClosed(original);
+  const double sin_grazing = std::sin(options.grazing_angle * std::numbers::pi / 180.0);
+  const double outward_limit = 0.01 * diagonal;
+
+  // The model's maps, written by the bake as it goes; per texel it keeps S in double for the
+  // derivatives, d0 for the gutter fallback, and what the ray found.
+  ModelBundle m;
+  m.width = W;
+  m.height = H;
+  m.gutter = g;
+  m.base_position = PlanarImage(W, H, 3);
+  m.base_normal = PlanarImage(W, H, 3);
+  m.displacement = PlanarImage(W, H, 1);
+  m.original_normal = PlanarImage(W, H, 3);
+  m.surface_derivatives = PlanarImage(W, H, 15);
+  m.material.assign(texels, 0);
+  m.valid = layout.valid;
+  m.seams = layout.seams;
+  auto put = [](PlanarImage& img, size_t idx, V3 v, int c0 = 0) {
+    img.plane(c0)[idx] = float(v.x);
+    img.plane(c0 + 1)[idx] = float(v.y);
+    img.plane(c0 + 2)[idx] = float(v.z);
+  };
+  struct Sample {
+    V3 s;
+    double d = 0;
+    OriginalMesh::Kind kind = OriginalMesh::Kind::kClosest;
+    bool back = false, grazing = false;
+  };
+  std::vector<Sample> sample(texels);
+  auto bake = [&](size_t idx, const BasePoint& bp) {
+    const auto& F = topo.face[size_t(bp.face)];
+    V3 b, nb;
+    for (int k = 0; k < 3; ++k) {
+      b = b + bp.bary[k] * topo.position[F[size_t(k)]];
+      nb = nb + bp.bary[k] * topo.vertex_normal[F[size_t(k)]];
+    }
+    nb = normalize(nb);
+    Sample& s = sample[idx];
+    const OriginalMesh::Query q = mesh.castInward(b, nb, outward_limit);
+    s.kind = q.kind;
+    s.back = q.back_face;
+    s.d = q.t;
+    const auto& G = original.faces[q.face];
+    const V3 p0 = toV3(original.positions[G[0]]), p1 = toV3(original.positions[G[1]]),
+             p2 = toV3(original.positions[G[2]]);
+    const auto l = pointBarycentric(q.point, p0, p1, p2);
+    const auto& cn = corner_normal[q.face];
+    if (q.kind == OriginalMesh::Kind::kHit)
+      s.grazing = std::abs(dot(normalize(cross(p1 - p0, p2 - p0)), nb)) < sin_grazing;
+    put(m.base_position, idx, b);
+    put(m.base_normal, idx, nb);
+    put(m.original_normal, idx, normalize(l[0] * cn[0] + l[1] * cn[1] + l[2] * cn[2]));
+    m.material[idx] = original.face_material.empty() ? 0 : original.face_material[q.face];
+    return std::make_pair(b, nb);
+  };
+  const int rows_per_task = 4;
+  parallelFor((H + rows_per_task - 1) / rows_per_task, workers, [&](int task) {
+    for (int y = task * rows_per_task; y < std::min(H, (task + 1) * rows_per_task); ++y)
+      for (int x = 0; x < W; ++x) {
+        const size_t idx = size_t(y) * W + x;
+        if (!layout.valid[idx]) continue;
+        const auto [b, nb] = bake(idx, layout.valid_point[idx]);
+        Sample& s = sample[idx];
+        s.s = b - s.d * nb;
+        m.displacement.plane(0)[idx] = float(s.d);
+      }
+  });
+  parallelFor(int(layout.gutters.size()), workers, [&](int k) {
+    const GutterTexel& gt = layout.gutters[size_t(k)];
+    const auto [b, nb] = bake(gt.texel, gt.point);
+    Sample& s = sample[gt.texel];
+    if (s.kind != OriginalMesh::Kind::kHit) {  // continue the partner's d0 instead
+      const SeamEntry& e = layout.seams[size_t(k)];
+      double d = 0;
+      for (int t = 0; t < 4; ++t) d += double(e.weight[t]) * sample[e.src[t]].d;
+      s.d = d;
+    }
+    s.s = b - s.d * nb;
+    m.displacement.plane(0)[gt.texel] = float(s.d);
+  });
+  size_t valid_count = 0, hits = 0, violations = 0, outward = 0, closest = 0, back = 0;
+  double max_d = 0;
+  for (size_t idx = 0; idx < texels; ++idx) {
+    if (layout.chart_of[idx] < 0) continue;
+    const Sample& s = sample[idx];
+    max_d = std::max(max_d, s.d);
+    if (!layout.valid[idx]) continue;
+    ++valid_count;
+    hits += s.kind == OriginalMesh::Kind::kHit;
+    outward += s.kind == OriginalMesh::Kind::kOutward;
+    closest += s.kind == OriginalMesh::Kind::kClosest;
+    back += s.back;
+    violations += s.grazing || (s.back && closed);
+  }
+  m.max_displacement = float(max_d + options.displacement_margin * diagonal);
+  const double hit_fraction = valid_count ? double(hits) / double(valid_count) : 0.0;
+  endStage("bake", fmt::format("{} valid texels, hit fraction {:.5f}, {} violations", valid_count,
+                               hit_fraction, violations));
+
+  // Surface derivatives: central differences of S in double at valid texels; every neighbour
+  // is a valid or gutter texel of the same chart.
+  std::vector<uint32_t> inverted(size_t(H), 0);
+  parallelFor(H, workers, [&](int y) {
+    for (int x = 0; x < W; ++x) {
+      const size_t idx = size_t(y) * W + x;
+      const int32_t c = layout.chart_of[idx];
+      if (c < 0 || !layout.valid[idx]) continue;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          WINDWORN_CHECK(layout.chart_of[size_t(y + dy) * W + (x + dx)] == c);
+      auto at = [&](int dx, int dy) { return sample[size_t(y + dy) * W + (x + dx)].s; };
+      const V3 s0 = at(0, 0), sl = at(-1, 0), sr = at(1, 0), sd = at(0, -1), su = at(0, 1);
+      const V3 d[5] = {0.5 * (sr - sl), 0.5 * (su - sd), sr - 2.0 * s0 + sl,
+                       0.25 * (at(1, 1) - at(1, -1) - at(-1, 1) + at(-1, -1)), su - 2.0 * s0 + sd};
+      for (int k = 0; k < 5; ++k) put(m.surface_derivatives, idx, d[k], 3 * k);
+      const V3 nb{m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx],
+                  m.base_normal.plane(2)[idx]};
+      if (dot(cross(d[0], d[1]), nb) <= 0) ++inverted[size_t(y)];
+    }
+  });
+
+  // Hausdorff distance, both ways, between the displaced surface at the texels (from the
+  // stored float maps) and the original.
+  std::vector<V3> displaced(texels);
+  std::vector<uint32_t> valid_ids;
+  for (size_t idx = 0; idx < texels; ++idx) {
+    if (layout.chart_of[idx] < 0) continue;
+    const V3 b{m.base_position.plane(0)[idx], m.base_position.plane(1)[idx],
+               m.base_position.plane(2)[idx]};
+    const V3 n{m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx],
+               m.base_normal.plane(2)[idx]};
+    displaced[idx] = b - double(m.displacement.plane(0)[idx]) * n;
+    if (layout.valid[idx]) valid_ids.push_back(uint32_t(idx));
+  }
+  std::vector<double> forward(valid_ids.size(), 0.0);
+  parallelFor(int(valid_ids.size() + 1023) / 1024, workers, [&](int task) {
+    const size_t end = std::min(valid_ids.size(), size_t(task + 1) * 1024);
+    for (size_t i = size_t(task) * 1024; i < end; ++i) {
+      const uint32_t idx = valid_ids[i];
+      // A hit's S lies on the original: the distance is at most the float rounding.
+      forward[i] = sample[idx].kind == OriginalMesh::Kind::kHit
+                       ? length(displaced[idx] - sample[idx].s)
+                       : mesh.distance(displaced[idx]);
+    }
+  });
+  double hausdorff_forward = 0;
+  for (const double d : forward) hausdorff_forward = std::max(hausdorff_forward, d);
+
+  // Original -> displaced: every vertex and face centroid of the original, against the texel
+  // quads (two triangles each, corners of one chart) around the nearest valid texel.
+  std::vector<V3> probes;
+  probes.reserve(original.positions.size() + original.faces.size());
+  {
+    std::vector<uint8_t> used(original.positions.size(), 0);
+    for (const auto& F : original.faces) {
+      V3 c;
+      for (const uint32_t v : F) {
+        c = c + (1.0 / 3.0) * toV3(original.positions[v]);
+        if (!used[v]) probes.push_back(toV3(original.positions[v]));
+        used[v] = 1;
+      }
+      probes.push_back(c);
+    }
+  }
+  const double cell = 2.0 / layout.density;
+  constexpr int kMaxRings = 32;
+  const TexelGrid grid(displaced, valid_ids, cell);
+  std::vector<double> backward(probes.size(), 0.0);
+  parallelFor(int(probes.size() + 1023) / 1024, workers, [&](int task) {
+    const size_t end = std::min(probes.size(), size_t(task + 1) * 1024);
+    for (size_t i = size_t(task) * 1024; i < end; ++i) {
+      const V3 p = probes[i];
+      uint32_t near = 0;
+      double d = 0;
+      if (!grid.nearest(p, kMaxRings, near, d)) {
+        backward[i] = kMaxRings * cell;
+        continue;
+      }
+      const int x = int(near % uint32_t(W)), y = int(near / uint32_t(W));
+      const int32_t c = layout.chart_of[near];
+      auto has = [&](int xx, int yy) {
+        return xx >= 0 && yy >= 0 && xx < W && yy < H && layout.chart_of[size_t(yy) * W + xx] == c;
+      };
+      for (int qy = y - 1; qy <= y; ++qy)
+        for (int qx = x - 1; qx <= x; ++qx) {
+          if (!has(qx, qy) || !has(qx + 1, qy) || !has(qx, qy + 1) || !has(qx + 1, qy + 1))
+            continue;
+          const V3 p00 = displaced[size_t(qy) * W + qx], p10 = displaced[size_t(qy) * W + qx + 1],
+                   p01 = displaced[size_t(qy + 1) * W + qx],
+                   p11 = displaced[size_t(qy + 1) * W + qx + 1];
+          d = std::min({d, pointTriangleDistance(p, p00, p10, p11),
+                        pointTriangleDistance(p, p00, p11, p01)});
+        }
+      backward[i] = d;
+    }
+  });
+  double hausdorff_backward = 0;
+  for (const double d : backward) hausdorff_backward = std::max(hausdorff_backward, d);
+  const double hausdorff_rel = std::max(hausdorff_forward, hausdorff_backward) / diagonal;
+  size_t inverted_texels = 0;
+  for (const uint32_t r : inverted) inverted_texels += r;
+  endStage("metrics",
+           fmt::format("Hausdorff {:.2e} of the diagonal (displaced->original "
+                       "{:.2e}, original->displaced {:.2e})",
+                       hausdorff_rel, hausdorff_forward / diagonal, hausdorff_backward / diagonal));
+
+  // Base mesh with the atlas uvs.
+  BaseMesh& bm = m.base_mesh;
+  bm.positions.reserve(topo.position.size());
+  bm.normals.reserve(topo.position.size());
+  for (size_t v = 0; v < topo.position.size(); ++v) {
+    const V3 p = topo.position[v], n = topo.vertex_normal[v];
+    bm.positions.push_back({float(p.x), float(p.y), float(p.z)});
+    bm.normals.push_back({float(n.x), float(n.y), float(n.z)});
+  }
+  bm.uvs = layout.uvs;
+  for (size_t f = 0; f < topo.face.size(); ++f) {
+    const int32_t c = face_chart[f];
+    const auto& lf = charts[size_t(c)].local_faces[face_local[f]];
+    const uint32_t o = layout.uv_offset[size_t(c)];
+    bm.position_indices.push_back(topo.face[f]);
+    bm.uv_indices.push_back({o + lf[0], o + lf[1], o + lf[2]});
+  }
+
+  const double total = std::chrono::duration<double>(Clock::now() - t_begin).count();
+  const double coverage = double(valid_count) / double(texels);
+  nlohmann::json& j = m.manifest;
+  j["format"] = "windworn-model";
+  j["source"] = options.source;
+  j["units"] = "model";
+  j["bbox"] = {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
+  j["atlas"] = {{"width", W}, {"height", H}, {"gutter", g}};
+  j["charts"] = charts.size();
+  j["base_faces"] = topo.face.size();
+  j["base_vertices"] = topo.position.size();
+  j["max_displacement"] = m.max_displacement;
+  j["quality"] = {
+      {"hausdorff_rel", hausdorff_rel},
+      {"hausdorff_displaced_to_original_rel", hausdorff_forward / diagonal},
+      {"hausdorff_original_to_displaced_rel", hausdorff_backward / diagonal},
+      {"ray_hit_fraction", hit_fraction},
+      {"atlas_coverage", coverage},
+      {"heightfield_violations", violations},
+      {"base_faces", topo.face.size()},
+      {"charts", charts.size()},
+      {"texel_density", layout.density},
+      {"stretch_l2", stretch},
+      {"stretch_l2_mean_value", stretch_initial},
+      {"stretch_max", stretch_max},
+      {"seam_entries", layout.seams.size()},
+      {"seam_walk_failures", layout.failed_walks},
+      {"seam_clamped", layout.clamped_seams},
+      {"misses", {{"outward", outward}, {"closest_point", closest}, {"back_face", back}}},
+      {"inverted_texels", inverted_texels},
+      {"original_closed", closed}};
+  nlohmann::json sec = nlohmann::json::object();
+  for (const auto& [name, s] : seconds) sec[name] = s;
+  sec["atlas_total"] = total;
+  sec["total"] = total;
+  j["seconds"] = sec;
+  j["preprocess"] = {{"resolution", W},
+                     {"gutter", g},
+                     {"atlas",
+                      {{"chart_max_normal_deviation", options.chart_max_normal_deviation},
+                       {"chart_max_area_fraction", options.chart_max_area_fraction},
+                       {"chart_max_elongation", options.chart_max_elongation},
+                       {"stretch_iterations", options.stretch_iterations},
+                       {"stretch_exponent", options.stretch_exponent},
+                       {"grazing_angle", options.grazing_angle},
+                       {"crease_angle", options.crease_angle},
+                       {"displacement_margin", options.displacement_margin}}}};
+
+  if (report) {
+    report->hausdorff_rel = hausdorff_rel;
+    report->ray_hit_fraction = hit_fraction;
+    report->atlas_coverage = coverage;
+    report->heightfield_violations = violations;
+    report->charts = charts.size();
+    report->base_faces = topo.face.size();
+    for (const auto& s : seconds) report->seconds.push_back(s);
+  }
+  return m;
+}
+
+}  // namespace windworn

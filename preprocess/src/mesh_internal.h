@@ -1,0 +1,103 @@
+// Helpers shared by the mesh pipeline's translation units (mesh_io, outer_shell, simplify_base,
+// mesh_preprocess, export): small double vectors, edge topology of a TriMesh, and a parallel
+// loop on TBB. No CGAL here, so including it costs nothing.
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include "windworn/mesh_types.h"
+
+namespace windworn::detail {
+
+using V3 = std::array<double, 3>;
+
+inline V3 add(const V3& a, const V3& b) {
+  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
+}
+inline V3 sub(const V3& a, const V3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+inline V3 scale(double s, const V3& a) {
+  return {s * a[0], s * a[1], s * a[2]};
+}
+inline double dot(const V3& a, const V3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+inline V3 cross(const V3& a, const V3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline double norm(const V3& a) {
+  return std::sqrt(dot(a, a));
+}
+inline V3 normalized(const V3& a) {
+  const double l = norm(a);
+  return l > 0 ? scale(1.0 / l, a) : V3{0, 0, 0};
+}
+
+/// Twice-area normal of face f (cross product of two edges, counter-clockwise).
+inline V3 faceCross(const TriMesh& m, size_t f) {
+  const auto& t = m.faces[f];
+  const V3& a = m.positions[t[0]];
+  return cross(sub(m.positions[t[1]], a), sub(m.positions[t[2]], a));
+}
+
+/// One directed use of an undirected edge by a face.
+struct EdgeUse {
+  uint64_t key;    // (min << 32) | max
+  uint32_t face;   // face index
+  uint8_t corner;  // the edge runs from corner to corner + 1 (mod 3)
+  bool forward;    // true when that direction is min -> max
+};
+
+/// All edge uses of a mesh, sorted by edge key (uses of one edge are consecutive).
+inline std::vector<EdgeUse> edgeUses(const TriMesh& m) {
+  std::vector<EdgeUse> uses;
+  uses.reserve(m.faces.size() * 3);
+  for (uint32_t f = 0; f < m.faces.size(); ++f)
+    for (uint8_t c = 0; c < 3; ++c) {
+      const uint32_t a = m.faces[f][c], b = m.faces[f][(c + 1) % 3];
+      const uint32_t lo = std::min(a, b), hi = std::max(a, b);
+      uses.push_back({(uint64_t(lo) << 32) | hi, f, c, a < b});
+    }
+  std::sort(uses.begin(), uses.end(), [](const EdgeUse& x, const EdgeUse& y) {
+    return x.key != y.key ? x.key < y.key : x.face < y.face;
+  });
+  return uses;
+}
+
+/// Edge counts of a mesh: edges with one face (boundary) and with more than two (non-manifold).
+struct EdgeCounts {
+  size_t edges = 0, boundary = 0, non_manifold = 0, inconsistent = 0;
+};
+inline EdgeCounts countEdges(const std::vector<EdgeUse>& uses) {
+  EdgeCounts c;
+  for (size_t i = 0; i < uses.size();) {
+    size_t j = i;
+    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+    ++c.edges;
+    if (j - i == 1) ++c.boundary;
+    if (j - i > 2) ++c.non_manifold;
+    if (j - i == 2 && uses[i].forward == uses[i + 1].forward) ++c.inconsistent;
+    i = j;
+  }
+  return c;
+}
+
+/// Parallel loop over [0, n) on TBB (the caller's tbb::global_control limits the threads).
+/// Bodies must write disjoint outputs.
+template <class Body>
+void parallelFor(size_t n, const Body& body, size_t grain = 256) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, grain),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t i = r.begin(); i != r.end(); ++i) body(i);
+                    });
+}
+
+}  // namespace windworn::detail

@@ -1,0 +1,961 @@
+// Loading and cleaning of input meshes (DESIGN.md §2 step 1). OFF and STL go through CGAL's
+// readers (CGAL/IO/OFF.h, CGAL/IO/STL.h) behind guards against their failure modes (header
+// counts larger than the file, NaN floats in binary STL). OBJ and PLY have small readers of
+// their own: CGAL's OBJ reader drops `usemtl` groups and its PLY reader has no generic face
+// properties (and sizes lists from uninitialized bytes on truncated binary files), and both are
+// needed for material ids. Every failure is an InputError "FILE: problem".
+//
+// Cleaning (cleanMesh) never normalizes silently: it merges exactly coincident vertices,
+// triangulates polygons (ear clipping in the polygon's best-fit plane), drops degenerate and
+// duplicate faces and unreferenced vertices, makes orientation consistent across manifold edges,
+// and reports what it did in PreprocessReport.
+#include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <queue>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <unordered_map>
+#include <vector>
+
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/IO/OFF.h>
+#include <CGAL/IO/STL.h>
+#include <fmt/format.h>
+
+#include "mesh_internal.h"
+#include "windworn/error.h"
+#include "windworn/mesh_preprocess.h"
+
+namespace windworn {
+namespace {
+
+using detail::V3;
+namespace fs = std::filesystem;
+
+struct Soup {
+  std::vector<V3> points;
+  std::vector<std::vector<uint32_t>> polygons;
+  std::vector<uint8_t> material;  // per polygon, empty = none
+  std::vector<std::string> material_names;
+};
+
+std::string lowerExtension(const fs::path& file) {
+  std::string e = file.extension().string();
+  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(tolower(c)); });
+  return e;
+}
+
+std::string readWholeFile(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) throw InputError(file.string(), "no such file");
+  if (fs::is_directory(file, ec)) throw InputError(file.string(), "is a directory, not a mesh");
+  std::ifstream in(file, std::ios::binary);
+  if (!in) throw InputError(file.string(), "cannot open for reading");
+  std::ostringstream ss;
+  ss << in.rdbuf();
+  if (in.bad()) throw InputError(file.string(), "read error");
+  return ss.str();
+}
+
+bool isSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+}
+
+/// True when the text holds bytes a text mesh format never has (NUL, most control characters).
+bool looksBinary(std::string_view text) {
+  const size_t n = std::min<size_t>(text.size(), 1 << 16);
+  size_t bad = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const unsigned char c = static_cast<unsigned char>(text[i]);
+    if (c == 0) return true;
+    if (c < 32 && !isSpace(char(c))) ++bad;
+  }
+  return bad > n / 100 + 1;
+}
+
+/// True when some whitespace-separated token of the text parses as NaN or infinity.
+bool hasNonFiniteToken(std::string_view text) {
+  size_t i = 0;
+  while (i < text.size()) {
+    while (i < text.size() && isSpace(text[i])) ++i;
+    size_t j = i;
+    while (j < text.size() && !isSpace(text[j])) ++j;
+    if (j > i) {
+      std::string_view tok = text.substr(i, j - i);
+      if (tok[0] == '+' || tok[0] == '-') tok.remove_prefix(1);
+      if (tok.size() >= 3) {
+        const char a = char(tolower(tok[0])), b = char(tolower(tok[1])), c = char(tolower(tok[2]));
+        if ((a == 'n' && b == 'a' && c == 'n') || (a == 'i' && b == 'n' && c == 'f')) return true;
+      }
+    }
+    i = j;
+  }
+  return false;
+}
+
+bool parseDouble(std::string_view tok, double& v) {
+  if (!tok.empty() && tok[0] == '+') tok.remove_prefix(1);
+  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
+bool parseInt(std::string_view tok, long long& v) {
+  if (!tok.empty() && tok[0] == '+') tok.remove_prefix(1);
+  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
+  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
+}
+
+/// Splits a line into whitespace-separated tokens.
+void tokenize(std::string_view line, std::vector<std::string_view>& out) {
+  out.clear();
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && isSpace(line[i])) ++i;
+    size_t j = i;
+    while (j < line.size() && !isSpace(line[j])) ++j;
+    if (j > i) out.push_back(line.substr(i, j - i));
+    i = j;
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// OBJ: v, f (v, v/vt, v//vn, v/vt/vn, negative indices), usemtl; other statements ignored.
+
+Soup readObj(std::string_view text, const std::string& src) {
+  if (looksBinary(text)) throw InputError(src, "binary data, not a text OBJ file");
+  Soup s;
+  std::unordered_map<std::string, uint8_t> ids;
+  int current = -1;
+  bool any_material = false;
+  std::vector<std::string_view> tok;
+  size_t pos = 0, line_no = 0;
+  while (pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(pos, end - pos);
+    pos = end + 1;
+    ++line_no;
+    const size_t hash = line.find('#');
+    if (hash != std::string_view::npos) line = line.substr(0, hash);
+    tokenize(line, tok);
+    if (tok.empty()) continue;
+    const std::string_view kw = tok[0];
+    if (kw == "v") {
+      if (tok.size() < 4)
+        throw InputError(src, fmt::format("line {}: vertex with fewer than 3 coordinates "
+                                          "(truncated file?)",
+                                          line_no));
+      V3 p;
+      for (int k = 0; k < 3; ++k)
+        if (!parseDouble(tok[size_t(k + 1)], p[size_t(k)]))
+          throw InputError(src, fmt::format("line {}: bad vertex coordinate '{}'", line_no,
+                                            std::string(tok[size_t(k + 1)])));
+      for (double c : p)
+        if (!std::isfinite(c))
+          throw InputError(src,
+                           fmt::format("line {}: non-finite vertex coordinate (NaN/Inf)", line_no));
+      s.points.push_back(p);
+    } else if (kw == "f") {
+      if (tok.size() < 4)
+        throw InputError(src, fmt::format("line {}: face with fewer than 3 vertices "
+                                          "(truncated file?)",
+                                          line_no));
+      std::vector<uint32_t> poly;
+      for (size_t k = 1; k < tok.size(); ++k) {
+        std::string_view t = tok[k];
+        const size_t slash = t.find('/');
+        if (slash != std::string_view::npos) t = t.substr(0, slash);
+        long long idx = 0;
+        if (!parseInt(t, idx) || idx == 0)
+          throw InputError(
+              src, fmt::format("line {}: bad face index '{}'", line_no, std::string(tok[k])));
+        const long long n = static_cast<long long>(s.points.size());
+        const long long zero_based = idx > 0 ? idx - 1 : n + idx;
+        if (zero_based < 0 || zero_based >= n)
+          throw InputError(src, fmt::format("line {}: face index {} out of range (only {} "
+                                            "vertices so far)",
+                                            line_no, idx, n));
+        poly.push_back(uint32_t(zero_based));
+      }
+      s.polygons.push_back(std::move(poly));
+      if (current < 0) {
+        // Faces before the first usemtl get a "default" material once materials appear.
+        auto it = ids.find("default");
+        if (it == ids.end()) {
+          it = ids.emplace("default", uint8_t(s.material_names.size())).first;
+          s.material_names.push_back("default");
+        }
+        current = it->second;
+      }
+      s.material.push_back(uint8_t(current));
+    } else if (kw == "usemtl") {
+      const std::string name = tok.size() > 1 ? std::string(tok[1]) : std::string("default");
+      auto it = ids.find(name);
+      if (it == ids.end()) {
+        if (s.material_names.size() >= 256)
+          throw InputError(src, fmt::format("line {}: more than 256 materials", line_no));
+        it = ids.emplace(name, uint8_t(s.material_names.size())).first;
+        s.material_names.push_back(name);
+      }
+      current = it->second;
+      any_material = true;
+    }
+    // vt, vn, vp, o, g, s, mtllib, l, p, ... carry nothing the pipeline uses.
+  }
+  if (!any_material) {
+    s.material.clear();
+    s.material_names.clear();
+  }
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// PLY: ascii, binary_little_endian, binary_big_endian; any element layout.
+
+enum class PlyType { kI8, kU8, kI16, kU16, kI32, kU32, kF32, kF64 };
+
+bool plyType(std::string_view name, PlyType& t) {
+  static const std::pair<const char*, PlyType> kTypes[] = {
+      {"char", PlyType::kI8},    {"int8", PlyType::kI8},     {"uchar", PlyType::kU8},
+      {"uint8", PlyType::kU8},   {"short", PlyType::kI16},   {"int16", PlyType::kI16},
+      {"ushort", PlyType::kU16}, {"uint16", PlyType::kU16},  {"int", PlyType::kI32},
+      {"int32", PlyType::kI32},  {"uint", PlyType::kU32},    {"uint32", PlyType::kU32},
+      {"float", PlyType::kF32},  {"float32", PlyType::kF32}, {"double", PlyType::kF64},
+      {"float64", PlyType::kF64}};
+  for (const auto& [n, v] : kTypes)
+    if (name == n) {
+      t = v;
+      return true;
+    }
+  return false;
+}
+
+size_t plySize(PlyType t) {
+  switch (t) {
+    case PlyType::kI8:
+    case PlyType::kU8:
+      return 1;
+    case PlyType::kI16:
+    case PlyType::kU16:
+      return 2;
+    case PlyType::kI32:
+    case PlyType::kU32:
+    case PlyType::kF32:
+      return 4;
+    case PlyType::kF64:
+      return 8;
+  }
+  return 1;
+}
+
+struct PlyProperty {
+  std::string name;
+  bool is_list = false;
+  PlyType count_type = PlyType::kU8, type = PlyType::kF32;
+};
+
+struct PlyElement {
+  std::string name;
+  size_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+/// Reads PLY values from the data section, ascii or binary.
+class PlyData {
+ public:
+  PlyData(std::string_view data, int format, const std::string& src)
+      : data_(data), format_(format), src_(src) {}
+  size_t remaining() const { return data_.size() - pos_; }
+  bool ascii() const { return format_ == 0; }
+
+  double read(PlyType t) {
+    if (format_ == 0) {
+      while (pos_ < data_.size() && isSpace(data_[pos_])) ++pos_;
+      size_t end = pos_;
+      while (end < data_.size() && !isSpace(data_[end])) ++end;
+      if (end == pos_) throw InputError(src_, "unexpected end of data (truncated file?)");
+      const std::string_view tok = data_.substr(pos_, end - pos_);
+      pos_ = end;
+      double v = 0;
+      if (!parseDouble(tok, v)) {
+        std::string_view t2 = tok;
+        if (!t2.empty() && (t2[0] == '-' || t2[0] == '+')) t2.remove_prefix(1);
+        throw InputError(src_, fmt::format("bad value '{}' in the data section", std::string(tok)));
+      }
+      if (t != PlyType::kF32 && t != PlyType::kF64 && v != std::floor(v))
+        throw InputError(
+            src_, fmt::format("non-integer value '{}' for an integer property", std::string(tok)));
+      return v;
+    }
+    const size_t n = plySize(t);
+    if (pos_ + n > data_.size()) throw InputError(src_, "unexpected end of data (truncated file?)");
+    unsigned char b[8];
+    std::memcpy(b, data_.data() + pos_, n);
+    pos_ += n;
+    if (format_ == 2) std::reverse(b, b + n);
+    switch (t) {
+      case PlyType::kI8:
+        return double(int8_t(b[0]));
+      case PlyType::kU8:
+        return double(b[0]);
+      case PlyType::kI16:
+        return double(get<int16_t>(b));
+      case PlyType::kU16:
+        return double(get<uint16_t>(b));
+      case PlyType::kI32:
+        return double(get<int32_t>(b));
+      case PlyType::kU32:
+        return double(get<uint32_t>(b));
+      case PlyType::kF32:
+        return double(get<float>(b));
+      case PlyType::kF64:
+        return get<double>(b);
+    }
+    return 0;
+  }
+
+ private:
+  template <class T>
+  static T get(const unsigned char* b) {
+    T v;
+    std::memcpy(&v, b, sizeof v);
+    return v;
+  }
+  std::string_view data_;
+  int format_;
+  const std::string& src_;
+  size_t pos_ = 0;
+};
+
+bool isMaterialProperty(const std::string& n) {
+  return n == "material" || n == "material_index" || n == "material_id" || n == "mat" ||
+         n == "label" || n == "face_material";
+}
+
+Soup readPly(std::string_view text, const std::string& src) {
+  if (text.substr(0, 3) != "ply") throw InputError(src, "not a PLY file (no 'ply' signature)");
+  const size_t header_end = text.find("end_header");
+  if (header_end == std::string_view::npos || header_end > (1u << 20))
+    throw InputError(src, "PLY header without end_header (truncated or not a PLY file)");
+  size_t data_start = text.find('\n', header_end);
+  if (data_start == std::string_view::npos)
+    data_start = text.size();
+  else
+    ++data_start;
+  const std::string_view header = text.substr(0, header_end);
+
+  int format = -1;
+  std::vector<PlyElement> elements;
+  std::vector<std::string_view> tok;
+  size_t pos = 0, line_no = 0;
+  while (pos < header.size()) {
+    size_t end = header.find('\n', pos);
+    if (end == std::string_view::npos) end = header.size();
+    tokenize(header.substr(pos, end - pos), tok);
+    pos = end + 1;
+    ++line_no;
+    if (tok.empty() || line_no == 1) continue;
+    if (tok[0] == "format") {
+      if (tok.size() < 2) throw InputError(src, "PLY header: bad format line");
+      if (tok[1] == "ascii")
+        format = 0;
+      else if (tok[1] == "binary_little_endian")
+        format = 1;
+      else if (tok[1] == "binary_big_endian")
+        format = 2;
+      else
+        throw InputError(src, fmt::format("unknown PLY format '{}'", std::string(tok[1])));
+    } else if (tok[0] == "element") {
+      long long n = 0;
+      if (tok.size() < 3 || !parseInt(tok[2], n) || n < 0)
+        throw InputError(src, fmt::format("PLY header line {}: bad element line", line_no));
+      elements.push_back({std::string(tok[1]), size_t(n), {}});
+    } else if (tok[0] == "property") {
+      if (elements.empty())
+        throw InputError(src,
+                         fmt::format("PLY header line {}: property before any element", line_no));
+      PlyProperty p;
+      bool ok = false;
+      if (tok.size() >= 5 && tok[1] == "list") {
+        p.is_list = true;
+        ok = plyType(tok[2], p.count_type) && plyType(tok[3], p.type);
+        p.name = std::string(tok[4]);
+      } else if (tok.size() >= 3) {
+        ok = plyType(tok[1], p.type);
+        p.name = std::string(tok[2]);
+      }
+      if (!ok) throw InputError(src, fmt::format("PLY header line {}: bad property", line_no));
+      elements.back().properties.push_back(p);
+    }
+    // comment, obj_info: ignored
+  }
+  if (format < 0) throw InputError(src, "PLY header without a format line");
+
+  Soup s;
+  PlyData data(text.substr(data_start), format, src);
+  int material_max = -1;
+  for (const PlyElement& e : elements) {
+    // Minimal bytes per item: rules out absurd counts (truncated or corrupt files) before
+    // allocating anything.
+    size_t min_bytes = 0;
+    for (const auto& p : e.properties)
+      min_bytes += format == 0 ? 2 : (p.is_list ? plySize(p.count_type) : plySize(p.type));
+    if (min_bytes > 0 && e.count > data.remaining() / min_bytes)
+      throw InputError(src, fmt::format("element '{}' claims {} items but the file is too short "
+                                        "(truncated file?)",
+                                        e.name, e.count));
+    const bool is_vertex = e.name == "vertex" || e.name == "vertices";
+    const bool is_face = e.name == "face" || e.name == "faces";
+    int ix = -1, iy = -1, iz = -1, ilist = -1, imat = -1;
+    for (size_t k = 0; k < e.properties.size(); ++k) {
+      const auto& p = e.properties[k];
+      if (is_vertex && !p.is_list) {
+        if (p.name == "x") ix = int(k);
+        if (p.name == "y") iy = int(k);
+        if (p.name == "z") iz = int(k);
+      }
+      if (is_face && p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index"))
+        ilist = int(k);
+      if (is_face && !p.is_list && isMaterialProperty(p.name) && p.type != PlyType::kF32 &&
+          p.type != PlyType::kF64 && imat < 0)
+        imat = int(k);
+    }
+    if (is_vertex && (ix < 0 || iy < 0 || iz < 0))
+      throw InputError(src, "PLY vertex element without x, y, z");
+    if (is_face && ilist < 0) throw InputError(src, "PLY face element without vertex_indices");
+    if (is_vertex) s.points.reserve(e.count);
+    if (is_face) s.polygons.reserve(e.count);
+    std::vector<double> scalar(e.properties.size(), 0.0);
+    std::vector<uint32_t> list;
+    for (size_t item = 0; item < e.count; ++item) {
+      for (size_t k = 0; k < e.properties.size(); ++k) {
+        const auto& p = e.properties[k];
+        if (!p.is_list) {
+          scalar[k] = data.read(p.type);
+          continue;
+        }
+        const double n = data.read(p.count_type);
+        if (n < 0 || n > 4096)
+          throw InputError(
+              src, fmt::format("{} {}: list of {} entries (corrupt file?)", e.name, item, n));
+        const bool keep = int(k) == ilist;
+        if (keep) list.clear();
+        for (int j = 0; j < int(n); ++j) {
+          const double v = data.read(p.type);
+          if (keep) {
+            if (v < 0 || v >= double(std::numeric_limits<uint32_t>::max()))
+              throw InputError(src, fmt::format("face {}: bad vertex index {}", item, v));
+            list.push_back(uint32_t(v));
+          }
+        }
+      }
+      if (is_vertex) {
+        const V3 p{scalar[size_t(ix)], scalar[size_t(iy)], scalar[size_t(iz)]};
+        for (double c : p)
+          if (!std::isfinite(c))
+            throw InputError(src, fmt::format("vertex {}: non-finite coordinate (NaN/Inf)", item));
+        s.points.push_back(p);
+      }
+      if (is_face) {
+        if (list.size() < 3)
+          throw InputError(
+              src, fmt::format("face {} has {} vertices (need at least 3)", item, list.size()));
+        s.polygons.push_back(list);
+        if (imat >= 0) {
+          const double m = scalar[size_t(imat)];
+          if (m < 0 || m > 255)
+            throw InputError(src, fmt::format("face {}: material id {} outside [0, 255]", item, m));
+          s.material.push_back(uint8_t(m));
+          material_max = std::max(material_max, int(m));
+        }
+      }
+    }
+  }
+  if (format != 0 && data.remaining() > 0 && s.polygons.empty() && s.points.empty())
+    throw InputError(src, "PLY file without vertex or face data");
+  for (int m = 0; m <= material_max; ++m) s.material_names.push_back(std::to_string(m));
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// OFF and STL through CGAL.
+
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+
+/// The OFF header's counts, when they can be read (ascii headers), to rule out counts larger
+/// than the file before CGAL allocates them.
+void checkOffHeader(std::string_view text, const std::string& src) {
+  std::vector<std::string_view> tok;
+  std::vector<std::string_view> all;
+  size_t pos = 0;
+  while (pos < text.size() && all.size() < 5) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(pos, end - pos);
+    pos = end + 1;
+    const size_t hash = line.find('#');
+    if (hash != std::string_view::npos) line = line.substr(0, hash);
+    tokenize(line, tok);
+    for (auto t : tok) all.push_back(t);
+  }
+  if (all.empty()) throw InputError(src, "empty OFF file");
+  size_t first = 0;
+  const std::string_view kw = all[0];
+  if (kw.size() >= 3 && kw.substr(kw.size() - 3) == "OFF") {
+    first = 1;
+    if (all.size() > 1 && all[1] == "BINARY") return;  // CGAL checks binary OFF itself
+  } else if (!(kw[0] >= '0' && kw[0] <= '9')) {
+    throw InputError(src, "not an OFF file (no OFF header)");
+  }
+  long long nv = 0, nf = 0;
+  if (all.size() < first + 2 || !parseInt(all[first], nv) || !parseInt(all[first + 1], nf) ||
+      nv < 0 || nf < 0)
+    throw InputError(src, "bad OFF header (vertex and face counts)");
+  const double need = 6.0 * double(nv) + 8.0 * double(nf);
+  if (need > double(text.size()))
+    throw InputError(src, fmt::format("OFF header claims {} vertices and {} faces but the file is "
+                                      "too short (truncated file?)",
+                                      nv, nf));
+}
+
+void convertPoints(const std::vector<Point>& in, Soup& s, const std::string& src) {
+  s.points.reserve(in.size());
+  for (size_t i = 0; i < in.size(); ++i) {
+    const V3 p{in[i].x(), in[i].y(), in[i].z()};
+    for (double c : p)
+      if (!std::isfinite(c))
+        throw InputError(src, fmt::format("vertex {}: non-finite coordinate (NaN/Inf)", i));
+    s.points.push_back(p);
+  }
+}
+
+std::string parseFailure(std::string_view text, const char* format) {
+  if (!looksBinary(text) && hasNonFiniteToken(text)) return "non-finite coordinate (NaN/Inf)";
+  return fmt::format("not a valid {} file (parse error or truncated data)", format);
+}
+
+Soup readOff(const std::string& text, const std::string& src) {
+  if (text.substr(0, 3) == "OFF" || text.substr(0, 4) == "COFF" || text.substr(0, 4) == "NOFF" ||
+      !looksBinary(text))
+    checkOffHeader(text, src);
+  else
+    throw InputError(src, "binary data, not an OFF file");
+  std::istringstream in(text);
+  std::vector<Point> points;
+  std::vector<std::vector<std::size_t>> polygons;
+  bool ok = false;
+  try {
+    ok = CGAL::IO::read_OFF(in, points, polygons, CGAL::parameters::verbose(false));
+  } catch (const std::bad_alloc&) {
+    ok = false;
+  } catch (const std::length_error&) {
+    ok = false;
+  }
+  if (!ok) throw InputError(src, parseFailure(text, "OFF"));
+  Soup s;
+  convertPoints(points, s, src);
+  s.polygons.reserve(polygons.size());
+  for (const auto& p : polygons) {
+    if (p.size() < 3)
+      throw InputError(src, fmt::format("face {} has {} vertices (need at least 3)",
+                                        s.polygons.size(), p.size()));
+    s.polygons.emplace_back(p.begin(), p.end());
+  }
+  return s;
+}
+
+Soup readStl(const std::string& text, const std::string& src) {
+  // Binary STL: 80-byte header, uint32 count, 50 bytes per facet. CGAL's reader keys vertices
+  // in a std::map, where NaN breaks the ordering: rule NaN/Inf out here first.
+  const bool ascii_start = text.compare(0, 5, "solid") == 0 && !looksBinary(text);
+  if (!ascii_start) {
+    if (text.size() < 84) throw InputError(src, "too short for a binary STL file (truncated?)");
+    uint32_t n = 0;
+    std::memcpy(&n, text.data() + 80, 4);
+    if (text.size() < 84 + 50 * size_t(n))
+      throw InputError(src, fmt::format("binary STL claims {} triangles but the file is too short "
+                                        "(truncated file?)",
+                                        n));
+    for (size_t f = 0; f < n; ++f)
+      for (int k = 0; k < 12; ++k) {
+        float v;
+        std::memcpy(&v, text.data() + 84 + 50 * f + 4 * size_t(k), 4);
+        if (!std::isfinite(v))
+          throw InputError(src, fmt::format("triangle {}: non-finite value (NaN/Inf)", f));
+      }
+  }
+  std::istringstream in(text);
+  std::vector<Point> points;
+  std::vector<std::array<std::size_t, 3>> facets;
+  bool ok = false;
+  try {
+    ok = CGAL::IO::read_STL(in, points, facets, CGAL::parameters::verbose(false));
+  } catch (const std::bad_alloc&) {
+    ok = false;
+  }
+  if (!ok) throw InputError(src, parseFailure(text, "STL"));
+  Soup s;
+  convertPoints(points, s, src);
+  for (const auto& f : facets)
+    s.polygons.push_back({uint32_t(f[0]), uint32_t(f[1]), uint32_t(f[2])});
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Cleaning.
+
+/// Triangulates a simple polygon by ear clipping in its best-fit (Newell) plane. Falls back to a
+/// fan when no ear is found (self-intersecting or degenerate polygons).
+void triangulatePolygon(const std::vector<V3>& pts, const std::vector<uint32_t>& poly,
+                        std::vector<std::array<uint32_t, 3>>& out) {
+  const size_t n = poly.size();
+  if (n == 3) {
+    out.push_back({poly[0], poly[1], poly[2]});
+    return;
+  }
+  V3 normal{0, 0, 0};
+  for (size_t i = 0; i < n; ++i) {
+    const V3& a = pts[poly[i]];
+    const V3& b = pts[poly[(i + 1) % n]];
+    normal[0] += (a[1] - b[1]) * (a[2] + b[2]);
+    normal[1] += (a[2] - b[2]) * (a[0] + b[0]);
+    normal[2] += (a[0] - b[0]) * (a[1] + b[1]);
+  }
+  int drop = 0;
+  for (int k = 1; k < 3; ++k)
+    if (std::abs(normal[size_t(k)]) > std::abs(normal[size_t(drop)])) drop = k;
+  const int u = (drop + 1) % 3, v = (drop + 2) % 3;
+  const double sign = normal[size_t(drop)] >= 0 ? 1.0 : -1.0;
+  std::vector<std::array<double, 2>> p2(n);
+  for (size_t i = 0; i < n; ++i) p2[i] = {pts[poly[i]][size_t(u)], pts[poly[i]][size_t(v)]};
+  auto area2 = [&](size_t a, size_t b, size_t c) {
+    return sign * ((p2[b][0] - p2[a][0]) * (p2[c][1] - p2[a][1]) -
+                   (p2[b][1] - p2[a][1]) * (p2[c][0] - p2[a][0]));
+  };
+  std::vector<size_t> ring(n);
+  for (size_t i = 0; i < n; ++i) ring[i] = i;
+  size_t guard = 0;
+  while (ring.size() > 3 && guard++ < n * n) {
+    bool clipped = false;
+    for (size_t i = 0; i < ring.size(); ++i) {
+      const size_t a = ring[(i + ring.size() - 1) % ring.size()], b = ring[i],
+                   c = ring[(i + 1) % ring.size()];
+      if (area2(a, b, c) <= 0) continue;  // reflex or flat corner
+      bool inside = false;
+      for (size_t j : ring) {
+        if (j == a || j == b || j == c) continue;
+        if (area2(a, b, j) >= 0 && area2(b, c, j) >= 0 && area2(c, a, j) >= 0) {
+          inside = true;
+          break;
+        }
+      }
+      if (inside) continue;
+      out.push_back({poly[a], poly[b], poly[c]});
+      ring.erase(ring.begin() + long(i));
+      clipped = true;
+      break;
+    }
+    if (!clipped) break;
+  }
+  if (ring.size() == 3) {
+    out.push_back({poly[ring[0]], poly[ring[1]], poly[ring[2]]});
+    return;
+  }
+  for (size_t i = 1; i + 1 < ring.size(); ++i)
+    out.push_back({poly[ring[0]], poly[ring[i]], poly[ring[i + 1]]});
+}
+
+/// Makes face orientation consistent across manifold edges (breadth-first per component).
+/// Returns the number of faces flipped.
+size_t makeOrientationConsistent(TriMesh& m) {
+  const std::vector<detail::EdgeUse> uses = detail::edgeUses(m);
+  // Manifold-edge neighbours: for each face corner, the other face and whether it agrees.
+  std::vector<std::array<int64_t, 3>> nbr(m.faces.size(), {-1, -1, -1});
+  std::vector<std::array<uint8_t, 3>> same_dir(m.faces.size(), {0, 0, 0});
+  for (size_t i = 0; i < uses.size();) {
+    size_t j = i;
+    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+    if (j - i == 2 && uses[i].face != uses[i + 1].face) {
+      const auto& a = uses[i];
+      const auto& b = uses[i + 1];
+      nbr[a.face][a.corner] = b.face;
+      nbr[b.face][b.corner] = a.face;
+      same_dir[a.face][a.corner] = same_dir[b.face][b.corner] = a.forward == b.forward;
+    }
+    i = j;
+  }
+  std::vector<uint8_t> seen(m.faces.size(), 0), flip(m.faces.size(), 0);
+  size_t flipped = 0;
+  std::queue<uint32_t> q;
+  for (uint32_t seed = 0; seed < m.faces.size(); ++seed) {
+    if (seen[seed]) continue;
+    seen[seed] = 1;
+    q.push(seed);
+    while (!q.empty()) {
+      const uint32_t f = q.front();
+      q.pop();
+      for (int c = 0; c < 3; ++c) {
+        const int64_t g = nbr[f][size_t(c)];
+        if (g < 0 || seen[size_t(g)]) continue;
+        seen[size_t(g)] = 1;
+        // Consistent neighbours traverse the shared edge in opposite directions.
+        flip[size_t(g)] = uint8_t(flip[f] ^ same_dir[f][size_t(c)]);
+        q.push(uint32_t(g));
+      }
+    }
+  }
+  for (size_t f = 0; f < m.faces.size(); ++f)
+    if (flip[f]) {
+      std::swap(m.faces[f][1], m.faces[f][2]);
+      ++flipped;
+    }
+  return flipped;
+}
+
+}  // namespace
+
+double Bbox::diagonal() const {
+  const double dx = max[0] - min[0], dy = max[1] - min[1], dz = max[2] - min[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+Bbox boundingBox(const TriMesh& mesh) {
+  Bbox b;
+  if (mesh.positions.empty()) return b;
+  b.min = b.max = mesh.positions[0];
+  for (const auto& p : mesh.positions)
+    for (int k = 0; k < 3; ++k) {
+      b.min[size_t(k)] = std::min(b.min[size_t(k)], p[size_t(k)]);
+      b.max[size_t(k)] = std::max(b.max[size_t(k)], p[size_t(k)]);
+    }
+  return b;
+}
+
+TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
+                  const std::vector<std::vector<uint32_t>>& polygons,
+                  const std::vector<uint8_t>& polygon_material, const std::string& src,
+                  PreprocessReport* report) {
+  PreprocessReport local;
+  PreprocessReport& r = report ? *report : local;
+  r.input_vertices = points.size();
+  r.input_faces = polygons.size();
+  if (points.empty() && polygons.empty()) throw InputError(src, "no vertices and no faces");
+  if (polygons.empty())
+    throw InputError(src, fmt::format("{} vertices but no faces (a point cloud?): need a surface",
+                                      points.size()));
+  WINDWORN_CHECK(polygon_material.empty() || polygon_material.size() == polygons.size());
+  for (size_t i = 0; i < points.size(); ++i)
+    for (double c : points[i])
+      if (!std::isfinite(c))
+        throw InputError(src, fmt::format("vertex {}: non-finite coordinate (NaN/Inf)", i));
+  for (size_t f = 0; f < polygons.size(); ++f)
+    for (uint32_t v : polygons[f])
+      if (v >= points.size())
+        throw InputError(src, fmt::format("face {} references vertex {} (only {} vertices)", f, v,
+                                          points.size()));
+
+  // Merge exactly coincident vertices (-0 and +0 alike).
+  std::vector<uint32_t> remap(points.size());
+  std::vector<V3> pts;
+  pts.reserve(points.size());
+  {
+    struct Key {
+      double x, y, z;
+      bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+    };
+    struct Hash {
+      size_t operator()(const Key& k) const {
+        auto h = [](double d) {
+          uint64_t u;
+          std::memcpy(&u, &d, 8);
+          return u;
+        };
+        uint64_t x = h(k.x) * 0x9E3779B97F4A7C15ull;
+        x ^= h(k.y) + 0x632BE59BD9B4E019ull + (x << 6) + (x >> 2);
+        x ^= h(k.z) + 0x94D049BB133111EBull + (x << 6) + (x >> 2);
+        return size_t(x);
+      }
+    };
+    std::unordered_map<Key, uint32_t, Hash> index;
+    index.reserve(points.size() * 2);
+    for (size_t i = 0; i < points.size(); ++i) {
+      const Key k{points[i][0] + 0.0, points[i][1] + 0.0, points[i][2] + 0.0};
+      auto [it, fresh] = index.emplace(k, uint32_t(pts.size()));
+      if (fresh) pts.push_back(points[i]);
+      remap[i] = it->second;
+    }
+  }
+  r.merged_vertices = points.size() - pts.size();
+
+  // Triangulate; drop degenerate and duplicate triangles.
+  TriMesh m;
+  const bool with_material = !polygon_material.empty();
+  std::vector<std::array<uint32_t, 3>> tris;
+  size_t degenerate = 0, duplicates = 0, triangulated = 0;
+  std::unordered_map<uint64_t, uint32_t> seen_tri;  // hash of sorted triple -> face
+  std::vector<uint32_t> poly;
+  for (size_t f = 0; f < polygons.size(); ++f) {
+    poly.clear();
+    for (uint32_t v : polygons[f]) {
+      const uint32_t w = remap[v];
+      if (poly.empty() || poly.back() != w) poly.push_back(w);
+    }
+    while (poly.size() > 1 && poly.front() == poly.back()) poly.pop_back();
+    if (poly.size() < 3) {
+      ++degenerate;
+      continue;
+    }
+    tris.clear();
+    triangulatePolygon(pts, poly, tris);
+    if (polygons[f].size() > 3) ++triangulated;
+    for (const auto& t : tris) {
+      if (t[0] == t[1] || t[1] == t[2] || t[2] == t[0]) {
+        ++degenerate;
+        continue;
+      }
+      const V3 c =
+          detail::cross(detail::sub(pts[t[1]], pts[t[0]]), detail::sub(pts[t[2]], pts[t[0]]));
+      double longest = 0;
+      for (int k = 0; k < 3; ++k) {
+        const V3 e = detail::sub(pts[t[size_t((k + 1) % 3)]], pts[t[size_t(k)]]);
+        longest = std::max(longest, detail::dot(e, e));
+      }
+      if (!(detail::norm(c) > 1e-12 * longest)) {
+        ++degenerate;
+        continue;
+      }
+      std::array<uint32_t, 3> s = t;
+      std::sort(s.begin(), s.end());
+      const uint64_t key = (uint64_t(s[0]) * 0x9E3779B97F4A7C15ull) ^
+                           (uint64_t(s[1]) * 0xC2B2AE3D27D4EB4Full) ^
+                           (uint64_t(s[2]) * 0x165667B19E3779F9ull);
+      auto it = seen_tri.find(key);
+      if (it != seen_tri.end()) {
+        std::array<uint32_t, 3> o = m.faces[it->second];
+        std::sort(o.begin(), o.end());
+        if (o == s) {
+          ++duplicates;
+          continue;
+        }
+      } else {
+        seen_tri.emplace(key, uint32_t(m.faces.size()));
+      }
+      m.faces.push_back(t);
+      if (with_material) m.face_material.push_back(polygon_material[f]);
+    }
+  }
+  r.degenerate_faces = degenerate;
+  r.duplicate_faces = duplicates;
+  r.triangulated_polygons = triangulated;
+
+  // Drop unreferenced vertices.
+  std::vector<uint32_t> used(pts.size(), UINT32_MAX);
+  for (auto& t : m.faces)
+    for (auto& v : t) {
+      if (used[v] == UINT32_MAX) {
+        used[v] = uint32_t(m.positions.size());
+        m.positions.push_back(pts[v]);
+      }
+      v = used[v];
+    }
+  r.unreferenced_vertices = pts.size() - m.positions.size();
+
+  if (m.faces.empty())
+    throw InputError(src, fmt::format("all {} faces are degenerate (zero area)", polygons.size()));
+  if (m.faces.size() < 4)
+    throw InputError(src, fmt::format("only {} non-degenerate face{}: cannot enclose a volume",
+                                      m.faces.size(), m.faces.size() == 1 ? "" : "s"));
+
+  // Zero volume: all vertices in one plane (relative to the bbox diagonal).
+  const Bbox bb = boundingBox(m);
+  const double diag = bb.diagonal();
+  {
+    V3 c{0, 0, 0};
+    for (const auto& p : m.positions) c = detail::add(c, p);
+    c = detail::scale(1.0 / double(m.positions.size()), c);
+    // The plane through the centroid with the largest-area face's normal, refined by the
+    // farthest point test in the other two directions: cheap and exact enough for "flat".
+    double cov[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
+    for (const auto& p : m.positions) {
+      const V3 d = detail::sub(p, c);
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j) cov[i][j] += d[size_t(i)] * d[size_t(j)];
+    }
+    // Smallest eigenvector by inverse power iteration on the (shifted) covariance.
+    V3 n{1, 1, 1};
+    const double tr = cov[0][0] + cov[1][1] + cov[2][2] + 1e-300;
+    double a[3][3];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) a[i][j] = (i == j ? tr : 0.0) - cov[i][j];
+    for (int it = 0; it < 200; ++it) {
+      V3 nn{a[0][0] * n[0] + a[0][1] * n[1] + a[0][2] * n[2],
+            a[1][0] * n[0] + a[1][1] * n[1] + a[1][2] * n[2],
+            a[2][0] * n[0] + a[2][1] * n[1] + a[2][2] * n[2]};
+      n = detail::normalized(nn);
+    }
+    double thickness = 0;
+    for (const auto& p : m.positions)
+      thickness = std::max(thickness, std::abs(detail::dot(detail::sub(p, c), n)));
+    if (!(diag > 0) || thickness <= 1e-9 * diag)
+      throw InputError(src, "all vertices lie in one plane: the mesh encloses no volume");
+  }
+
+  r.flipped_faces = makeOrientationConsistent(m);
+  const detail::EdgeCounts ec = detail::countEdges(detail::edgeUses(m));
+  r.boundary_edges = ec.boundary;
+  r.non_manifold_edges = ec.non_manifold;
+
+  // A closed, consistently oriented mesh with zero volume (e.g. a flattened box).
+  if (ec.boundary == 0 && ec.non_manifold == 0 && ec.inconsistent == 0) {
+    double vol6 = 0;
+    for (const auto& t : m.faces)
+      vol6 += detail::dot(m.positions[t[0]], detail::cross(m.positions[t[1]], m.positions[t[2]]));
+    if (std::abs(vol6) / 6.0 <= 1e-9 * diag * diag * diag)
+      throw InputError(src, "closed mesh with zero enclosed volume");
+    if (vol6 < 0) {
+      // Consistent but inside out: turn it outward (reported as flipped faces).
+      for (auto& t : m.faces) std::swap(t[1], t[2]);
+      r.flipped_faces = m.faces.size() - r.flipped_faces;
+    }
+  }
+  return m;
+}
+
+TriMesh loadMesh(const fs::path& file, PreprocessReport* report) {
+  const std::string src = file.string();
+  const std::string ext = lowerExtension(file);
+  if (ext != ".obj" && ext != ".ply" && ext != ".off" && ext != ".stl")
+    throw InputError(src, fmt::format("unknown mesh format '{}' (use .obj, .ply, .off or .stl)",
+                                      ext.empty() ? std::string("no extension") : ext));
+  const std::string text = readWholeFile(file);
+  if (text.empty()) throw InputError(src, "empty file");
+  bool only_space = true;
+  for (char c : text)
+    if (!isSpace(c)) {
+      only_space = false;
+      break;
+    }
+  if (only_space) throw InputError(src, "empty file (whitespace only)");
+  Soup s;
+  if (ext == ".obj")
+    s = readObj(text, src);
+  else if (ext == ".ply")
+    s = readPly(text, src);
+  else if (ext == ".off")
+    s = readOff(text, src);
+  else
+    s = readStl(text, src);
+  TriMesh m = cleanMesh(s.points, s.polygons, s.material, src, report);
+  if (report) report->material_names = s.material_names;
+  return m;
+}
+
+}  // namespace windworn

@@ -1,0 +1,756 @@
+// The base mesh (DESIGN.md §2 step 3, seed §3.2.1): QEM edge collapses of the outer shell
+// (CGAL Surface_mesh_simplification, Garland–Heckbert plane policies) under a veto filter for
+// the seed's two constraints, and the height-field check used to validate the result.
+//
+// Input samples: every input face centroid (normal: the crease-aware interpolated normal a bake
+// sees there) and every input vertex (area-weighted normal). Each sample is assigned to the base
+// face above it (closest face); collapses only change the faces of the edge's star, so a
+// candidate collapse re-assigns the star's samples to the star's new faces and checks them:
+//   (1) no new face intersects the input (AABB tree, exact predicates); every sample stays
+//       strictly under the base (below the plane of its new face) and at most `outer_bound`
+//       under it (the outer bound: the offset surface of the input at that distance);
+//   (2) every sample's normal stays within `max_normal_angle` of its base face's normal, the
+//       margin that keeps the input a height field over the base (Collins & Hilton: overlap
+//       appears where the two normals become perpendicular).
+// Constraints the shell already breaks at a sample (a bridged crevice) may not get worse there.
+// New faces may not flip (> 80 degrees turn) or become slivers. The accepted re-assignment is
+// applied in the visitor's OnCollapsed, which CGAL calls right after the filter accepted.
+// GCC 12 warns inside Eigen's 4x4 matrices of CGAL's Garland-Heckbert quadrics
+// (-Wmaybe-uninitialized, a known false positive after inlining).
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <numeric>
+#include <unordered_map>
+#include <vector>
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
+#include <CGAL/Surface_mesh.h>
+#include <CGAL/Surface_mesh_simplification/Edge_collapse_visitor_base.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Count_stop_predicate.h>
+#include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/GarlandHeckbert_plane_policies.h>
+#include <CGAL/Surface_mesh_simplification/edge_collapse.h>
+#include <fmt/format.h>
+
+#include "mesh_internal.h"
+#include "windworn/error.h"
+#include "windworn/mesh_preprocess.h"
+
+namespace windworn {
+namespace {
+
+using detail::V3;
+using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Point = Kernel::Point_3;
+using Triangle = Kernel::Triangle_3;
+using Mesh = CGAL::Surface_mesh<Point>;
+using TriangleVector = std::vector<Triangle>;
+using TrianglePrimitive = CGAL::AABB_triangle_primitive<Kernel, TriangleVector::const_iterator>;
+using TriangleTree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, TrianglePrimitive>>;
+namespace SMS = CGAL::Surface_mesh_simplification;
+
+constexpr double kPi = 3.14159265358979323846;
+
+V3 toV3(const Point& p) {
+  return {p.x(), p.y(), p.z()};
+}
+Point toPoint(const V3& p) {
+  return Point(p[0], p[1], p[2]);
+}
+
+/// Closest point to p on triangle abc (Ericson, Real-Time Collision Detection 5.1.5).
+V3 closestOnTriangle(const V3& p, const V3& a, const V3& b, const V3& c) {
+  using namespace detail;
+  const V3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const V3 bp = sub(p, b);
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return add(a, scale(d1 / (d1 - d3), ab));
+  const V3 cp = sub(p, c);
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return add(a, scale(d2 / (d2 - d6), ac));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return add(b, scale((d4 - d3) / ((d4 - d3) + (d5 - d6)), sub(c, b)));
+  const double denom = 1.0 / (va + vb + vc);
+  return add(a, add(scale(vb * denom, ab), scale(vc * denom, ac)));
+}
+
+/// Barycentric coordinates of p (on or near triangle abc).
+std::array<double, 3> barycentric(const V3& p, const V3& a, const V3& b, const V3& c) {
+  using namespace detail;
+  const V3 v0 = sub(b, a), v1 = sub(c, a), v2 = sub(p, a);
+  const double d00 = dot(v0, v0), d01 = dot(v0, v1), d11 = dot(v1, v1);
+  const double d20 = dot(v2, v0), d21 = dot(v2, v1);
+  const double den = d00 * d11 - d01 * d01;
+  if (!(std::abs(den) > 0)) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
+  const double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den;
+  return {1.0 - v - w, v, w};
+}
+
+/// Angle at corner a of triangle abc.
+double cornerAngle(const V3& a, const V3& b, const V3& c) {
+  const V3 u = detail::sub(b, a), v = detail::sub(c, a);
+  return std::atan2(detail::norm(detail::cross(u, v)), detail::dot(u, v));
+}
+
+/// Contribution of triangle p[0..2] to the angle-weighted normal of its corner k.
+V3 cornerNormal(const V3 p[3], int k) {
+  const V3 n = detail::normalized(detail::cross(detail::sub(p[1], p[0]), detail::sub(p[2], p[0])));
+  return detail::scale(cornerAngle(p[k], p[(k + 1) % 3], p[(k + 2) % 3]), n);
+}
+
+double triangleQuality(const V3& a, const V3& b, const V3& c) {
+  using namespace detail;
+  const double area2 = norm(cross(sub(b, a), sub(c, a)));
+  const V3 e0 = sub(b, a), e1 = sub(c, b), e2 = sub(a, c);
+  const double s = dot(e0, e0) + dot(e1, e1) + dot(e2, e2);
+  return s > 0 ? 2.0 * std::sqrt(3.0) * area2 / s : 0.0;  // 4 sqrt(3) area / sum l^2
+}
+
+struct Sample {
+  V3 p, n;
+  bool two_sided = false;  // on an open component: either side may face the base
+};
+
+/// The input samples (see the file comment; rim vertices excluded).
+std::vector<Sample> inputSamples(const TriMesh& m, double crease_deg = 45.0) {
+  const size_t nv = m.positions.size(), nf = m.faces.size();
+  // Vertex -> faces (CSR).
+  std::vector<uint32_t> start(nv + 1, 0), list(3 * nf);
+  for (const auto& f : m.faces)
+    for (uint32_t v : f) ++start[v + 1];
+  for (size_t v = 0; v < nv; ++v) start[v + 1] += start[v];
+  {
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (uint32_t f = 0; f < nf; ++f)
+      for (uint32_t v : m.faces[f]) list[fill[v]++] = f;
+  }
+  std::vector<V3> area_n(nf), unit_n(nf);
+  for (size_t f = 0; f < nf; ++f) {
+    area_n[f] = detail::faceCross(m, f);
+    unit_n[f] = detail::normalized(area_n[f]);
+  }
+  // Open components (boundary or non-manifold edges): samples there are two-sided.
+  std::vector<uint32_t> parent(nf);
+  std::iota(parent.begin(), parent.end(), 0u);
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  const auto uses = detail::edgeUses(m);
+  std::vector<uint8_t> open_face(nf, 0), rim(nv, 0);
+  for (size_t i = 0; i < uses.size();) {
+    size_t j = i;
+    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+    if (j - i == 2) {
+      parent[find(uses[i].face)] = find(uses[i + 1].face);
+    } else {
+      for (size_t k = i; k < j; ++k) open_face[uses[k].face] = 1;
+      rim[uint32_t(uses[i].key >> 32)] = rim[uint32_t(uses[i].key & 0xffffffffu)] = 1;
+    }
+    i = j;
+  }
+  std::vector<uint8_t> open_comp(nf, 0);
+  for (uint32_t f = 0; f < nf; ++f)
+    if (open_face[f]) open_comp[find(f)] = 1;
+
+  const double cos_crease = std::cos(crease_deg * kPi / 180.0);
+  std::vector<Sample> s(nf + nv);
+  std::vector<uint8_t> keep(nf + nv, 1);
+  detail::parallelFor(nf, [&](size_t f) {
+    V3 n{0, 0, 0};
+    V3 c{0, 0, 0};
+    for (uint32_t v : m.faces[f]) {
+      V3 corner{0, 0, 0};
+      for (uint32_t k = start[v]; k < start[v + 1]; ++k) {
+        const uint32_t g = list[k];
+        if (detail::dot(unit_n[g], unit_n[f]) >= cos_crease)
+          corner = detail::add(corner, area_n[g]);
+      }
+      n = detail::add(n, detail::normalized(corner));
+      c = detail::add(c, m.positions[v]);
+    }
+    s[f].p = detail::scale(1.0 / 3.0, c);
+    s[f].n = detail::normalized(n);
+    s[f].two_sided = open_comp[find(uint32_t(f))] != 0;
+    if (detail::norm(s[f].n) == 0) keep[f] = 0;
+  });
+  detail::parallelFor(nv, [&](size_t v) {
+    V3 n{0, 0, 0};
+    bool two = false;
+    for (uint32_t k = start[v]; k < start[v + 1]; ++k) {
+      n = detail::add(n, area_n[list[k]]);
+      two = two || open_comp[find(list[k])];
+    }
+    Sample& x = s[nf + v];
+    x.p = m.positions[v];
+    x.n = detail::normalized(n);
+    x.two_sided = two;
+    // Vertices on boundary or non-manifold edges sit on a rim the shell wraps around: no single
+    // base normal is "above" them (their faces' centroids stand for them).
+    if (detail::norm(x.n) == 0 || rim[v]) keep[nf + v] = 0;
+  });
+  std::vector<Sample> out;
+  out.reserve(s.size());
+  for (size_t i = 0; i < s.size(); ++i)
+    if (keep[i]) out.push_back(s[i]);
+  return out;
+}
+
+TriangleVector trianglesOf(const TriMesh& m) {
+  TriangleVector t;
+  t.reserve(m.faces.size());
+  for (const auto& f : m.faces)
+    t.emplace_back(toPoint(m.positions[f[0]]), toPoint(m.positions[f[1]]),
+                   toPoint(m.positions[f[2]]));
+  return t;
+}
+
+// ---------------------------------------------------------------------------------------------
+// The constrained simplification.
+
+struct Context {
+  const SimplifyOptions* options = nullptr;
+  SimplifyStats stats;
+  std::vector<Sample> samples;
+  std::vector<uint32_t> sample_face;
+  std::vector<float> sample_cos, sample_height;
+  std::vector<uint8_t> sample_below;
+  std::vector<std::vector<uint32_t>> face_samples;
+  TriangleVector original_triangles;
+  TriangleTree original_tree;
+  double cos_min = 0, cos_flip = 0;
+  double touch = 0;      // heights below this count as touching the input
+  double sin_graze = 0;  // bake rays closer than this to a hit face's plane graze it
+  bool closed_input = false;
+  std::vector<V3> vnsum;  // per base vertex: sum of its faces' area-weighted normals
+
+  // The star of the candidate collapse, and the pending re-assignment.
+  struct StarFace {
+    Mesh::Face_index face;
+    V3 a, b, c;  // new triangle (the moved vertex replaced by the placement)
+    V3 normal;   // unit normal of the new triangle
+  };
+  std::vector<StarFace> star;
+  std::vector<Mesh::Face_index> removed;
+  struct Pending {
+    uint32_t sample;
+    uint32_t star;
+    float cos, height;
+    uint8_t below;
+  };
+  std::vector<Pending> pending;
+  std::vector<std::pair<uint32_t, V3>> pending_normals;  // vertex -> new normal sum
+  bool pending_valid = false;
+
+  size_t progress_every = 0, last_progress = 0;
+  bool progress = false;
+};
+
+class VetoFilter {
+ public:
+  explicit VetoFilter(Context* c) : c_(c) {}
+
+  template <class Profile>
+  boost::optional<typename Profile::Point> operator()(
+      const Profile& profile, boost::optional<typename Profile::Point> op) const {
+    Context& c = *c_;
+    c.pending_valid = false;
+    if (!op) return op;
+    const Mesh& m = profile.surface_mesh();
+    const auto v0 = profile.v0(), v1 = profile.v1();
+    const V3 q = toV3(*op);
+    c.star.clear();
+    c.removed.clear();
+    c.pending_normals.clear();
+    V3 moved_sum{0, 0, 0};
+    auto delta = [&](uint32_t w) -> V3& {
+      for (auto& [id, d] : c.pending_normals)
+        if (id == w) return d;
+      c.pending_normals.emplace_back(w, V3{0, 0, 0});
+      return c.pending_normals.back().second;
+    };
+    double old_quality = 1.0;
+    for (const auto v : {v0, v1}) {
+      for (const auto h : CGAL::halfedges_around_target(m.halfedge(v), m)) {
+        const auto f = m.face(h);
+        if (f == Mesh::null_face()) continue;
+        std::array<Mesh::Vertex_index, 3> tv;
+        int k = 0;
+        for (const auto w : CGAL::vertices_around_face(m.halfedge(f), m)) tv[size_t(k++)] = w;
+        const bool has0 = tv[0] == v0 || tv[1] == v0 || tv[2] == v0;
+        const bool has1 = tv[0] == v1 || tv[1] == v1 || tv[2] == v1;
+        V3 p[3], np[3];
+        for (int i = 0; i < 3; ++i) {
+          p[i] = toV3(m.point(tv[size_t(i)]));
+          np[i] = (tv[size_t(i)] == v0 || tv[size_t(i)] == v1) ? q : p[i];
+        }
+        old_quality = std::min(old_quality, triangleQuality(p[0], p[1], p[2]));
+        const bool removed_twice = has0 && has1 && v == v1;  // removed faces: seen from both
+        for (int i = 0; i < 3 && !removed_twice; ++i) {
+          const auto w = tv[size_t(i)];
+          if (w == v0 || w == v1) {
+            if (!(has0 && has1)) moved_sum = detail::add(moved_sum, cornerNormal(np, i));
+            continue;
+          }
+          auto& d = delta(w.idx());
+          d = detail::sub(d, cornerNormal(p, i));
+          if (!(has0 && has1)) d = detail::add(d, cornerNormal(np, i));
+        }
+        if (has0 && has1) {
+          if (v == v0) c.removed.push_back(f);
+          continue;
+        }
+        const V3 old_n =
+            detail::normalized(detail::cross(detail::sub(p[1], p[0]), detail::sub(p[2], p[0])));
+        const V3 new_n =
+            detail::normalized(detail::cross(detail::sub(np[1], np[0]), detail::sub(np[2], np[0])));
+        if (detail::dot(old_n, new_n) < c.cos_flip) {
+          ++c.stats.vetoed_shape;
+          return boost::none;
+        }
+        c.star.push_back({f, np[0], np[1], np[2], new_n});
+      }
+    }
+    const double q_limit = std::min(c.options->min_triangle_quality, old_quality);
+    for (const auto& s : c.star)
+      if (triangleQuality(s.a, s.b, s.c) < q_limit) {
+        ++c.stats.vetoed_shape;
+        return boost::none;
+      }
+    if (c.star.empty()) return boost::none;
+
+    // Samples of the star (kept and removed faces) onto the new faces.
+    c.pending.clear();
+    auto check_face = [&](Mesh::Face_index f) -> int {
+      for (const uint32_t si : c.face_samples[f.idx()]) {
+        const Sample& s = c.samples[si];
+        double best = std::numeric_limits<double>::max();
+        uint32_t best_k = 0;
+        V3 best_q{};
+        for (uint32_t k = 0; k < c.star.size(); ++k) {
+          const auto& t = c.star[k];
+          const V3 x = closestOnTriangle(s.p, t.a, t.b, t.c);
+          const V3 d = detail::sub(s.p, x);
+          const double dd = detail::dot(d, d);
+          if (dd < best) {
+            best = dd;
+            best_k = k;
+            best_q = x;
+          }
+        }
+        const auto& t = c.star[best_k];
+        const double h = std::sqrt(best);
+        const double side = detail::dot(detail::sub(s.p, best_q), t.normal);
+        const bool below = side < 0 && h > c.touch;
+        double cs = detail::dot(s.n, t.normal);
+        if (s.two_sided) cs = std::abs(cs);
+        if (!below && c.sample_below[si]) return 1;
+        if (cs < std::min(c.cos_min, double(c.sample_cos[si])) - 1e-6) return 1;
+        if (c.options->outer_bound > 0 &&
+            h > std::max(c.options->outer_bound, double(c.sample_height[si])) * (1 + 1e-6))
+          return 2;
+        c.pending.push_back({si, best_k, float(cs), float(h), uint8_t(below)});
+      }
+      return 0;
+    };
+    for (const auto& s : c.star) {
+      const int r = check_face(s.face);
+      if (r == 1) ++c.stats.vetoed_heightfield;
+      if (r == 2) ++c.stats.vetoed_outer;
+      if (r) return boost::none;
+    }
+    for (const auto f : c.removed) {
+      const int r = check_face(f);
+      if (r == 1) ++c.stats.vetoed_heightfield;
+      if (r == 2) ++c.stats.vetoed_outer;
+      if (r) return boost::none;
+    }
+
+    // No new face may cut the input.
+    for (const auto& s : c.star) {
+      const Triangle t(toPoint(s.a), toPoint(s.b), toPoint(s.c));
+      if (c.original_tree.do_intersect(t)) {
+        ++c.stats.vetoed_intersection;
+        return boost::none;
+      }
+    }
+
+    // Bake rays (along minus the interpolated normal, as the bake casts them) from the moved
+    // vertex, the ring vertices and the new edges' midpoints: none may graze an input face
+    // (convex sharp edges), and on closed inputs none may miss or hit a back face.
+    for (auto& [w, d] : c.pending_normals) d = detail::add(c.vnsum[w], d);
+    const V3 nq = detail::normalized(moved_sum);
+    auto bad_ray = [&](const V3& from, const V3& n) {
+      const Kernel::Ray_3 ray(toPoint(from), Kernel::Vector_3(-n[0], -n[1], -n[2]));
+      const auto hit = c.original_tree.first_intersection(ray);
+      if (!hit) return c.closed_input;
+      if (!boost::get<Point>(&hit->first)) return true;  // along a face's plane
+      const Triangle& t = *hit->second;
+      const V3 fn = detail::normalized(
+          detail::cross(detail::sub(toV3(t[1]), toV3(t[0])), detail::sub(toV3(t[2]), toV3(t[0]))));
+      const double cs = detail::dot(fn, n);
+      return std::abs(cs) < c.sin_graze || (c.closed_input && cs < 0);
+    };
+    if (bad_ray(q, nq)) {
+      ++c.stats.vetoed_rays;
+      return boost::none;
+    }
+    auto normal_of = [&](Mesh::Vertex_index w) {
+      for (const auto& [id, sum] : c.pending_normals)
+        if (id == w.idx()) return detail::normalized(sum);
+      return detail::normalized(c.vnsum[w.idx()]);
+    };
+    auto bad_edge = [&](const V3& pa, const V3& na, const V3& pb, const V3& nb) {
+      for (const double t : {0.25, 0.5, 0.75}) {
+        const V3 p = detail::add(detail::scale(1 - t, pa), detail::scale(t, pb));
+        const V3 n =
+            detail::normalized(detail::add(detail::scale(1 - t, na), detail::scale(t, nb)));
+        if (bad_ray(p, n)) return true;
+      }
+      return false;
+    };
+    for (const auto& [w, sum] : c.pending_normals) {
+      const V3 pw = toV3(m.point(Mesh::Vertex_index(w)));
+      const V3 nw = detail::normalized(sum);
+      if (bad_ray(pw, nw) || bad_edge(q, nq, pw, nw)) {
+        ++c.stats.vetoed_rays;
+        return boost::none;
+      }
+    }
+    // Centroids of the new faces (their normals: the corners' new normals).
+    for (const auto& sf : c.star) {
+      const auto h = m.halfedge(sf.face);
+      V3 n{0, 0, 0};
+      for (const auto w : CGAL::vertices_around_face(h, m))
+        n = detail::add(n, (w == v0 || w == v1) ? nq : normal_of(w));
+      const V3 centre = detail::scale(1.0 / 3.0, detail::add(detail::add(sf.a, sf.b), sf.c));
+      if (bad_ray(centre, detail::normalized(n))) {
+        ++c.stats.vetoed_rays;
+        return boost::none;
+      }
+    }
+    c.pending_normals.emplace_back(UINT32_MAX, moved_sum);  // the kept vertex, in OnCollapsed
+    c.pending_valid = true;
+    return op;
+  }
+
+ private:
+  Context* c_;
+};
+
+class Visitor : public SMS::Edge_collapse_visitor_base<Mesh> {
+ public:
+  explicit Visitor(Context* c) : c_(c) {}
+  void OnCollapsed(const Profile&, const vertex_descriptor& kept) {
+    Context& c = *c_;
+    ++c.stats.collapses;
+    if (!c.pending_valid) return;  // zero-length edge collapses: assignments stay
+    for (const auto& [w, sum] : c.pending_normals) c.vnsum[w == UINT32_MAX ? kept.idx() : w] = sum;
+    for (const auto& s : c.star) c.face_samples[s.face.idx()].clear();
+    for (const auto f : c.removed) c.face_samples[f.idx()].clear();
+    for (const auto& p : c.pending) {
+      const auto f = c.star[p.star].face;
+      c.face_samples[f.idx()].push_back(p.sample);
+      c.sample_face[p.sample] = uint32_t(f.idx());
+      c.sample_cos[p.sample] = p.cos;
+      c.sample_height[p.sample] = p.height;
+      c.sample_below[p.sample] = p.below;
+    }
+    c.pending_valid = false;
+    if (c.progress && c.stats.collapses - c.last_progress >= c.progress_every) {
+      c.last_progress = c.stats.collapses;
+      std::fprintf(stderr, "  simplify: %zu collapses\n", c.stats.collapses);
+    }
+  }
+
+ private:
+  Context* c_;
+};
+
+}  // namespace
+
+std::vector<std::array<double, 3>> vertexNormals(const TriMesh& mesh) {
+  std::vector<V3> n(mesh.positions.size(), V3{0, 0, 0});
+  for (const auto& f : mesh.faces) {
+    const V3 p[3] = {mesh.positions[f[0]], mesh.positions[f[1]], mesh.positions[f[2]]};
+    for (int k = 0; k < 3; ++k) n[f[size_t(k)]] = detail::add(n[f[size_t(k)]], cornerNormal(p, k));
+  }
+  for (auto& x : n) x = detail::normalized(x);
+  return n;
+}
+
+TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const SimplifyOptions& options,
+                      SimplifyStats* stats) {
+  Context c;
+  c.options = &options;
+  c.cos_min = std::cos(options.max_normal_angle * kPi / 180.0);
+  c.cos_flip = std::cos(80.0 * kPi / 180.0);
+  c.touch = 1e-9 * boundingBox(original).diagonal();
+  c.sin_graze = std::sin(3.0 * kPi / 180.0);
+  {
+    const detail::EdgeCounts ec = detail::countEdges(detail::edgeUses(original));
+    c.closed_input = ec.boundary == 0 && ec.non_manifold == 0;
+  }
+  {
+    c.vnsum.assign(shell.positions.size(), V3{0, 0, 0});
+    for (const auto& f : shell.faces) {
+      const V3 p[3] = {shell.positions[f[0]], shell.positions[f[1]], shell.positions[f[2]]};
+      for (int k = 0; k < 3; ++k)
+        c.vnsum[f[size_t(k)]] = detail::add(c.vnsum[f[size_t(k)]], cornerNormal(p, k));
+    }
+  }
+  c.samples = inputSamples(original);
+  c.original_triangles = trianglesOf(original);
+  c.original_tree.insert(c.original_triangles.begin(), c.original_triangles.end());
+  c.original_tree.build();
+
+  Mesh m;
+  m.reserve(Mesh::size_type(shell.positions.size()), Mesh::size_type(3 * shell.faces.size() / 2),
+            Mesh::size_type(shell.faces.size()));
+  for (const auto& p : shell.positions) m.add_vertex(toPoint(p));
+  for (const auto& f : shell.faces) {
+    const auto fd =
+        m.add_face(Mesh::Vertex_index(f[0]), Mesh::Vertex_index(f[1]), Mesh::Vertex_index(f[2]));
+    if (fd == Mesh::null_face()) throw Error("outer shell is not a 2-manifold mesh");
+  }
+
+  // Initial assignment: each sample to its closest shell face.
+  {
+    const TriangleVector shell_tris = trianglesOf(shell);
+    TriangleTree tree(shell_tris.begin(), shell_tris.end());
+    tree.accelerate_distance_queries();
+    const size_t ns = c.samples.size();
+    c.sample_face.resize(ns);
+    c.sample_cos.resize(ns);
+    c.sample_height.resize(ns);
+    c.sample_below.resize(ns);
+    detail::parallelFor(ns, [&](size_t i) {
+      const Sample& s = c.samples[i];
+      const auto hit = tree.closest_point_and_primitive(toPoint(s.p));
+      const size_t f = size_t(hit.second - shell_tris.begin());
+      const auto& tf = shell.faces[f];
+      const V3 n = detail::normalized(detail::faceCross(shell, f));
+      const V3 d = detail::sub(s.p, toV3(hit.first));
+      double cs = detail::dot(s.n, n);
+      if (s.two_sided) cs = std::abs(cs);
+      (void)tf;
+      c.sample_face[i] = uint32_t(f);
+      c.sample_cos[i] = float(cs);
+      c.sample_height[i] = float(detail::norm(d));
+      c.sample_below[i] = detail::dot(d, n) < 0;
+    });
+    c.face_samples.assign(shell.faces.size(), {});
+    for (uint32_t i = 0; i < ns; ++i) c.face_samples[c.sample_face[i]].push_back(i);
+  }
+
+  // Protected edges: an end within protect_radius of a protect point (hash grid of the points).
+  auto protected_edge = m.add_property_map<Mesh::Edge_index, bool>("e:protected", false).first;
+  if (!options.protect.empty() && options.protect_radius > 0) {
+    const double cell = options.protect_radius;
+    auto key = [&](const V3& p, int dx, int dy, int dz) {
+      const int64_t x = int64_t(std::floor(p[0] / cell)) + dx;
+      const int64_t y = int64_t(std::floor(p[1] / cell)) + dy;
+      const int64_t z = int64_t(std::floor(p[2] / cell)) + dz;
+      return (uint64_t(x & 0x1fffff) << 42) | (uint64_t(y & 0x1fffff) << 21) |
+             uint64_t(z & 0x1fffff);
+    };
+    std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+    for (uint32_t i = 0; i < options.protect.size(); ++i)
+      grid[key(options.protect[i], 0, 0, 0)].push_back(i);
+    for (const auto v : m.vertices()) {
+      const V3 p = toV3(m.point(v));
+      bool near = false;
+      for (int dz = -1; dz <= 1 && !near; ++dz)
+        for (int dy = -1; dy <= 1 && !near; ++dy)
+          for (int dx = -1; dx <= 1 && !near; ++dx) {
+            const auto it = grid.find(key(p, dx, dy, dz));
+            if (it == grid.end()) continue;
+            for (const uint32_t i : it->second)
+              if (detail::norm(detail::sub(options.protect[i], p)) <= options.protect_radius) {
+                near = true;
+                break;
+              }
+          }
+      if (!near) continue;
+      for (const auto h : CGAL::halfedges_around_target(m.halfedge(v), m))
+        protected_edge[m.edge(h)] = true;
+    }
+  }
+
+  const size_t edges_now = m.number_of_edges();
+  const size_t target_edges = options.target_faces * 3 / 2;
+  c.progress = false;
+  c.progress_every = std::max<size_t>(1, edges_now / 10);
+  if (target_edges < edges_now) {
+    SMS::GarlandHeckbert_plane_policies<Mesh, Kernel> gh(m);
+    SMS::Count_stop_predicate<Mesh> stop(target_edges);
+    SMS::edge_collapse(m, stop,
+                       CGAL::parameters::get_cost(gh.get_cost())
+                           .get_placement(gh.get_placement())
+                           .filter(VetoFilter(&c))
+                           .visitor(Visitor(&c))
+                           .edge_is_constrained_map(protected_edge));
+  }
+  m.collect_garbage();
+  TriMesh base;
+  std::vector<uint32_t> index(m.number_of_vertices(), 0);
+  for (auto v : m.vertices()) {
+    index[v.idx()] = uint32_t(base.positions.size());
+    base.positions.push_back(toV3(m.point(v)));
+  }
+  for (auto f : m.faces()) {
+    std::array<uint32_t, 3> t{};
+    int k = 0;
+    for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) t[size_t(k++)] = index[v.idx()];
+    base.faces.push_back(t);
+  }
+  if (stats) *stats = c.stats;
+  return base;
+}
+
+size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base, double max_angle,
+                                  int /*threads*/) {
+  const std::vector<Sample> samples = inputSamples(original);
+  const std::vector<V3> normals = vertexNormals(base);
+  const TriangleVector tris = trianglesOf(base);
+  TriangleTree tree(tris.begin(), tris.end());
+  tree.accelerate_distance_queries();
+  const double cos_max = std::cos(max_angle * kPi / 180.0);
+  std::atomic<size_t> bad{0};
+  detail::parallelFor(samples.size(), [&](size_t i) {
+    const Sample& s = samples[i];
+    const auto hit = tree.closest_point_and_primitive(toPoint(s.p));
+    const size_t f = size_t(hit.second - tris.begin());
+    const auto& t = base.faces[f];
+    const auto w = barycentric(toV3(hit.first), base.positions[t[0]], base.positions[t[1]],
+                               base.positions[t[2]]);
+    V3 n{0, 0, 0};
+    for (int k = 0; k < 3; ++k)
+      n = detail::add(n, detail::scale(w[size_t(k)], normals[t[size_t(k)]]));
+    n = detail::normalized(n);
+    double cs = detail::dot(n, s.n);
+    if (s.two_sided) cs = std::abs(cs);
+    if (cs < cos_max) ++bad;
+  });
+  return bad;
+}
+
+double maxDistanceToMesh(const std::vector<std::array<double, 3>>& points, const TriMesh& mesh) {
+  const TriangleVector tris = trianglesOf(mesh);
+  TriangleTree tree(tris.begin(), tris.end());
+  tree.accelerate_distance_queries();
+  std::vector<double> d(points.size(), 0.0);
+  detail::parallelFor(points.size(), [&](size_t i) {
+    d[i] = std::sqrt(tree.squared_distance(toPoint(points[i])));
+  });
+  return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
+}
+
+RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_depth,
+                      double grazing_angle, int steps, bool collect) {
+  const detail::EdgeCounts ec = detail::countEdges(detail::edgeUses(original));
+  const bool closed = ec.boundary == 0 && ec.non_manifold == 0;
+  const TriangleVector tris = trianglesOf(original);
+  TriangleTree tree(tris.begin(), tris.end());
+  tree.build();
+  const std::vector<V3> normals = vertexNormals(base);
+  const double sin_grazing = std::sin(grazing_angle * kPi / 180.0);
+  // Faces with a ray this close to grazing are cast again at 4x the density: violations are
+  // rare events in thin bands (convex sharp edges), easy to step over.
+  const double sin_suspect = std::sin(std::max(15.0, 4 * grazing_angle) * kPi / 180.0);
+  struct FaceResult {
+    uint32_t rays = 0, misses = 0, back = 0, grazing = 0, deep = 0;
+    bool suspect = false;
+    std::vector<V3> bad;
+  };
+  std::vector<FaceResult> result(base.faces.size());
+  // The whole barycentric grid of `s` steps, edges and corners included (where sharp features
+  // graze), so points on shared edges are cast once per face.
+  auto castFace = [&](size_t f, int s, FaceResult& r) {
+    const auto& t = base.faces[f];
+    for (int i = 0; i <= s; ++i)
+      for (int j = 0; i + j <= s; ++j) {
+        const double w[3] = {double(s - i - j) / s, double(i) / s, double(j) / s};
+        V3 p{0, 0, 0}, n{0, 0, 0};
+        for (int k = 0; k < 3; ++k) {
+          p = detail::add(p, detail::scale(w[k], base.positions[t[size_t(k)]]));
+          n = detail::add(n, detail::scale(w[k], normals[t[size_t(k)]]));
+        }
+        n = detail::normalized(n);
+        ++r.rays;
+        const Kernel::Ray_3 ray(toPoint(p), Kernel::Vector_3(-n[0], -n[1], -n[2]));
+        const auto hit = tree.first_intersection(ray);
+        auto violation = [&] {
+          if (collect) r.bad.push_back(p);
+        };
+        if (!hit) {
+          ++r.misses;
+          if (closed) violation();
+          continue;
+        }
+        const Point* q = boost::get<Point>(&hit->first);
+        if (!q) {  // a segment: the ray runs inside a face's plane
+          ++r.grazing;
+          violation();
+          continue;
+        }
+        const Triangle& tri = *hit->second;
+        const V3 a = toV3(tri[0]), b = toV3(tri[1]), c = toV3(tri[2]);
+        const V3 fn = detail::normalized(detail::cross(detail::sub(b, a), detail::sub(c, a)));
+        const double cs = detail::dot(fn, n);
+        if (std::abs(cs) < sin_suspect) r.suspect = true;
+        if (std::abs(cs) < sin_grazing) {
+          ++r.grazing;
+          violation();
+        } else if (cs < 0) {
+          ++r.back;
+          if (closed) violation();
+        }
+        if (max_depth > 0 && detail::norm(detail::sub(toV3(*q), p)) > max_depth) ++r.deep;
+      }
+  };
+  const int s = std::max(1, steps);
+  detail::parallelFor(
+      base.faces.size(), [&](size_t f) { castFace(f, s, result[f]); }, 16);
+  detail::parallelFor(
+      base.faces.size(),
+      [&](size_t f) {
+        if (!result[f].suspect) return;
+        FaceResult fine;
+        castFace(f, 4 * s, fine);
+        FaceResult& r = result[f];
+        r.rays += fine.rays;
+        r.misses += fine.misses;
+        r.back += fine.back;
+        r.grazing += fine.grazing;
+        r.deep += fine.deep;
+        r.bad.insert(r.bad.end(), fine.bad.begin(), fine.bad.end());
+      },
+      4);
+  RayCheck out;
+  for (const FaceResult& r : result) {
+    out.rays += r.rays;
+    out.misses += r.misses;
+    out.back_faces += r.back;
+    out.grazing += r.grazing;
+    out.deep += r.deep;
+    out.violating_origins.insert(out.violating_origins.end(), r.bad.begin(), r.bad.end());
+  }
+  return out;
+}
+
+}  // namespace windworn

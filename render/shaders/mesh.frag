@@ -1,0 +1,14 @@
+// Mesh mode: the same appearance and lighting as relief mode at the interpolated texel data.
+in vec3 vWorld;
+in vec3 vNormal;
+in vec2 vUv;
+layout(location = 0) out vec4 oColor;
+layout(location = 1) out vec4 oNormal;
+layout(location = 2) out float oDepth;
+
+void main() {
+  vec3 N = normalize(vNormal);
+  oColor = vec4(shade(vWorld, N, textureLod(uAlbedo, vUv, 0.0).rgb, 1.0, 0.06), 1.0);
+  oNormal = vec4(N, 1.0);
+  oDepth = gl_FragCoord.z;
+}

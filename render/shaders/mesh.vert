@@ -1,0 +1,17 @@
+// Mesh mode (the reference): one vertex per atlas texel, gl_VertexID = texel index y * W + x;
+// position and normal straight from the per-texel maps.
+layout(binding = 0) uniform sampler2D uP;
+uniform int uAtlasWidth;
+uniform vec2 uAtlasSize;
+out vec3 vWorld;
+out vec3 vNormal;
+out vec2 vUv;
+
+void main() {
+  ivec2 tc = ivec2(gl_VertexID % uAtlasWidth, gl_VertexID / uAtlasWidth);
+  vec3 p = texelFetch(uP, tc, 0).xyz;
+  vWorld = p;
+  vNormal = texelFetch(uN, tc, 0).xyz;
+  vUv = (vec2(tc) + 0.5) / uAtlasSize;
+  gl_Position = uViewProj * vec4(p, 1.0);
+}

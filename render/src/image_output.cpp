@@ -1,0 +1,398 @@
+// Frame files through OpenImageIO (PNG, EXR with Z and N channels), atomically written; contact
+// sheets; the optional ffmpeg turntable video.
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+#include <exception>
+#include <fstream>
+#include <iostream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+#include <utility>
+
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+#include <OpenImageIO/imageio.h>
+#include <fmt/format.h>
+
+#include "windworn/error.h"
+#include "windworn/render_command.h"
+
+namespace windworn {
+namespace fs = std::filesystem;
+using namespace OIIO;
+
+FrameFormat parseFrameFormat(const std::string& name, const std::string& origin) {
+  if (name == "png") return FrameFormat::kPng;
+  if (name == "exr") return FrameFormat::kExr;
+  throw InputError(origin, fmt::format("unknown frame format '{}' (valid: png, exr)", name));
+}
+
+std::string frameExtension(FrameFormat format) {
+  return format == FrameFormat::kExr ? ".exr" : ".png";
+}
+
+std::pair<int, int> parseFrameSize(const std::string& text, const std::string& origin) {
+  long w = 0, h = 0;
+  char x = 0, tail = 0;
+  const int n = std::sscanf(text.c_str(), "%ld%c%ld%c", &w, &x, &h, &tail);
+  if (n == 1) {
+    h = w;
+  } else if (!(n == 3 && (x == 'x' || x == 'X'))) {
+    throw InputError(origin, fmt::format("bad size '{}' (expected WxH, e.g. 800x800)", text));
+  }
+  if (w < 1 || h < 1) throw InputError(origin, fmt::format("size '{}' must be at least 1x1", text));
+  if (w > 8192 || h > 8192)
+    throw InputError(origin, fmt::format("size '{}' exceeds 8192 pixels per side", text));
+  return {int(w), int(h)};
+}
+
+std::string stepFrameName(int step, FrameFormat format) {
+  return fmt::format("step.{:04d}{}", step, frameExtension(format));
+}
+
+std::string turntableFrameName(int index, FrameFormat format) {
+  return fmt::format("turntable.{:04d}{}", index, frameExtension(format));
+}
+
+void prepareOutputDirectory(const fs::path& dir) {
+  if (dir.empty()) throw InputError("-o", "output directory is empty");
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !fs::is_directory(dir, ec))
+    throw InputError(dir.string(), "exists and is not a directory");
+  fs::create_directories(dir, ec);
+  if (ec || !fs::is_directory(dir))
+    throw InputError(dir.string(), "cannot create output directory" +
+                                       (ec ? " (" + ec.message() + ")" : std::string()));
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw InputError(dir.string(), "output directory is not writable");
+  const fs::path probe = temporarySibling(dir / ".write-probe");
+  {
+    std::ofstream out(probe);
+    if (!out) throw InputError(dir.string(), "output directory is not writable");
+  }
+  fs::remove(probe, ec);
+}
+
+namespace {
+
+/// Writes an image through OIIO to a temporary sibling, then renames it onto `file`.
+void writeAtomic(const fs::path& file, const char* format_name, const ImageSpec& spec,
+                 TypeDesc buffer_type, const void* pixels) {
+  const fs::path tmp = temporarySibling(file);
+  auto out = ImageOutput::create(format_name);
+  if (!out)
+    throw Error(fmt::format("OpenImageIO: no {} writer ({})", format_name, OIIO::geterror()));
+  if (!out->open(tmp.string(), spec)) {
+    const std::string message = out->geterror();
+    throw InputError(file.string(), "cannot write: " + message);
+  }
+  const bool ok = out->write_image(buffer_type, pixels);
+  const std::string message = ok ? std::string() : out->geterror();
+  const bool closed = out->close();
+  std::error_code ec;
+  if (!ok || !closed) {
+    fs::remove(tmp, ec);
+    throw InputError(file.string(),
+                     "write failed: " + (message.empty() ? out->geterror() : message));
+  }
+  fs::rename(tmp, file, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    throw InputError(file.string(), "cannot rename into place: " + ec.message());
+  }
+}
+
+float srgbDecode(float c) {
+  return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+}
+
+}  // namespace
+
+void writeFrame(const fs::path& file, const RenderResult& frame, FrameFormat format) {
+  const int w = frame.width, h = frame.height;
+  const size_t n = size_t(w) * size_t(h);
+  if (format == FrameFormat::kPng) {
+    std::vector<uint8_t> rgba = frame.rgba;
+    if (rgba.empty()) {  // a linear frame: encode
+      rgba.resize(4 * n);
+      for (size_t i = 0; i < 4 * n; ++i) {
+        float v = std::clamp(frame.rgba_linear[i], 0.0f, 1.0f);
+        if (i % 4 != 3)
+          v = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+        rgba[i] = uint8_t(std::lround(v * 255.0f));
+      }
+    }
+    ImageSpec spec(w, h, 4, TypeDesc::UINT8);
+    spec.attribute("oiio:ColorSpace", "sRGB");
+    // Fast settings (zlib level 1, the SUB row filter): 2x quicker than the defaults for
+    // ~15% larger files; turntables are encoding-bound otherwise.
+    spec.attribute("png:compressionLevel", 1);
+    spec.attribute("png:filter", 16);
+    spec.attribute("Software", "windworn");
+    writeAtomic(file, "png", spec, TypeDesc::UINT8, rgba.data());
+    return;
+  }
+  const bool with_z = frame.depth.size() == n;
+  const bool with_n = frame.normal.size() == 3 * n;
+  const int channels = 4 + (with_z ? 1 : 0) + (with_n ? 3 : 0);
+  std::vector<float> px(size_t(channels) * n);
+  for (size_t i = 0; i < n; ++i) {
+    float* p = &px[size_t(channels) * i];
+    for (int c = 0; c < 4; ++c) {
+      if (!frame.rgba_linear.empty()) {
+        p[c] = frame.rgba_linear[4 * i + size_t(c)];
+      } else {
+        const float v = float(frame.rgba[4 * i + size_t(c)]) / 255.0f;
+        p[c] = c == 3 ? v : srgbDecode(v);
+      }
+    }
+    int k = 4;
+    if (with_z) p[k++] = frame.depth[i];
+    if (with_n)
+      for (int c = 0; c < 3; ++c) p[k++] = frame.normal[3 * i + size_t(c)];
+  }
+  ImageSpec spec(w, h, channels, TypeDesc::HALF);
+  spec.channelnames = {"R", "G", "B", "A"};
+  spec.channelformats = {TypeDesc::HALF, TypeDesc::HALF, TypeDesc::HALF, TypeDesc::HALF};
+  spec.alpha_channel = 3;
+  if (with_z) {
+    spec.channelnames.push_back("Z");
+    spec.channelformats.push_back(TypeDesc::FLOAT);
+    spec.z_channel = 4;
+  }
+  if (with_n)
+    for (const char* name : {"N.X", "N.Y", "N.Z"}) {
+      spec.channelnames.push_back(name);
+      spec.channelformats.push_back(TypeDesc::HALF);
+    }
+  spec.attribute("oiio:ColorSpace", "Linear");
+  spec.attribute("compression", "zip");
+  spec.attribute("Software", "windworn");
+  writeAtomic(file, "openexr", spec, TypeDesc::FLOAT, px.data());
+}
+
+// ---------------------------------------------------------------------------------------------
+// Background writer.
+
+struct AsyncFrameWriter::State {
+  struct Job {
+    fs::path file;
+    RenderResult frame;
+    FrameFormat format;
+  };
+  size_t max_pending;
+  std::mutex mutex;
+  std::condition_variable changed;
+  std::deque<Job> queue;
+  bool busy = false, stop = false;
+  std::exception_ptr error;
+  std::thread worker;
+
+  void run() {
+    for (;;) {
+      Job job;
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        changed.wait(lock, [&] { return stop || !queue.empty(); });
+        if (queue.empty()) return;
+        job = std::move(queue.front());
+        queue.pop_front();
+        busy = true;
+      }
+      try {
+        writeFrame(job.file, job.frame, job.format);
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mutex);
+        if (!error) error = std::current_exception();
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex);
+        busy = false;
+      }
+      changed.notify_all();
+    }
+  }
+};
+
+AsyncFrameWriter::AsyncFrameWriter(size_t max_pending) : state_(std::make_unique<State>()) {
+  state_->max_pending = std::max<size_t>(max_pending, 1);
+  state_->worker = std::thread([s = state_.get()] { s->run(); });
+}
+
+AsyncFrameWriter::~AsyncFrameWriter() {
+  {
+    std::lock_guard<std::mutex> lock(state_->mutex);
+    state_->stop = true;
+  }
+  state_->changed.notify_all();
+  state_->worker.join();
+}
+
+void AsyncFrameWriter::write(const fs::path& file, RenderResult frame, FrameFormat format) {
+  std::unique_lock<std::mutex> lock(state_->mutex);
+  state_->changed.wait(lock, [&] { return state_->queue.size() < state_->max_pending; });
+  if (state_->error) std::rethrow_exception(std::exchange(state_->error, nullptr));
+  state_->queue.push_back({file, std::move(frame), format});
+  lock.unlock();
+  state_->changed.notify_all();
+}
+
+void AsyncFrameWriter::finish() {
+  std::unique_lock<std::mutex> lock(state_->mutex);
+  state_->changed.wait(lock, [&] { return state_->queue.empty() && !state_->busy; });
+  if (state_->error) std::rethrow_exception(std::exchange(state_->error, nullptr));
+}
+
+// ---------------------------------------------------------------------------------------------
+// Contact sheets.
+
+namespace {
+
+std::vector<uint8_t> resizeRgba(const std::vector<uint8_t>& rgba, int w, int h, int tw, int th) {
+  ImageBuf src(ImageSpec(w, h, 4, TypeDesc::UINT8), const_cast<uint8_t*>(rgba.data()));
+  ImageBuf dst(ImageSpec(tw, th, 4, TypeDesc::UINT8));
+  if (!ImageBufAlgo::resize(dst, src, "", 0.0f, ROI(0, tw, 0, th, 0, 1, 0, 4)))
+    throw Error("OpenImageIO: resize failed: " + dst.geterror());
+  std::vector<uint8_t> out(size_t(tw) * size_t(th) * 4);
+  dst.get_pixels(ROI(0, tw, 0, th, 0, 1, 0, 4), TypeDesc::UINT8, out.data());
+  return out;
+}
+
+void writeSheet(const std::vector<std::vector<uint8_t>>& thumbs, int tw, int th,
+                const fs::path& file) {
+  if (thumbs.empty()) return;
+  const int count = int(thumbs.size());
+  const int cols = int(std::ceil(std::sqrt(double(count))));
+  const int rows = (count + cols - 1) / cols;
+  constexpr int kGap = 4;
+  const int W = cols * tw + (cols + 1) * kGap, H = rows * th + (rows + 1) * kGap;
+  ImageBuf sheet(ImageSpec(W, H, 4, TypeDesc::UINT8));
+  const float grey[4] = {0.18f, 0.18f, 0.19f, 1.0f};
+  ImageBufAlgo::fill(sheet, grey);
+  for (int i = 0; i < count; ++i) {
+    ImageBuf thumb(ImageSpec(tw, th, 4, TypeDesc::UINT8),
+                   const_cast<uint8_t*>(thumbs[size_t(i)].data()));
+    // Composite over the sheet's grey where the frame is transparent.
+    ImageBuf over;
+    ImageBuf back(ImageSpec(tw, th, 4, TypeDesc::UINT8));
+    ImageBufAlgo::fill(back, grey);
+    ImageBuf premultiplied = ImageBufAlgo::premult(thumb);  // PNG alpha is straight
+    if (!ImageBufAlgo::over(over, premultiplied, back)) over.copy(thumb);
+    const int x = kGap + (i % cols) * (tw + kGap), y = kGap + (i / cols) * (th + kGap);
+    if (!ImageBufAlgo::paste(sheet, x, y, 0, 0, over))
+      throw Error("OpenImageIO: paste failed: " + sheet.geterror());
+  }
+  std::vector<uint8_t> px(size_t(W) * size_t(H) * 4);
+  sheet.get_pixels(ROI(0, W, 0, H, 0, 1, 0, 4), TypeDesc::UINT8, px.data());
+  ImageSpec spec(W, H, 4, TypeDesc::UINT8);
+  spec.attribute("oiio:ColorSpace", "sRGB");
+  writeAtomic(file, "png", spec, TypeDesc::UINT8, px.data());
+}
+
+}  // namespace
+
+void ContactSheet::add(const RenderResult& frame) {
+  std::vector<uint8_t> rgba = frame.rgba;
+  if (rgba.empty()) {
+    rgba.resize(frame.rgba_linear.size());
+    for (size_t i = 0; i < rgba.size(); ++i) {
+      float v = std::clamp(frame.rgba_linear[i], 0.0f, 1.0f);
+      if (i % 4 != 3) v = v <= 0.0031308f ? 12.92f * v : 1.055f * std::pow(v, 1.0f / 2.4f) - 0.055f;
+      rgba[i] = uint8_t(std::lround(v * 255.0f));
+    }
+  }
+  if (thumbs_.empty()) {
+    thumb_width_ = std::max(1, std::min(thumb_width_, frame.width));
+    thumb_height_ =
+        std::max(1, int(std::lround(double(frame.height) * thumb_width_ / frame.width)));
+  }
+  thumbs_.push_back(resizeRgba(rgba, frame.width, frame.height, thumb_width_, thumb_height_));
+}
+
+void ContactSheet::write(const fs::path& file) const {
+  writeSheet(thumbs_, thumb_width_, thumb_height_, file);
+}
+
+void writeContactSheet(const std::vector<fs::path>& frames, const fs::path& file, int thumb_width) {
+  ContactSheet sheet(thumb_width);
+  for (const fs::path& f : frames) {
+    ImageBuf in(f.string());
+    if (!in.read(0, 0, true, TypeDesc::UINT8))
+      throw InputError(f.string(), "cannot read frame: " + in.geterror());
+    const ImageSpec& s = in.spec();
+    RenderResult r;
+    r.width = s.width;
+    r.height = s.height;
+    r.rgba.resize(size_t(s.width) * size_t(s.height) * 4);
+    const int last = s.nchannels - 1;
+    ImageBuf rgba = s.nchannels == 4 ? in
+                                     : ImageBufAlgo::channels(
+                                           in, 4, {0, std::min(1, last), std::min(2, last), -1},
+                                           {0.0f, 0.0f, 0.0f, 1.0f});
+    rgba.get_pixels(ROI(0, s.width, 0, s.height, 0, 1, 0, 4), TypeDesc::UINT8, r.rgba.data());
+    sheet.add(r);
+  }
+  sheet.write(file);
+}
+
+// ---------------------------------------------------------------------------------------------
+// ffmpeg.
+
+namespace {
+
+std::optional<fs::path> findOnPath(const std::string& program) {
+  const char* path = std::getenv("PATH");
+  if (!path) return std::nullopt;
+  std::stringstream dirs(path);
+  std::string dir;
+  while (std::getline(dirs, dir, ':')) {
+    if (dir.empty()) continue;
+    const fs::path candidate = fs::path(dir) / program;
+    if (::access(candidate.c_str(), X_OK) == 0 && fs::is_regular_file(candidate)) return candidate;
+  }
+  return std::nullopt;
+}
+
+std::string shellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
+}
+
+}  // namespace
+
+bool encodeTurntableVideo(const fs::path& dir, int frames, double fps) {
+  if (frames <= 0) return false;
+  const auto ffmpeg = findOnPath("ffmpeg");
+  if (!ffmpeg) return false;
+  const fs::path final_file = dir / "turntable.mp4";
+  const fs::path tmp = temporarySibling(final_file);
+  const std::string command = fmt::format(
+      "{} -nostdin -y -loglevel error -framerate {} -i {} -frames:v {} -c:v libx264 -pix_fmt "
+      "yuv420p -movflags +faststart -f mp4 {}",
+      shellQuote(ffmpeg->string()), fps, shellQuote((dir / "turntable.%04d.png").string()), frames,
+      shellQuote(tmp.string()));
+  const int rc = std::system(command.c_str());
+  std::error_code ec;
+  if (rc != 0 || !fs::exists(tmp)) {
+    fs::remove(tmp, ec);
+    std::cerr << "windworn: warning: ffmpeg failed to encode " << final_file.string() << " (exit "
+              << rc << "); frames are kept" << std::endl;
+    return false;
+  }
+  fs::rename(tmp, final_file, ec);
+  if (ec) {
+    fs::remove(tmp, ec);
+    return false;
+  }
+  return true;
+}
+
+}  // namespace windworn

@@ -1,0 +1,187 @@
+// `windworn render`, per-step frames and the FrameWriter the simulation loop uses.
+#include <cmath>
+#include <iostream>
+
+#include <fmt/format.h>
+
+#include "windworn/error.h"
+#include "windworn/render_command.h"
+
+namespace windworn {
+namespace fs = std::filesystem;
+
+namespace {
+
+RenderOutputs outputsFor(FrameFormat format) {
+  RenderOutputs o;
+  if (format == FrameFormat::kExr) o.depth = o.normal = o.linear = true;
+  return o;
+}
+
+/// The wind a state was simulated with (unit vector from state.json), if recorded.
+std::optional<std::array<double, 3>> stateWind(const StateData& state) {
+  try {
+    const nlohmann::json& info = state.info;
+    const nlohmann::json* w = nullptr;
+    if (info.contains("resolved") && info["resolved"].contains("wind_from_unit"))
+      w = &info["resolved"]["wind_from_unit"];
+    else if (info.contains("scene") && info["scene"].contains("wind") &&
+             info["scene"]["wind"].contains("from"))
+      w = &info["scene"]["wind"]["from"];
+    if (w && w->is_array() && w->size() == 3)
+      return std::array<double, 3>{(*w)[0].get<double>(), (*w)[1].get<double>(),
+                                   (*w)[2].get<double>()};
+  } catch (const std::exception&) {
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+fs::path renderStepFrame(Renderer& renderer, int step, const fs::path& dir, const Camera& camera,
+                         const std::optional<std::array<double, 3>>& wind_from,
+                         FrameFormat format) {
+  if (step < 0 || step > 9999999)
+    throw InputError("step", fmt::format("step {} out of range", step));
+  const RenderResult frame = renderer.render(camera, wind_from, outputsFor(format));
+  const fs::path file = dir / stepFrameName(step, format);
+  writeFrame(file, frame, format);
+  return file;
+}
+
+FrameWriter::FrameWriter(const ModelBundle& model, const fs::path& dir,
+                         const RenderOptions& options, const Camera& camera, FrameFormat format)
+    : dir_(dir),
+      camera_(camera),
+      format_(format),
+      renderer_((prepareOutputDirectory(dir), options)) {
+  renderer_.setModel(model);
+}
+
+fs::path FrameWriter::write(int step, const PlanarImage& displacement,
+                            const std::optional<std::array<double, 3>>& wind_from,
+                            const PlanarImage* eroded_total, const PlanarImage* deposited_total) {
+  renderer_.setDisplacement(displacement, eroded_total, deposited_total);
+  return renderStepFrame(renderer_, step, dir_, camera_, wind_from, format_);
+}
+
+void validateRenderCommand(const RenderCommandOptions& o) {
+  if (o.input.empty()) throw InputError("MODEL", "no model or state bundle given");
+  if (o.output.empty()) throw InputError("-o", "no output directory given");
+  if (o.width < 1 || o.height < 1)
+    throw InputError("--size", fmt::format("size {}x{} must be at least 1x1", o.width, o.height));
+  if (o.width > 8192 || o.height > 8192)
+    throw InputError("--size",
+                     fmt::format("size {}x{} exceeds 8192 pixels per side", o.width, o.height));
+  if (o.turntable < 0 || o.turntable > 3600)
+    throw InputError("--turntable", fmt::format("{} frames outside [0, 3600]", o.turntable));
+  parseRenderMode(o.mode, "--mode");
+  parseCamera(o.camera, "--camera");
+  parseFrameFormat(o.format, "--format");
+  parseBackground(o.background, "--background");
+  if (o.supersample < 1 || o.supersample > 4)
+    throw InputError("--supersample", fmt::format("{} outside [1, 4]", o.supersample));
+  if (int64_t(o.width) * o.supersample > 16384 || int64_t(o.height) * o.supersample > 16384)
+    throw InputError("--supersample", "size times supersample exceeds 16384 pixels per side");
+  if (o.linear_steps < 2 || o.linear_steps > 512)
+    throw InputError("--linear-steps", fmt::format("{} outside [2, 512]", o.linear_steps));
+  if (o.binary_steps < 0 || o.binary_steps > 32)
+    throw InputError("--binary-steps", fmt::format("{} outside [0, 32]", o.binary_steps));
+  if (o.wind_from) {
+    const auto& w = *o.wind_from;
+    if (!std::isfinite(w[0]) || !std::isfinite(w[1]) || !std::isfinite(w[2]) ||
+        std::hypot(w[0], w[1], w[2]) < 1e-12)
+      throw InputError("--wind-from", "must be a finite non-zero vector");
+  }
+}
+
+nlohmann::json renderCommand(const RenderCommandOptions& o) {
+  validateRenderCommand(o);
+  const RenderMode mode = parseRenderMode(o.mode, "--mode");
+  const Camera camera = parseCamera(o.camera, "--camera");
+  const FrameFormat format = parseFrameFormat(o.format, "--format");
+
+  const bool is_state = fs::is_directory(o.input) && isStateBundle(o.input);
+  const ModelBundle model = readModelBundle(o.input);
+  std::optional<StateData> state;
+  if (is_state) state = readState(o.input, model);
+  prepareOutputDirectory(o.output);
+
+  RenderOptions ro;
+  ro.width = o.width;
+  ro.height = o.height;
+  ro.mode = mode;
+  ro.linear_steps = o.linear_steps;
+  ro.binary_steps = o.binary_steps;
+  ro.self_shadows = o.self_shadows;
+  ro.heatmap = o.heatmap;
+  ro.wind_marker = o.wind_marker;
+  ro.supersample = o.supersample;
+  ro.background = parseBackground(o.background, "--background");
+  Renderer renderer(ro);
+  renderer.setModel(model);
+  if (state) {
+    const bool has_e = state->eroded_total.width == model.width;
+    const bool has_p = state->deposited_total.width == model.width;
+    renderer.setDisplacement(state->displacement, has_e ? &state->eroded_total : nullptr,
+                             has_p ? &state->deposited_total : nullptr);
+  }
+  std::optional<std::array<double, 3>> wind = o.wind_from;
+  if (!wind && state) wind = stateWind(*state);
+
+  const int step = state ? state->step : 0;
+  nlohmann::json files = nlohmann::json::array();
+  ContactSheet sheet;
+  double total_ms = 0;
+  int frames = 0;
+  auto progress = [&](const std::string& line) {
+    if (!o.quiet) std::cerr << line << std::endl;
+  };
+
+  {
+    const RenderResult frame = renderer.render(camera, wind, outputsFor(format));
+    const fs::path file = o.output / stepFrameName(step, format);
+    writeFrame(file, frame, format);
+    files.push_back(file.string());
+    total_ms += frame.render_ms;
+    ++frames;
+    if (o.turntable == 0) sheet.add(frame);
+    progress(fmt::format("windworn: wrote {} ({:.0f} ms)", file.string(), frame.render_ms));
+  }
+  AsyncFrameWriter writer;  // PNG/EXR encoding overlaps the next frame's rendering
+  for (int i = 1; i <= o.turntable; ++i) {
+    Camera c = camera;
+    c.azimuth = camera.azimuth + 360.0 * double(i - 1) / double(o.turntable);
+    RenderResult frame = renderer.render(c, wind, outputsFor(format));
+    const fs::path file = o.output / turntableFrameName(i, format);
+    total_ms += frame.render_ms;
+    ++frames;
+    sheet.add(frame);
+    writer.write(file, std::move(frame), format);
+    files.push_back(file.string());
+    if (!o.quiet && (i == o.turntable || i % 6 == 0))
+      progress(fmt::format("windworn: turntable {}/{}", i, o.turntable));
+  }
+  writer.finish();
+  if (o.contact_sheet && sheet.size() > 0) {
+    const fs::path file = o.output / "contact_sheet.png";
+    sheet.write(file);
+    files.push_back(file.string());
+  }
+  if (o.video && o.turntable > 0 && format == FrameFormat::kPng &&
+      encodeTurntableVideo(o.output, o.turntable)) {
+    files.push_back((o.output / "turntable.mp4").string());
+  }
+  return {{"input", o.input.string()},
+          {"kind", is_state ? "state" : "model"},
+          {"step", step},
+          {"mode", renderModeName(mode)},
+          {"size", fmt::format("{}x{}", o.width, o.height)},
+          {"camera", cameraToString(camera)},
+          {"frames", frames},
+          {"ms_per_frame", frames ? total_ms / frames : 0.0},
+          {"renderer", renderer.glDescription()},
+          {"files", files}};
+}
+
+}  // namespace windworn

@@ -1,0 +1,355 @@
+// Tests of the surface export (preprocess/src/export.cpp) on the built-in shapes, whose surfaces
+// are known in closed form: the exported torus and sphere lie on the analytic surface (both
+// directions of the Hausdorff distance tiny), are welded (no two vertices at one point, also
+// across seams) and watertight with the right Euler characteristic, have outward unit normals;
+// PLY and OBJ files round-trip through the loader (materials too); bundles on disk (model and
+// state) export the state's displacement.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <numbers>
+#include <unordered_map>
+#include <vector>
+
+#include "windworn/bundle.h"
+#include "windworn/error.h"
+#include "windworn/export.h"
+#include "windworn/mesh_preprocess.h"
+#include "windworn/parametric.h"
+
+namespace windworn {
+namespace {
+
+namespace fs = std::filesystem;
+using V3 = std::array<double, 3>;
+
+V3 sub(const V3& a, const V3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+double dot(const V3& a, const V3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+double norm(const V3& a) {
+  return std::sqrt(dot(a, a));
+}
+V3 lerp(const V3& a, const V3& b, double t) {
+  return {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])};
+}
+
+/// Closest point on triangle abc (Ericson).
+V3 closestOnTriangle(const V3& p, const V3& a, const V3& b, const V3& c) {
+  const V3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const V3 bp = sub(p, b);
+  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return lerp(a, b, d1 / (d1 - d3));
+  const V3 cp = sub(p, c);
+  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return lerp(a, c, d2 / (d2 - d6));
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return lerp(b, c, (d4 - d3) / ((d4 - d3) + (d5 - d6)));
+  const double den = 1.0 / (va + vb + vc);
+  return {a[0] + ab[0] * vb * den + ac[0] * vc * den, a[1] + ab[1] * vb * den + ac[1] * vc * den,
+          a[2] + ab[2] * vb * den + ac[2] * vc * den};
+}
+
+/// Topology of a triangle mesh: every edge used by exactly two faces in opposite directions.
+struct Topology {
+  size_t edges = 0, bad_edges = 0;
+  long euler = 0;
+};
+Topology topology(const std::vector<std::array<uint32_t, 3>>& faces, size_t vertices) {
+  std::map<std::pair<uint32_t, uint32_t>, int> directed;
+  for (const auto& f : faces)
+    for (int k = 0; k < 3; ++k) ++directed[{f[size_t(k)], f[size_t((k + 1) % 3)]}];
+  Topology t;
+  for (const auto& [e, n] : directed) {
+    if (e.first > e.second && directed.count({e.second, e.first})) continue;
+    ++t.edges;
+    const auto back = directed.find({e.second, e.first});
+    if (n != 1 || back == directed.end() || back->second != 1) ++t.bad_edges;
+  }
+  t.euler = long(vertices) - long(t.edges) + long(faces.size());
+  return t;
+}
+
+/// Pairs of distinct vertices closer than `tol` (uniform grid of cell `tol`).
+size_t nearDuplicates(const std::vector<V3>& p, double tol) {
+  std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+  auto cell = [&](const V3& x, int k) { return int64_t(std::floor(x[size_t(k)] / tol)); };
+  auto key = [](int64_t x, int64_t y, int64_t z) {
+    return (uint64_t(x & 0x1fffff) << 42) | (uint64_t(y & 0x1fffff) << 21) | uint64_t(z & 0x1fffff);
+  };
+  for (uint32_t i = 0; i < p.size(); ++i)
+    grid[key(cell(p[i], 0), cell(p[i], 1), cell(p[i], 2))].push_back(i);
+  size_t pairs = 0;
+  for (uint32_t i = 0; i < p.size(); ++i) {
+    const int64_t cx = cell(p[i], 0), cy = cell(p[i], 1), cz = cell(p[i], 2);
+    for (int64_t dz = -1; dz <= 1; ++dz)
+      for (int64_t dy = -1; dy <= 1; ++dy)
+        for (int64_t dx = -1; dx <= 1; ++dx) {
+          const auto it = grid.find(key(cx + dx, cy + dy, cz + dz));
+          if (it == grid.end()) continue;
+          for (uint32_t j : it->second)
+            if (j > i && norm(sub(p[i], p[j])) < tol) ++pairs;
+        }
+  }
+  return pairs;
+}
+
+/// Distance from q to the mesh, through the faces around the nearest vertex (an upper bound of
+/// the true distance, exact when the closest point is on those faces).
+class NearestFaces {
+ public:
+  NearestFaces(const SurfaceMesh& m, double cell) : m_(m), cell_(cell) {
+    around_.resize(m.positions.size());
+    for (uint32_t f = 0; f < m.faces.size(); ++f)
+      for (uint32_t v : m.faces[f]) around_[v].push_back(f);
+    for (uint32_t i = 0; i < m.positions.size(); ++i)
+      grid_[key(m.positions[i], 0, 0, 0)].push_back(i);
+  }
+  double distance(const V3& q) const {
+    // The faces around the few nearest vertices hold the closest point on a well-shaped mesh.
+    std::vector<std::pair<double, uint32_t>> near;
+    for (int r = 1; r <= 4 && near.size() < 8; ++r) {
+      near.clear();
+      for (int dz = -r; dz <= r; ++dz)
+        for (int dy = -r; dy <= r; ++dy)
+          for (int dx = -r; dx <= r; ++dx) {
+            const auto it = grid_.find(key(q, dx, dy, dz));
+            if (it == grid_.end()) continue;
+            for (uint32_t v : it->second) near.emplace_back(norm(sub(q, m_.positions[v])), v);
+          }
+    }
+    if (near.empty()) return 1e300;
+    const size_t k = std::min<size_t>(8, near.size());
+    std::partial_sort(near.begin(), near.begin() + long(k), near.end());
+    double best = near[0].first;
+    for (size_t i = 0; i < k; ++i)
+      for (uint32_t f : around_[near[i].second]) {
+        const auto& t = m_.faces[f];
+        const V3 c =
+            closestOnTriangle(q, m_.positions[t[0]], m_.positions[t[1]], m_.positions[t[2]]);
+        best = std::min(best, norm(sub(q, c)));
+      }
+    return best;
+  }
+
+ private:
+  uint64_t key(const V3& x, int dx, int dy, int dz) const {
+    const int64_t c[3] = {int64_t(std::floor(x[0] / cell_)) + dx,
+                          int64_t(std::floor(x[1] / cell_)) + dy,
+                          int64_t(std::floor(x[2] / cell_)) + dz};
+    return (uint64_t(c[0] & 0x1fffff) << 42) | (uint64_t(c[1] & 0x1fffff) << 21) |
+           uint64_t(c[2] & 0x1fffff);
+  }
+  const SurfaceMesh& m_;
+  double cell_;
+  std::vector<std::vector<uint32_t>> around_;
+  std::unordered_map<uint64_t, std::vector<uint32_t>> grid_;
+};
+
+constexpr double kR = 1.0, kr = 0.4;  // ParametricOptions torus defaults
+
+double torusDistance(const V3& p) {
+  return std::hypot(std::hypot(p[0], p[1]) - kR, p[2]) - kr;
+}
+V3 torusPoint(double phi, double theta, double offset = 0) {
+  const double rr = kr + offset;
+  return {(kR + rr * std::cos(theta)) * std::cos(phi), (kR + rr * std::cos(theta)) * std::sin(phi),
+          rr * std::sin(theta)};
+}
+V3 torusNormal(const V3& p) {
+  const double rho = std::hypot(p[0], p[1]);
+  const V3 c{p[0] / rho * kR, p[1] / rho * kR, 0};
+  const V3 d = sub(p, c);
+  const double l = norm(d);
+  return {d[0] / l, d[1] / l, d[2] / l};
+}
+
+const double kTorusDiagonal = std::sqrt(2 * 2.8 * 2.8 + 0.8 * 0.8);
+
+class ExportTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    ParametricOptions o;
+    o.shape = "torus";
+    o.resolution = 256;
+    torus_ = new ModelBundle(makeParametricModel(o));
+  }
+  static void TearDownTestSuite() {
+    delete torus_;
+    torus_ = nullptr;
+  }
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() /
+           ("windworn_export_" + std::to_string(::getpid()) + "_" +
+            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::remove_all(dir_);
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+
+  static ModelBundle* torus_;
+  fs::path dir_;
+};
+ModelBundle* ExportTest::torus_ = nullptr;
+
+TEST_F(ExportTest, TorusLiesOnTheAnalyticSurface) {
+  const ModelBundle& m = *torus_;
+  const SurfaceMesh s = displacedSurface(m);
+  ASSERT_GT(s.faces.size(), 100000u);
+  ASSERT_EQ(s.normals.size(), s.positions.size());
+  // Texel density: about one vertex per valid texel (not far more, not far fewer).
+  size_t valid = 0;
+  for (uint8_t v : m.valid) valid += v;
+  EXPECT_GT(double(s.positions.size()), 0.5 * double(valid));
+  EXPECT_LT(double(s.positions.size()), 3.0 * double(valid));
+
+  double forward = 0, worst_normal = 1;
+  for (size_t i = 0; i < s.positions.size(); ++i) {
+    forward = std::max(forward, std::abs(torusDistance(s.positions[i])));
+    const V3 n{s.normals[i][0], s.normals[i][1], s.normals[i][2]};
+    EXPECT_NEAR(norm(n), 1.0, 1e-5);
+    worst_normal = std::min(worst_normal, dot(n, torusNormal(s.positions[i])));
+  }
+  // Backward: a dense analytic grid against the mesh.
+  const NearestFaces near(s, 0.02);
+  double backward = 0;
+  const int nu = 300, nv = 150;
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      const V3 q = torusPoint(2 * std::numbers::pi * (i + 0.37) / nu,
+                              2 * std::numbers::pi * (j + 0.61) / nv);
+      backward = std::max(backward, near.distance(q));
+    }
+  std::printf(
+      "torus 256^2: %zu vertices, %zu faces, Hausdorff forward %.2e backward %.2e of the "
+      "diagonal, min normal dot %.5f\n",
+      s.positions.size(), s.faces.size(), forward / kTorusDiagonal, backward / kTorusDiagonal,
+      worst_normal);
+  EXPECT_LT(forward / kTorusDiagonal, 2e-4);
+  EXPECT_LT(backward / kTorusDiagonal, 2e-4);
+  EXPECT_GT(worst_normal, 0.995);
+}
+
+TEST_F(ExportTest, TorusIsWeldedAndWatertight) {
+  const SurfaceMesh s = displacedSurface(*torus_);
+  const Topology t = topology(s.faces, s.positions.size());
+  EXPECT_EQ(t.bad_edges, 0u);
+  EXPECT_EQ(t.euler, 0);  // genus 1
+  EXPECT_EQ(nearDuplicates(s.positions, 1e-6 * kTorusDiagonal), 0u);
+  for (const auto& f : s.faces) {
+    EXPECT_NE(f[0], f[1]);
+    EXPECT_NE(f[1], f[2]);
+    EXPECT_NE(f[2], f[0]);
+  }
+}
+
+TEST_F(ExportTest, SphereChartsAreWeldedAcrossSeams) {
+  ParametricOptions o;
+  o.shape = "sphere";
+  o.resolution = 192;
+  o.base_vertices = 2000;
+  const ModelBundle m = makeParametricModel(o);
+  const SurfaceMesh s = displacedSurface(m);
+  const Topology t = topology(s.faces, s.positions.size());
+  EXPECT_EQ(t.bad_edges, 0u);
+  EXPECT_EQ(t.euler, 2);  // genus 0
+  EXPECT_EQ(nearDuplicates(s.positions, 1e-6), 0u);
+  double worst = 0;
+  for (const auto& p : s.positions) worst = std::max(worst, std::abs(norm(p) - o.radius));
+  EXPECT_LT(worst / (2 * std::sqrt(3.0) * o.radius), 5e-4);
+}
+
+TEST_F(ExportTest, FilesRoundTripThroughTheLoader) {
+  ParametricOptions o;
+  o.shape = "cggm-cylinder";  // a material mask: face materials must survive PLY
+  o.resolution = 256;
+  o.base_vertices = 4000;
+  const ModelBundle m = makeParametricModel(o);
+  const SurfaceMesh s = displacedSurface(m);
+  std::vector<size_t> per_material(256, 0);
+  for (uint8_t id : s.face_material) ++per_material[id];
+  EXPECT_GT(per_material[0], 0u);
+  EXPECT_GT(per_material[1], 0u);  // the harder "CGGM" letters
+  for (const char* name : {"surface.ply", "surface.obj"}) {
+    SCOPED_TRACE(name);
+    const fs::path file = dir_ / name;
+    writeSurface(s, file);
+    PreprocessReport r;
+    const TriMesh back = loadMesh(file, &r);
+    EXPECT_EQ(back.positions.size(), s.positions.size());
+    EXPECT_EQ(back.faces.size(), s.faces.size());
+    EXPECT_EQ(r.merged_vertices, 0u);  // welded: no two vertices at the same point
+    EXPECT_EQ(r.degenerate_faces, 0u);
+    EXPECT_EQ(r.duplicate_faces, 0u);
+    EXPECT_EQ(r.boundary_edges, 0u);
+    EXPECT_EQ(r.non_manifold_edges, 0u);
+    EXPECT_EQ(r.flipped_faces, 0u);
+    ASSERT_EQ(back.face_material.size(), s.faces.size());
+    if (std::string(name) == "surface.ply") {
+      EXPECT_EQ(back.face_material, s.face_material);
+    }
+    double worst = 0;
+    for (size_t i = 0; i < s.positions.size(); ++i)
+      worst = std::max(worst, norm(sub(back.positions[i], s.positions[i])));
+    EXPECT_LT(worst, 1e-5);
+  }
+}
+
+TEST_F(ExportTest, BundlesOnDiskExportTheirDisplacement) {
+  const ModelBundle& m = *torus_;
+  const fs::path model_dir = dir_ / "model";
+  writeModelBundle(model_dir, m);
+  const fs::path model_ply = dir_ / "model.ply";
+  exportSurface(model_dir, model_ply);
+  const TriMesh from_model = loadMesh(model_ply);
+  EXPECT_EQ(from_model.faces.size(), displacedSurface(m).faces.size());
+  double worst = 0;
+  for (const auto& p : from_model.positions) worst = std::max(worst, std::abs(torusDistance(p)));
+  EXPECT_LT(worst / kTorusDiagonal, 2e-4);
+
+  // A state eroded uniformly by 0.05 (valid and gutter texels alike).
+  StateData state;
+  state.step = 3;
+  state.info = {{"step", 3}};
+  state.displacement = m.displacement;
+  for (float& d : state.displacement.data) d += 0.05f;
+  state.offset = PlanarImage(m.width, m.height, 1, 0.05f);
+  state.eroded_total = PlanarImage(m.width, m.height, 1, 0.05f);
+  state.deposited_total = PlanarImage(m.width, m.height, 1, 0.0f);
+  const fs::path state_dir = dir_ / "state";
+  writeStateBundle(state_dir, m, state, {});
+  const fs::path state_obj = dir_ / "state.obj";
+  exportSurface(state_dir, state_obj);
+  const TriMesh eroded = loadMesh(state_obj);
+  double lo = 1e300, hi = -1e300;
+  for (const auto& p : eroded.positions) {
+    lo = std::min(lo, torusDistance(p));
+    hi = std::max(hi, torusDistance(p));
+  }
+  EXPECT_NEAR(lo, -0.05, 2e-3);
+  EXPECT_NEAR(hi, -0.05, 2e-3);
+}
+
+TEST_F(ExportTest, BadOutputNames) {
+  EXPECT_THROW(exportSurface(*torus_, nullptr, dir_ / "surface.stl"), InputError);
+  EXPECT_THROW(exportSurface(*torus_, nullptr, dir_ / "no_such_dir" / "surface.ply"), InputError);
+  EXPECT_THROW(exportSurface(dir_ / "not_a_bundle", dir_ / "x.ply"), InputError);
+  EXPECT_FALSE(fs::exists(dir_ / "surface.stl"));
+}
+
+}  // namespace
+}  // namespace windworn

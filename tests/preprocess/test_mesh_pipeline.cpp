@@ -1,0 +1,172 @@
+// The mesh pipeline on real meshes from the libcgal-demo corpus (WINDWORN_CORPUS_DIR, extracted
+// at configure time): a bunny, the armadillo, a genus-1 knot, a genus-2 mesh, fandisk (sharp
+// features) and a mesh with holes.
+//   Stages: the outer shell is watertight, self-intersection free, outward and strictly encloses
+//   the input (every input vertex inside, no input face touching it); the base is the same and
+//   has no height-field violations. Figures per mesh are printed.
+//   End to end (preprocessMesh at 1024^2): hausdorff_rel <= 0.005, ray_hit_fraction >= 0.995,
+//   heightfield_violations = 0, a valid base, and the export of the un-eroded model round-trips
+//   within 0.005 of the diagonal both ways.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "windworn/export.h"
+#include "windworn/mesh_preprocess.h"
+
+#ifndef WINDWORN_CORPUS_DIR
+#define WINDWORN_CORPUS_DIR ""
+#endif
+
+namespace windworn {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CorpusMesh {
+  const char* file;
+  const char* what;
+};
+
+const CorpusMesh kCorpus[] = {
+    {"bunny00.off", "bunny, 75k faces"}, {"armadillo.off", "armadillo, 52k faces"},
+    {"knot1.off", "genus-1 knot"},       {"eight.off", "genus 2"},
+    {"fandisk.off", "sharp features"},   {"elephant-with-holes.off", "holes"},
+};
+
+fs::path corpusFile(const char* name) {
+  return fs::path(WINDWORN_CORPUS_DIR) / "data" / "meshes" / name;
+}
+
+std::string fmt(double seconds) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2f", seconds);
+  return buf;
+}
+
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+class Corpus : public ::testing::TestWithParam<CorpusMesh> {
+ protected:
+  void SetUp() override {
+    if (!fs::exists(corpusFile(GetParam().file)))
+      GTEST_SKIP() << "corpus mesh " << corpusFile(GetParam().file)
+                   << " not found (libcgal-demo not installed?)";
+  }
+};
+
+std::string caseName(const ::testing::TestParamInfo<CorpusMesh>& info) {
+  std::string n = info.param.file;
+  n = n.substr(0, n.find('.'));
+  for (char& c : n)
+    if (!isalnum(static_cast<unsigned char>(c))) c = '_';
+  return n;
+}
+
+TEST_P(Corpus, ShellAndBaseAreValid) {
+  const fs::path file = corpusFile(GetParam().file);
+  auto t = std::chrono::steady_clock::now();
+  PreprocessReport r;
+  TriMesh original = loadMesh(file, &r);
+  const double load_s = since(t);
+  const double diag = boundingBox(original).diagonal();
+  MeshPreprocessOptions o;
+  o.progress = false;
+  t = std::chrono::steady_clock::now();
+  const BaseResult b = buildBase(original, o, file.string(), &r);
+  const double base_s = since(t);
+
+  // The shell: alpha_wrap_3's guarantees, checked.
+  const ClosedMeshCheck shell = checkClosedMesh(b.shell, original);
+  EXPECT_TRUE(shell.watertight);
+  EXPECT_FALSE(shell.self_intersects);
+  EXPECT_TRUE(shell.outward);
+  EXPECT_EQ(shell.points_outside, 0u);
+  EXPECT_EQ(shell.surface_intersections, 0u);
+
+  // The base.
+  const ClosedMeshCheck base = checkClosedMesh(b.base, original);
+  EXPECT_TRUE(base.watertight);
+  EXPECT_FALSE(base.self_intersects);
+  EXPECT_TRUE(base.outward);
+  EXPECT_EQ(base.degenerate_faces, 0u);
+  EXPECT_EQ(base.points_outside, 0u);
+  EXPECT_EQ(base.surface_intersections, 0u);
+  // Height field: no input sample sees the base edge-on, and no bake ray (cast as the bake
+  // casts them, densely) grazes an input face or, on closed inputs, misses or hits a back face
+  // where the shell's rays do not.
+  const size_t hf = countHeightfieldViolations(original, b.base, 88.0);
+  EXPECT_EQ(hf, 0u);
+  EXPECT_EQ(b.ray_violations, 0u);
+  EXPECT_LE(b.base.faces.size(), b.shell.faces.size());
+  const RayCheck rays = castBaseRays(original, b.base, o.outer_rel * diag, 2.0, 4);
+
+  std::string seconds;
+  for (const auto& [name, s] : b.seconds) seconds += " " + name + " " + fmt(s);
+  std::printf(
+      "%-24s %-20s input %zu faces | shell %zu faces (alpha %.4f) | base %zu faces, %d "
+      "attempt(s)%s | %s | hf %zu | rays %zu: %zu miss %zu back %zu grazing %zu deep | "
+      "load %.2f s%s | total %.2f s\n",
+      GetParam().file, GetParam().what, original.faces.size(), b.shell.faces.size(), b.alpha / diag,
+      b.base.faces.size(), b.attempts, b.used_shell ? " (shell)" : "",
+      base.ok() ? "watertight, no self-intersection, encloses" : base.problem().c_str(), hf,
+      rays.rays, rays.misses, rays.back_faces, rays.grazing, rays.deep, load_s, seconds.c_str(),
+      load_s + base_s);
+}
+
+TEST_P(Corpus, EndToEndAt1024) {
+  const fs::path file = corpusFile(GetParam().file);
+  MeshPreprocessOptions o;
+  o.progress = false;
+  PreprocessReport r;
+  const auto t = std::chrono::steady_clock::now();
+  const ModelBundle m = preprocessMesh(file, o, &r);
+  const double total = since(t);
+  EXPECT_LE(r.hausdorff_rel, 0.005);
+  EXPECT_GE(r.ray_hit_fraction, 0.995);
+  EXPECT_EQ(r.heightfield_violations, 0u);
+  EXPECT_TRUE(r.base_watertight);
+  EXPECT_FALSE(r.base_self_intersects);
+  EXPECT_EQ(m.manifest["quality"]["hausdorff_rel"].get<double>(), r.hausdorff_rel);
+  EXPECT_TRUE(m.manifest["seconds"].contains("shell"));
+  EXPECT_TRUE(m.manifest["seconds"].contains("bake"));
+
+  // Export of the un-eroded model against the input, both ways.
+  const SurfaceMesh s = displacedSurface(m);
+  const TriMesh original = loadMesh(file);
+  TriMesh exported;
+  exported.positions = s.positions;
+  exported.faces = s.faces;
+  std::vector<std::array<double, 3>> probes = original.positions;
+  for (const auto& f : original.faces) {
+    std::array<double, 3> c{0, 0, 0};
+    for (uint32_t v : f)
+      for (int k = 0; k < 3; ++k) c[size_t(k)] += original.positions[v][size_t(k)] / 3.0;
+    probes.push_back(c);
+  }
+  const double forward = maxDistanceToMesh(s.positions, original) / r.diagonal;
+  const double backward = maxDistanceToMesh(probes, exported) / r.diagonal;
+  EXPECT_LE(forward, 0.005);
+  EXPECT_LE(backward, 0.005);
+
+  std::string seconds;
+  for (const auto& [name, sec] : r.seconds) seconds += " " + name + " " + fmt(sec);
+  std::printf(
+      "%-24s 1024^2: base %zu faces, %zu charts | hausdorff_rel %.2e, ray_hit_fraction "
+      "%.5f, heightfield_violations %zu, coverage %.3f | export %zu vertices, Hausdorff "
+      "%.2e / %.2e | seconds%s (measured %.2f)\n",
+      GetParam().file, r.base_faces, r.charts, r.hausdorff_rel, r.ray_hit_fraction,
+      r.heightfield_violations, r.atlas_coverage, s.positions.size(), forward, backward,
+      seconds.c_str(), total);
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, Corpus, ::testing::ValuesIn(kCorpus), caseName);
+
+}  // namespace
+}  // namespace windworn
