@@ -106,19 +106,27 @@ Frame rebase(Frame f, float dt) {
 
 // One edge crossing towards the triangle under the ray point at t. Where the projections of two
 // faces leave a gap (under a concave edge) or at a border, the current face is extrapolated a
-// little further instead.
-void crossEdge(inout Frame f, vec3 o, vec3 dir, float t, inout int from) {
+// little further instead. `strict`: cross the edge the point is beyond (ignoring the overhang);
+// returns false when there is no neighbour to go to.
+bool crossEdge(inout Frame f, vec3 o, vec3 dir, float t, inout int from, bool strict) {
   vec2 b2 = f.b0 + t * f.db;
-  vec3 b = vec3(1.0 - b2.x - b2.y, b2) + f.margin;
+  vec3 b = vec3(1.0 - b2.x - b2.y, b2) + (strict ? vec3(0.0) : f.margin);
   float m = min(b.x, min(b.y, b.z));
   int next = b.x == m ? f.nb.x : (b.y == m ? f.nb.y : f.nb.z);
   if (next < 0 || next == from) {
     f.t0 = min(f.t0, t - 0.01 * uMaxSpan);
     f.t1 = max(f.t1, t + 0.01 * uMaxSpan);
-  } else {
-    from = f.tri;
-    f = enter(next, o, dir);
+    return false;
   }
+  from = f.tri;
+  f = enter(next, o, dir);
+  return true;
+}
+
+// True when the ray point at t projects inside the face itself (not in its overhang).
+bool onFace(Frame f, float t) {
+  vec2 b2 = f.b0 + t * f.db;
+  return min(1.0 - b2.x - b2.y, min(b2.x, b2.y)) >= -1e-4;
 }
 
 // Height of the ray point above the displaced surface: > 0 in the shell layer, <= 0 inside the
@@ -156,14 +164,16 @@ float keyVisibility(int tri, vec3 X, vec3 N) {
   float dt = span / float(steps);
   float visible = 1.0;
   bool done = false;
+  bool strict = false;
   int from = -1;
   int i = 1;
   for (int round = 0; round < 24 && !done; ++round) {
     for (; i <= steps; ++i) {
       float t = float(i) * dt;
       if (t < f.t0 || t > f.t1) break;
-      if (f.s0 + t * f.ds > uExitEps) {
-        done = true;
+      if (f.s0 + t * f.ds > uExitEps) {  // left the shell (unless in a concave overhang)
+        done = onFace(f, t);
+        strict = !done;
         break;
       }
       if (field(f, t) <= 0.0) {
@@ -173,7 +183,11 @@ float keyVisibility(int tri, vec3 X, vec3 N) {
       }
     }
     if (i > steps) done = true;
-    if (!done) crossEdge(f, o, uKeyDir, float(i) * dt, from);
+    if (!done) {
+      const bool moved = crossEdge(f, o, uKeyDir, float(i) * dt, from, strict);
+      if (strict && !moved) done = true;
+      strict = false;
+    }
   }
   return visible;
 }
@@ -198,7 +212,7 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
   float t_start = max(min(range.x / c, range.z / sine), 0.0);
 #endif
   float dt = max(min(uDepthStep / c, uMaxSpan / float(uLinearSteps)), 1e-4 * uMaxSpan);
-  t_limit = min(t_limit, t_start + uMaxSpan);
+  t_limit = min(t_limit, t_start + 4.0 * uMaxSpan);
   int iterations = 2 * uLinearSteps;
 
   bool found = false;
@@ -211,12 +225,21 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
 #endif
   int from = -1;
   int i = 0;
+  int extensions = 0;
+  bool strict = false;
   for (int round = 0; round < 64 && !done; ++round) {
     for (; i <= iterations; ++i) {
       float t = t_start + float(i) * dt;
       if (t < f.t0 || t > f.t1) break;  // left the face: cross an edge below
-      if (t > t_limit || f.s0 + t * f.ds > uExitEps) {  // left the shell, or too far
+      if (t > t_limit) {  // too far
         done = true;
+        break;
+      }
+      if (f.s0 + t * f.ds > uExitEps) {  // above the face plane: left the shell...
+        // ... unless this is the face's overhang over a concave edge, where the next face rises
+        // above the extended plane: move there and look again.
+        done = onFace(f, t);
+        strict = !done;
         break;
       }
       float v = field(f, t);
@@ -235,7 +258,7 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
       f_prev = v;
 #else
       if (inside) {
-        if (i == 0) {  // already inside at the start: the bracket reaches back to the shell
+        if (i == 0 && extensions == 0) {  // inside at the start: bracket back to the shell
           t_out = 0.0;
           f_out = 1e30;
         }
@@ -250,8 +273,23 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
       f_out = v;
 #endif
     }
-    if (i > iterations) done = true;
-    if (!done) crossEdge(f, o, dir, t_start + float(i) * dt, from);
+    if (i > iterations) {
+      // Still inside the shell layer after the step budget (a grazing ray along a concave part,
+      // where the layer bends towards the ray): go on with steps twice as long, twice.
+      if (extensions < 2 && !found) {
+        t_start += float(i) * dt;
+        dt *= 2.0;
+        i = 0;
+        ++extensions;
+        continue;
+      }
+      done = true;
+    }
+    if (!done) {
+      const bool moved = crossEdge(f, o, dir, t_start + float(i) * dt, from, strict);
+      if (strict && !moved) done = true;  // no face to go to: the ray did leave the shell
+      strict = false;
+    }
   }
   t_hit = found ? refine(f_hit, t_out, f_out, t_in, f_in) : 0.0;
   return found;

@@ -186,6 +186,7 @@ struct AsyncFrameWriter::State {
     fs::path file;
     RenderResult frame;
     FrameFormat format;
+    std::function<void(const RenderResult&)> then;
   };
   size_t max_pending;
   std::mutex mutex;
@@ -208,6 +209,7 @@ struct AsyncFrameWriter::State {
       }
       try {
         writeFrame(job.file, job.frame, job.format);
+        if (job.then) job.then(job.frame);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mutex);
         if (!error) error = std::current_exception();
@@ -235,11 +237,12 @@ AsyncFrameWriter::~AsyncFrameWriter() {
   state_->worker.join();
 }
 
-void AsyncFrameWriter::write(const fs::path& file, RenderResult frame, FrameFormat format) {
+void AsyncFrameWriter::write(const fs::path& file, RenderResult frame, FrameFormat format,
+                             std::function<void(const RenderResult&)> then) {
   std::unique_lock<std::mutex> lock(state_->mutex);
   state_->changed.wait(lock, [&] { return state_->queue.size() < state_->max_pending; });
   if (state_->error) std::rethrow_exception(std::exchange(state_->error, nullptr));
-  state_->queue.push_back({file, std::move(frame), format});
+  state_->queue.push_back({file, std::move(frame), format, std::move(then)});
   lock.unlock();
   state_->changed.notify_all();
 }
@@ -258,7 +261,9 @@ namespace {
 std::vector<uint8_t> resizeRgba(const std::vector<uint8_t>& rgba, int w, int h, int tw, int th) {
   ImageBuf src(ImageSpec(w, h, 4, TypeDesc::UINT8), const_cast<uint8_t*>(rgba.data()));
   ImageBuf dst(ImageSpec(tw, th, 4, TypeDesc::UINT8));
-  if (!ImageBufAlgo::resize(dst, src, "", 0.0f, ROI(0, tw, 0, th, 0, 1, 0, 4)))
+  // A box filter: thumbnails are 4x-or-more reductions, and the default (windowed sinc) filter
+  // costs ~15x more (200 ms per 800x800 frame on llvmpipe's machines).
+  if (!ImageBufAlgo::resize(dst, src, "box", 0.0f, ROI(0, tw, 0, th, 0, 1, 0, 4)))
     throw Error("OpenImageIO: resize failed: " + dst.geterror());
   std::vector<uint8_t> out(size_t(tw) * size_t(th) * 4);
   dst.get_pixels(ROI(0, tw, 0, th, 0, 1, 0, 4), TypeDesc::UINT8, out.data());

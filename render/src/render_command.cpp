@@ -156,8 +156,8 @@ nlohmann::json renderCommand(const RenderCommandOptions& o) {
     const fs::path file = o.output / turntableFrameName(i, format);
     total_ms += frame.render_ms;
     ++frames;
-    sheet.add(frame);
-    writer.write(file, std::move(frame), format);
+    // The thumbnail is made on the writer thread too (the sheet is only touched there now).
+    writer.write(file, std::move(frame), format, [&sheet](const RenderResult& f) { sheet.add(f); });
     files.push_back(file.string());
     if (!o.quiet && (i == o.turntable || i % 6 == 0))
       progress(fmt::format("windworn: turntable {}/{}", i, o.turntable));

@@ -1072,7 +1072,7 @@ void Renderer::Impl::shadeAtlas(bool geometry) {
   }
   const float spread = std::max(exposure_hi - exposure_lo, 1e-12f);
   const float hot_span = std::max(heat_hot - heat_neutral, 1e-12f);
-  const float cold_span = std::max(heat_neutral - heat_cold, 1e-12f);
+  const float cold_span = std::max(-heat_cold, 1e-12f);
   if (albedo_map.size() != 4 * n) albedo_map.assign(4 * n, 0);
   std::vector<uint8_t>& albedo = albedo_map;
   parallelRows(H, [&](int y0, int y1) {
@@ -1081,8 +1081,10 @@ void Renderer::Impl::shadeAtlas(bool geometry) {
       float v = 0.0f;
       if (heat) {
         const float net = cur_eroded[i] - cur_deposited[i];
+        // Blue only where material was deposited (net < 0); below the neutral level otherwise
+        // (less eroded than most) stays grey.
         v = net >= heat_neutral ? (net - heat_neutral) / hot_span
-                                : (net - heat_neutral) / cold_span;
+                                : (net < 0.0f ? net / cold_span : 0.0f);
       } else if (tint) {
         const float erosion = cur_d[i] - d0_map[i];
         v = erosion >= 0 ? std::max(erosion - exposure_lo, 0.0f) / spread : erosion / spread;

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -57,7 +58,10 @@ class AsyncFrameWriter {
   ~AsyncFrameWriter();  // waits; errors are dropped here (call finish() to see them)
   AsyncFrameWriter(const AsyncFrameWriter&) = delete;
   AsyncFrameWriter& operator=(const AsyncFrameWriter&) = delete;
-  void write(const std::filesystem::path& file, RenderResult frame, FrameFormat format);
+  /// Queues a frame; `then`, when given, runs on the writer thread after the file is written
+  /// (e.g. adding the frame to a contact sheet), in queue order.
+  void write(const std::filesystem::path& file, RenderResult frame, FrameFormat format,
+             std::function<void(const RenderResult&)> then = {});
   /// Waits until everything queued is on disk; rethrows the first error.
   void finish();
 

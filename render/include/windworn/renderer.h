@@ -134,7 +134,7 @@ class Renderer {
   /// The current displacement d (1 channel, atlas size) and, optionally, cumulative erosion and
   /// deposition maps (for the heat map). Called once per simulation step; derives the per-texel
   /// height field, normals and albedo on the CPU (two threads, O(texels)) and uploads them (about
-  /// 5 ms at 512^2, 25 ms at 1024^2 on two idle cores); no geometry is rebuilt.
+  /// 11 ms at 512^2, 40 ms at 1024^2 on two idle cores); no geometry is rebuilt.
   void setDisplacement(const PlanarImage& d, const PlanarImage* eroded_total = nullptr,
                        const PlanarImage* deposited_total = nullptr);
 
