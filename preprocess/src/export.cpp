@@ -146,7 +146,10 @@ class SurfaceField {
     const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
     const double fx = x - x0, fy = y - y0;
     V3 p{0, 0, 0};
-    double w = 0;
+    double w = 0, w_max = -1;
+    V3 tap[4];
+    int taps = 0;
+    size_t heaviest = 0;
     for (int dy = 0; dy < 2; ++dy)
       for (int dx = 0; dx < 2; ++dx) {
         const int xx = x0 + dx, yy = y0 + dy;
@@ -156,9 +159,18 @@ class SurfaceField {
         if (!avail_[i] || chart_[i] != chart || wt <= 0) continue;
         p = detail::add(p, detail::scale(wt, P_[i]));
         w += wt;
+        tap[taps++] = P_[i];
+        if (wt > w_max) w_max = wt, heaviest = i;
       }
     if (w > 1e-9) {
-      out = detail::scale(1.0 / w, p);
+      // Across a discontinuity of the height field (neighbouring rays hit different layers,
+      // e.g. in a slit the shell bridges) interpolation would float in the air: take the
+      // heaviest tap, a point of the surface.
+      double spread = 0;
+      for (int a = 0; a < taps; ++a)
+        for (int b = a + 1; b < taps; ++b)
+          spread = std::max(spread, detail::norm(detail::sub(tap[a], tap[b])));
+      out = spread > jump_ ? P_[heaviest] : detail::scale(1.0 / w, p);
       return true;
     }
     const size_t i = nearest(x, y, chart, false);
@@ -166,6 +178,10 @@ class SurfaceField {
     out = P_[i];
     return true;
   }
+
+  /// Taps farther apart than this (model units) are a discontinuity, not a surface to
+  /// interpolate.
+  void setJump(double jump) { jump_ = jump; }
 
   uint8_t material(double u, double v, uint32_t chart) const {
     const size_t i = nearest(u * W_ - 0.5, v * H_ - 0.5, chart, true);
@@ -202,6 +218,7 @@ class SurfaceField {
   std::vector<uint8_t> avail_;   // 0 none, 1 valid, 2 gutter (from the seam table)
   std::vector<uint32_t> chart_;  // owning chart of available texels
   const std::vector<uint8_t>* material_;
+  double jump_ = 1e300;
 };
 
 std::string lowerExtension(const std::filesystem::path& file) {
@@ -237,7 +254,7 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
   }
   const size_t nfaces = bm.position_indices.size();
   const std::vector<uint32_t> face_chart = baseCharts(bm, pos_id);
-  const SurfaceField field(model, d, face_chart);
+  SurfaceField field(model, d, face_chart);
   auto corner = [&](size_t f, int k) { return pos_id[bm.position_indices[f][size_t(k)]]; };
   auto uvOf = [&](size_t f, int k) {
     const auto& t = bm.uvs[bm.uv_indices[f][size_t(k)]];
@@ -259,7 +276,12 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
                                               detail::sub(pos3(f, 2), pos3(f, 0))));
   }
   if (!(uv_area > 0 && area3 > 0)) throw InputError("", "base mesh without area (empty atlas)");
-  const double texels_per_length = std::sqrt(uv_area / area3) * options.density;
+  const double texel_length = std::sqrt(area3 / uv_area);  // model units per texel
+  const double texels_per_length = options.density / texel_length;
+  // Neighbouring texels of a continuous surface lie about one texel apart (a few on steep
+  // slopes); farther is a jump of the height field.
+  const double jump = 4.0 * texel_length;
+  field.setJump(jump);
 
   // Per undirected base edge: its subdivision count.
   struct Edge {
@@ -316,7 +338,11 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
       const double u = w0 * uv[0][0] + w1 * uv[1][0] + w2 * uv[2][0];
       const double v = w0 * uv[0][1] + w1 * uv[1][1] + w2 * uv[2][1];
       V3 p;
-      if (field.sample(u, v, face_chart[f], p)) {
+      // A vertex shared by faces of different charts averages their samples, unless they
+      // disagree by a jump (a discontinuity at the seam): then the first one stands.
+      if (field.sample(u, v, face_chart[f], p) &&
+          (count[vid] == 0 ||
+           detail::norm(detail::sub(p, detail::scale(1.0 / count[vid], sum[vid]))) <= jump)) {
         sum[vid] = detail::add(sum[vid], p);
         ++count[vid];
       }

@@ -285,8 +285,6 @@ class PlyData {
       pos_ = end;
       double v = 0;
       if (!parseDouble(tok, v)) {
-        std::string_view t2 = tok;
-        if (!t2.empty() && (t2[0] == '-' || t2[0] == '+')) t2.remove_prefix(1);
         throw InputError(src_, fmt::format("bad value '{}' in the data section", std::string(tok)));
       }
       if (t != PlyType::kF32 && t != PlyType::kF64 && v != std::floor(v))

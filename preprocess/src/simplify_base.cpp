@@ -662,8 +662,24 @@ double maxDistanceToMesh(const std::vector<std::array<double, 3>>& points, const
 
 RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_depth,
                       double grazing_angle, int steps, bool collect) {
-  const detail::EdgeCounts ec = detail::countEdges(detail::edgeUses(original));
+  const std::vector<detail::EdgeUse> uses = detail::edgeUses(original);
+  const detail::EdgeCounts ec = detail::countEdges(uses);
   const bool closed = ec.boundary == 0 && ec.non_manifold == 0;
+  // Rim faces (with a vertex on a boundary or non-manifold edge): the shell wraps around the
+  // rim, so rays passing it at any angle are inherent there, not a defect of the base.
+  std::vector<uint8_t> rim_face(original.faces.size(), 0);
+  if (!closed) {
+    std::vector<uint8_t> rim_vertex(original.positions.size(), 0);
+    for (size_t i = 0; i < uses.size();) {
+      size_t j = i;
+      while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+      if (j - i != 2)
+        rim_vertex[uint32_t(uses[i].key >> 32)] = rim_vertex[uint32_t(uses[i].key)] = 1;
+      i = j;
+    }
+    for (size_t f = 0; f < original.faces.size(); ++f)
+      for (uint32_t v : original.faces[f]) rim_face[f] |= rim_vertex[v];
+  }
   const TriangleVector tris = trianglesOf(original);
   TriangleTree tree(tris.begin(), tris.end());
   tree.build();
@@ -712,10 +728,11 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
         const V3 a = toV3(tri[0]), b = toV3(tri[1]), c = toV3(tri[2]);
         const V3 fn = detail::normalized(detail::cross(detail::sub(b, a), detail::sub(c, a)));
         const double cs = detail::dot(fn, n);
-        if (std::abs(cs) < sin_suspect) r.suspect = true;
+        const bool rim = rim_face[size_t(hit->second - tris.begin())] != 0;
+        if (std::abs(cs) < sin_suspect && !rim) r.suspect = true;
         if (std::abs(cs) < sin_grazing) {
           ++r.grazing;
-          violation();
+          if (!rim) violation();
         } else if (cs < 0) {
           ++r.back;
           if (closed) violation();

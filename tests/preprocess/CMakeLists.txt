@@ -27,10 +27,10 @@ if(EXISTS ${WINDWORN_CORPUS_ARCHIVE})
       PATTERNS ${_corpus_patterns})
   endif()
 endif()
-# The corpus acceptance tests of issue 4 still fail on armadillo (hausdorff_rel 0.054, 9
-# height-field violations), fandisk (4 violations) and elephant-with-holes (hit fraction 0.47):
-# they are built and listed but DISABLED until the base construction meets them (issue 4 stays
-# open). Run them by hand: build/<preset>/bin/test_mesh_corpus.
+# The corpus acceptance tests of issue 4 still fail on elephant-with-holes (hit fraction 0.46,
+# hausdorff_rel 0.012: rays pass through its large holes) and on one armadillo stage check;
+# bunny, knot1, eight and fandisk pass. They are built and listed but DISABLED until all pass
+# (issue 4 stays open). Run them by hand (~5 min): build/<preset>/bin/test_mesh_corpus.
 add_executable(test_mesh_corpus test_mesh_pipeline.cpp)
 target_link_libraries(test_mesh_corpus PRIVATE windworn::preprocess GTest::gtest GTest::gtest_main
   windworn::warnings)

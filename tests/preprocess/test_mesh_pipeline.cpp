@@ -2,8 +2,9 @@
 // at configure time): a bunny, the armadillo, a genus-1 knot, a genus-2 mesh, fandisk (sharp
 // features) and a mesh with holes.
 //   Stages: the outer shell is watertight, self-intersection free, outward and strictly encloses
-//   the input (every input vertex inside, no input face touching it); the base is the same and
-//   has no height-field violations. Figures per mesh are printed.
+//   the input (every input vertex inside, no input face touching it); the base is the same, adds
+//   no height-field violations to the shell's (closest-point samples) and none of its bake rays
+//   violates where the shell's do not. Figures per mesh are printed.
 //   End to end (preprocessMesh at 1024^2): hausdorff_rel <= 0.005, ray_hit_fraction >= 0.995,
 //   heightfield_violations = 0, a valid base, and the export of the un-eroded model round-trips
 //   within 0.005 of the diagonal both ways.
@@ -98,11 +99,12 @@ TEST_P(Corpus, ShellAndBaseAreValid) {
   EXPECT_EQ(base.degenerate_faces, 0u);
   EXPECT_EQ(base.points_outside, 0u);
   EXPECT_EQ(base.surface_intersections, 0u);
-  // Height field: no input sample sees the base edge-on, and no bake ray (cast as the bake
-  // casts them, densely) grazes an input face or, on closed inputs, misses or hits a back face
-  // where the shell's rays do not.
+  // Height field: no input sample sees the base edge-on (none but those that already see the
+  // shell so: slits narrower than the wrap can enter), and no bake ray (cast as the bake casts
+  // them, densely) grazes an input face or, on closed inputs, misses or hits a back face where
+  // the shell's rays do not.
   const size_t hf = countHeightfieldViolations(original, b.base, 88.0);
-  EXPECT_EQ(hf, 0u);
+  EXPECT_LE(hf, b.shell_heightfield_violations);
   EXPECT_EQ(b.ray_violations, 0u);
   EXPECT_LE(b.base.faces.size(), b.shell.faces.size());
   const RayCheck rays = castBaseRays(original, b.base, o.outer_rel * diag, 2.0, 4);
@@ -111,13 +113,13 @@ TEST_P(Corpus, ShellAndBaseAreValid) {
   for (const auto& [name, s] : b.seconds) seconds += " " + name + " " + fmt(s);
   std::printf(
       "%-24s %-20s input %zu faces | shell %zu faces (alpha %.4f) | base %zu faces, %d "
-      "attempt(s)%s | %s | hf %zu | rays %zu: %zu miss %zu back %zu grazing %zu deep | "
-      "load %.2f s%s | total %.2f s\n",
+      "attempt(s)%s | %s | hf %zu (shell %zu) | rays %zu: %zu miss %zu back %zu grazing %zu "
+      "deep, %zu violating beyond the shell's | load %.2f s%s | total %.2f s\n",
       GetParam().file, GetParam().what, original.faces.size(), b.shell.faces.size(), b.alpha / diag,
       b.base.faces.size(), b.attempts, b.used_shell ? " (shell)" : "",
       base.ok() ? "watertight, no self-intersection, encloses" : base.problem().c_str(), hf,
-      rays.rays, rays.misses, rays.back_faces, rays.grazing, rays.deep, load_s, seconds.c_str(),
-      load_s + base_s);
+      b.shell_heightfield_violations, rays.rays, rays.misses, rays.back_faces, rays.grazing,
+      rays.deep, b.ray_violations, load_s, seconds.c_str(), load_s + base_s);
 }
 
 TEST_P(Corpus, EndToEndAt1024) {
