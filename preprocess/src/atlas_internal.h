@@ -20,6 +20,8 @@
 #include <thread>
 #include <vector>
 
+#include "parallel_for.h"
+
 #include "windworn/atlas.h"
 #include "windworn/bundle.h"
 #include "windworn/mesh_types.h"
@@ -101,36 +103,6 @@ inline bool barycentric(V2 p, V2 a, V2 b, V2 c, double out[3]) {
 inline int workerCount(int requested) {
   const int hw = static_cast<int>(std::thread::hardware_concurrency());
   return std::clamp(requested > 0 ? requested : hw, 1, 64);
-}
-
-template <class Body>
-void parallelFor(int count, int workers, const Body& body) {
-  workers = std::min(workers, count);
-  if (workers <= 1) {
-    for (int k = 0; k < count; ++k) body(k);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto run = [&] {
-    for (;;) {
-      const int k = next.fetch_add(1);
-      if (k >= count) return;
-      try {
-        body(k);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-        next.store(count);
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(run);
-  run();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -33,6 +33,7 @@
 #include <fmt/format.h>
 
 #include "font5x7.h"
+#include "parallel_for.h"
 #include "windworn/error.h"
 
 namespace windworn {
@@ -98,35 +99,9 @@ double bump(double x) {
 // Parallel loop over [0, count): plain std::thread workers pulling indices from a counter.
 // Bodies write disjoint outputs, so results do not depend on the schedule.
 
-template <class Body>
-void parallelFor(int count, const Body& body) {
-  const int hw = static_cast<int>(std::thread::hardware_concurrency());
-  const int workers = std::clamp(hw, 1, 32);
-  if (workers <= 1 || count < 64) {
-    for (int k = 0; k < count; ++k) body(k);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto run = [&] {
-    for (;;) {
-      const int k = next.fetch_add(1);
-      if (k >= count) return;
-      try {
-        body(k);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-        next.store(count);
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < std::min(workers, count); ++w) pool.emplace_back(run);
-  run();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+/// All cores, one thread for small counts.
+int workerCount(int count) {
+  return count < 64 ? 1 : std::clamp(int(std::thread::hardware_concurrency()), 1, 32);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -1020,7 +995,7 @@ ModelBundle makeParametricModel(const ParametricOptions& options) {
 
   // Valid texels: the chart's own parameterization.
   const auto& charts = shape->charts();
-  parallelFor(H, [&](int y) {
+  parallelFor(H, workerCount(H), [&](int y) {
     for (int x = 0; x < W; ++x) {
       const size_t idx = size_t(y) * W + x;
       if (!atlas.valid[idx]) continue;
@@ -1033,7 +1008,7 @@ ModelBundle makeParametricModel(const ParametricOptions& options) {
 
   // Gutter texels: the unfolded surface point, its partner's seam entry and material.
   std::vector<std::vector<SeamEntry>> row_seams(static_cast<size_t>(H));
-  parallelFor(H, [&](int y) {
+  parallelFor(H, workerCount(H), [&](int y) {
     for (int x = 0; x < W; ++x) {
       const size_t idx = size_t(y) * W + x;
       if (!atlas.gutter[idx]) continue;
@@ -1053,7 +1028,7 @@ ModelBundle makeParametricModel(const ParametricOptions& options) {
 
   // Surface derivatives (central differences in texel steps, double) and the original normal
   // at valid texels. Every neighbour is a valid or gutter texel of the same chart.
-  parallelFor(H, [&](int y) {
+  parallelFor(H, workerCount(H), [&](int y) {
     for (int x = 0; x < W; ++x) {
       const size_t idx = size_t(y) * W + x;
       if (!atlas.valid[idx]) continue;
