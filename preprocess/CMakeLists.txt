@@ -27,6 +27,7 @@ target_link_libraries(windworn_preprocess PRIVATE Eigen3::Eigen CGAL::CGAL Threa
 target_sources(windworn_preprocess PRIVATE
   src/mesh_io.cpp
   src/outer_shell.cpp
+  src/fill_holes.cpp
   src/simplify_base.cpp
   src/mesh_preprocess.cpp
   src/export.cpp
@@ -35,3 +36,5 @@ find_package(TBB REQUIRED)
 include(CGAL_TBB_support)
 target_link_libraries(windworn_preprocess PRIVATE TBB::tbb CGAL::TBB_support)
 target_compile_definitions(windworn_preprocess PUBLIC WINDWORN_WITH_MESH_PIPELINE=1)
+# Hole fairing solves with Eigen (CGAL's Eigen solver traits).
+set_source_files_properties(src/fill_holes.cpp PROPERTIES COMPILE_DEFINITIONS CGAL_EIGEN3_ENABLED)

@@ -302,6 +302,9 @@ int runCli(int argc, char** argv) {
       ->capture_default_str();
   pre->add_option("--shell-retries", mopt.shell_retries, "Mesh: finer re-wraps")
       ->capture_default_str();
+  pre->add_option("--fill-holes", mopt.fill_holes_rel,
+                  "Mesh: fill holes up to this size / bbox diagonal (0: none)")
+      ->capture_default_str();
   pre->add_option("--threads", mopt.threads, "Mesh: worker threads (0: all cores)");
   pre->add_flag("-q,--quiet", pre_quiet, "No progress on stderr");
 

@@ -1,5 +1,6 @@
-// `windworn run`: preprocess (or load) the scene's model, simulate it, write the state bundle,
-// the per-kernel profile and the trace into one output directory.
+// `windworn run`: preprocess (a built-in shape or a mesh file) or load (a bundle) the scene's
+// model, simulate it with a frame per step, write the state bundle, the per-kernel profile and
+// the trace, a turntable of the result and a contact sheet into one output directory.
 #include <chrono>
 #include <vector>
 
@@ -31,15 +32,10 @@ int runDemo(const std::string& scene_file, const std::string& out_dir, bool json
   const auto t0 = std::chrono::steady_clock::now();
   std::cerr << fmt::format("windworn: model {} at {}x{}\n", scene.model, scene.resolution,
                            scene.resolution);
-  const fs::path model_dir = out / "model";
-  if (scene.model.rfind("builtin:", 0) == 0) {
-    writeModelBundle(model_dir, loadModelSource(scene.model, scene.resolution));
-  } else {
-    // A bundle is used in place (loadModelSource rejects what it can't read).
-    (void)loadModelSource(scene.model, scene.resolution);
-  }
-  const fs::path model_path =
-      scene.model.rfind("builtin:", 0) == 0 ? model_dir : fs::path(scene.model);
+  // A bundle is used in place; a built-in shape or a mesh file is preprocessed into OUT/model.
+  const bool bundle = fs::is_directory(scene.model);
+  const fs::path model_path = bundle ? fs::path(scene.model) : out / "model";
+  if (!bundle) writeModelBundle(model_path, loadModelSource(scene.model, scene.resolution));
 
   SimulateOptions sim;
   sim.input = model_path;

@@ -36,6 +36,7 @@ V3 toV3(const K::Point_3& p) {
 struct OriginalMesh::Impl {
   Triangles triangles;
   std::vector<V3> normal;  // unnormalized face normals (CCW, outward)
+  std::vector<uint8_t> two_sided;
   Tree tree;
 
   struct RayHit {
@@ -63,7 +64,10 @@ struct OriginalMesh::Impl {
   }
 };
 
-OriginalMesh::OriginalMesh(const TriMesh& mesh) : impl_(std::make_unique<Impl>()) {
+OriginalMesh::OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided)
+    : impl_(std::make_unique<Impl>()) {
+  WINDWORN_CHECK(two_sided.empty() || two_sided.size() == mesh.faces.size());
+  impl_->two_sided = std::move(two_sided);
   impl_->triangles.reserve(mesh.faces.size());
   impl_->normal.reserve(mesh.faces.size());
   for (const auto& f : mesh.faces) {
@@ -88,8 +92,17 @@ OriginalMesh::Query OriginalMesh::castInward(V3 origin, V3 dir, double outward_l
   Query q;
   if (const auto hit = impl_->first(origin, -dir)) {
     const bool front = dot(impl_->normal[hit->face], dir) > 0;
-    if (front) {
+    const bool two_sided = !impl_->two_sided.empty() && impl_->two_sided[hit->face];
+    // On an open sheet, a hit far beyond the nearest surface went through a hole to some other
+    // part (the far wall): not what lies under this point. Rays within ~83 degrees of the
+    // surface normal stay under 8x the distance.
+    const bool through_hole =
+        two_sided &&
+        hit->t > 8.0 * std::sqrt(CGAL::squared_distance(
+                           toPoint(origin), impl_->tree.closest_point(toPoint(origin))));
+    if ((front || two_sided) && !through_hole) {
       q.kind = Kind::kHit;
+      q.flipped = !front;
       q.t = hit->t;
       q.face = hit->face;
       q.point = hit->point;

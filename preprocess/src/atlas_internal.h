@@ -205,7 +205,9 @@ AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts
 
 class OriginalMesh {
  public:
-  explicit OriginalMesh(const TriMesh& mesh);
+  /// `two_sided` (empty, or one flag per face): faces on open components, whose back is as
+  /// much surface as their front (the shell wraps both sides of an open sheet).
+  explicit OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided = {});
   ~OriginalMesh();
   OriginalMesh(const OriginalMesh&) = delete;
   OriginalMesh& operator=(const OriginalMesh&) = delete;
@@ -213,12 +215,14 @@ class OriginalMesh {
   enum class Kind : uint8_t { kHit, kOutward, kClosest };
   struct Query {
     Kind kind = Kind::kClosest;
-    bool back_face = false;  // the inward ray's first hit was the back of a face
+    bool back_face = false;  // the inward ray's first hit was the back of a one-sided face
+    bool flipped = false;    // a hit on the back of a two-sided face (its normal faces away)
     double t = 0;            // displacement along -dir (>= 0)
     uint32_t face = 0;       // original face of `point`
     V3 point;                // the surface point found
   };
-  /// The ray origin - t * dir (t >= 0, dir unit) against the mesh: the first front-facing hit;
+  /// The ray origin - t * dir (t >= 0, dir unit) against the mesh: the first front-facing hit
+  /// (or any hit on a two-sided face, within 8x the distance to the mesh);
   /// otherwise (no hit, or a back-face hit) an outward hit within `outward_limit` (t = 0), else
   /// the point of the inward ray closest to the mesh (t >= 0; `point` = the closest mesh point).
   Query castInward(V3 origin, V3 dir, double outward_limit) const;

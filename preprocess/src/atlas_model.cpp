@@ -9,8 +9,11 @@
 // S = B - d0 N_B continues across the seam exactly; where that ray finds no hit, d0 is the
 // partner taps' bilinear d0. Misses fall back to an outward hit (d0 = 0) or the closest point.
 // S is kept in double for the surface derivatives (central differences per texel step).
-// Metrics: ray_hit_fraction (valid texels with a front-facing inward hit), heightfield
-// violations (grazing hits; back-face hits on a closed original), atlas coverage, and the
+// The original may carry hole fills (fillHoles): they are surface like the rest, and
+// fill_texel_fraction says how many valid texels landed on one.
+// Metrics: ray_hit_fraction (valid texels with a front-facing inward hit, or a hit on either
+// side of an open sheet), heightfield violations (grazing hits off rims; back-face hits on a
+// closed original), atlas coverage, and the
 // two-sided Hausdorff distance between the displaced surface sampled at the texels and the
 // original, relative to the bbox diagonal.
 #include <algorithm>
@@ -28,6 +31,7 @@
 #include <fmt/format.h>
 
 #include "atlas_internal.h"
+#include "mesh_internal.h"
 #include "windworn/atlas.h"
 #include "windworn/error.h"
 
@@ -119,21 +123,6 @@ std::vector<std::array<V3, 3>> cornerNormals(const TriMesh& m, double crease) {
       out[f][size_t(k)] = length(u) > 0 ? u : fn[f];
     }
   return out;
-}
-
-/// True when every undirected edge of the mesh has exactly two faces.
-bool isClosed(const TriMesh& m) {
-  std::unordered_map<uint64_t, int> count;
-  count.reserve(3 * m.faces.size());
-  for (const auto& F : m.faces)
-    for (int k = 0; k < 3; ++k) {
-      uint64_t a = F[size_t(k)], b = F[size_t((k + 1) % 3)];
-      if (a > b) std::swap(a, b);
-      ++count[(a << 32) | b];
-    }
-  for (const auto& [edge, n] : count)
-    if (n != 2) return false;
-  return true;
 }
 
 /// Barycentric coordinates of the projection of p onto the triangle (a, b, c), clamped.
@@ -317,9 +306,15 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
                                layout.margin > g ? " (packed twice: uv rounding)" : ""));
 
   // Bake.
-  const OriginalMesh mesh(original);
+  detail::OpenParts open = detail::openParts(original);
+  const bool closed = !open.any;
+  // Faces touching a rim (a boundary or non-manifold edge): the shell wraps around the rim, so
+  // rays meet them at every angle there; grazing hits on them are inherent, not violations.
+  std::vector<uint8_t> rim_face(original.faces.size(), 0);
+  for (size_t f = 0; f < original.faces.size(); ++f)
+    for (uint32_t v : original.faces[f]) rim_face[f] |= open.rim[v];
+  const OriginalMesh mesh(original, std::move(open.open));
   const auto corner_normal = cornerNormals(original, options.crease_angle);
-  const bool closed = isClosed(original);
   const double sin_grazing = std::sin(options.grazing_angle * std::numbers::pi / 180.0);
   const double outward_limit = 0.01 * diagonal;
 
@@ -346,7 +341,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     V3 s;
     double d = 0;
     OriginalMesh::Kind kind = OriginalMesh::Kind::kClosest;
-    bool back = false, grazing = false;
+    bool back = false, grazing = false, fill = false;
   };
   std::vector<Sample> sample(texels);
   auto bake = [&](size_t idx, const BasePoint& bp) {
@@ -361,17 +356,19 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     const OriginalMesh::Query q = mesh.castInward(b, nb, outward_limit);
     s.kind = q.kind;
     s.back = q.back_face;
+    s.fill = !original.face_fill.empty() && original.face_fill[q.face];
     s.d = q.t;
     const auto& G = original.faces[q.face];
     const V3 p0 = toV3(original.positions[G[0]]), p1 = toV3(original.positions[G[1]]),
              p2 = toV3(original.positions[G[2]]);
     const auto l = pointBarycentric(q.point, p0, p1, p2);
     const auto& cn = corner_normal[q.face];
-    if (q.kind == OriginalMesh::Kind::kHit)
+    if (q.kind == OriginalMesh::Kind::kHit && !rim_face[q.face])
       s.grazing = std::abs(dot(normalize(cross(p1 - p0, p2 - p0)), nb)) < sin_grazing;
     put(m.base_position, idx, b);
     put(m.base_normal, idx, nb);
-    put(m.original_normal, idx, normalize(l[0] * cn[0] + l[1] * cn[1] + l[2] * cn[2]));
+    const V3 n = normalize(l[0] * cn[0] + l[1] * cn[1] + l[2] * cn[2]);
+    put(m.original_normal, idx, q.flipped ? -1.0 * n : n);
     m.material[idx] = original.face_material.empty() ? 0 : original.face_material[q.face];
     return std::make_pair(b, nb);
   };
@@ -400,7 +397,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     s.s = b - s.d * nb;
     m.displacement.plane(0)[gt.texel] = float(s.d);
   });
-  size_t valid_count = 0, hits = 0, violations = 0, outward = 0, closest = 0, back = 0;
+  size_t valid_count = 0, hits = 0, violations = 0, outward = 0, closest = 0, back = 0, fill = 0;
   double max_d = 0;
   for (size_t idx = 0; idx < texels; ++idx) {
     if (layout.chart_of[idx] < 0) continue;
@@ -412,10 +409,12 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     outward += s.kind == OriginalMesh::Kind::kOutward;
     closest += s.kind == OriginalMesh::Kind::kClosest;
     back += s.back;
+    fill += s.fill;
     violations += s.grazing || (s.back && closed);
   }
   m.max_displacement = float(max_d + options.displacement_margin * diagonal);
   const double hit_fraction = valid_count ? double(hits) / double(valid_count) : 0.0;
+  const double fill_fraction = valid_count ? double(fill) / double(valid_count) : 0.0;
   endStage("bake", fmt::format("{} valid texels, hit fraction {:.5f}, {} violations", valid_count,
                                hit_fraction, violations));
 
@@ -574,6 +573,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
       {"seam_clamped", layout.clamped_seams},
       {"misses", {{"outward", outward}, {"closest_point", closest}, {"back_face", back}}},
       {"inverted_texels", inverted_texels},
+      {"fill_texel_fraction", fill_fraction},
       {"original_closed", closed}};
   nlohmann::json sec = nlohmann::json::object();
   for (const auto& [name, s] : seconds) sec[name] = s;
@@ -596,6 +596,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     report->hausdorff_rel = hausdorff_rel;
     report->ray_hit_fraction = hit_fraction;
     report->atlas_coverage = coverage;
+    report->fill_texel_fraction = fill_fraction;
     report->heightfield_violations = violations;
     report->charts = charts.size();
     report->base_faces = topo.face.size();

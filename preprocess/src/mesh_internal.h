@@ -90,6 +90,46 @@ inline EdgeCounts countEdges(const std::vector<EdgeUse>& uses) {
   return c;
 }
 
+/// The open parts of a mesh: `rim` marks vertices on a boundary or non-manifold edge, `open`
+/// the faces of components (connected through manifold edges) that have such an edge. Either
+/// side of an open component may face the shell that wraps it.
+struct OpenParts {
+  std::vector<uint8_t> open;  // per face
+  std::vector<uint8_t> rim;   // per vertex
+  bool any = false;
+};
+inline OpenParts openParts(const TriMesh& m) {
+  const size_t nf = m.faces.size();
+  OpenParts o;
+  o.open.assign(nf, 0);
+  o.rim.assign(m.positions.size(), 0);
+  std::vector<uint32_t> parent(nf);
+  for (uint32_t f = 0; f < nf; ++f) parent[f] = f;
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  const std::vector<EdgeUse> uses = edgeUses(m);
+  std::vector<uint8_t> open_face(nf, 0);
+  for (size_t i = 0; i < uses.size();) {
+    size_t j = i;
+    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+    if (j - i == 2) {
+      parent[find(uses[i].face)] = find(uses[i + 1].face);
+    } else {
+      for (size_t k = i; k < j; ++k) open_face[uses[k].face] = 1;
+      o.rim[uint32_t(uses[i].key >> 32)] = o.rim[uint32_t(uses[i].key & 0xffffffffu)] = 1;
+      o.any = true;
+    }
+    i = j;
+  }
+  std::vector<uint8_t> open_root(nf, 0);
+  for (uint32_t f = 0; f < nf; ++f)
+    if (open_face[f]) open_root[find(f)] = 1;
+  for (uint32_t f = 0; f < nf; ++f) o.open[f] = open_root[find(f)];
+  return o;
+}
+
 /// Parallel loop over [0, n) on TBB (the caller's tbb::global_control limits the threads).
 /// Bodies must write disjoint outputs.
 template <class Body>

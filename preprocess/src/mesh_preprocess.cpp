@@ -1,8 +1,8 @@
 // preprocessMesh: the whole mesh pipeline (DESIGN.md §2) from a file to a model bundle. Load and
-// clean, outer shell (re-wrapped finer when the bake would see bridged gaps), outward
-// orientation of the input, constrained simplification to the base and its validation (with
-// stricter retries), then the atlas and bake stage (atlas.h), and the manifest: input
-// statistics, bbox and scale, every option, per-stage seconds, quality.
+// clean, fill the holes up to --fill-holes, outer shell (re-wrapped finer when the bake would see
+// bridged gaps), outward orientation of the input, constrained simplification to the base and its
+// validation (with stricter retries), then the atlas and bake stage (atlas.h), and the manifest:
+// input statistics, bbox and scale, every option, per-stage seconds, quality.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -90,6 +90,7 @@ void validateOptions(const MeshPreprocessOptions& o, const std::string& src) {
   range(o.heightfield_angle, 30, 88, "heightfield_angle");
   range(o.retries, 0, 5, "retries");
   range(o.shell_retries, 0, 3, "shell_retries");
+  range(o.fill_holes_rel, 0, 2, "fill_holes");
   range(o.gutter, 2, 64, "gutter");
   range(o.threads, 0, 256, "threads");
 }
@@ -208,8 +209,10 @@ BaseResult buildBase(TriMesh& original, const MeshPreprocessOptions& options,
           edge += detail::norm(detail::sub(res.base.positions[f[size_t(k)]],
                                            res.base.positions[f[size_t((k + 1) % 3)]]));
       edge /= double(3 * std::max<size_t>(1, res.base.faces.size()));
+      // Each retry widens the protected balls: a violation that survives one is caused by a
+      // collapse farther from its ray than the last radius.
       so.protect.insert(so.protect.end(), new_bad.begin(), new_bad.end());
-      so.protect_radius = std::max(so.protect_radius, 1.5 * edge);
+      so.protect_radius = std::max(1.5 * edge, 2.0 * so.protect_radius);
     }
   }
   if (!have) {
@@ -267,6 +270,26 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
                     original.positions.size(), original.faces.size(), r.merged_vertices,
                     r.degenerate_faces, r.boundary_edges, r.non_manifold_edges));
 
+  t0 = Clock::now();
+  const HoleFillStats fill = fillHoles(original, options.fill_holes_rel * diag);
+  r.holes = fill.holes;
+  r.holes_filled = fill.filled;
+  r.holes_open = fill.open;
+  r.holes_failed = fill.failed;
+  r.fill_faces = fill.faces_added;
+  r.fill_vertices = fill.vertices_added;
+  r.fill_area_fraction = fill.area_fraction;
+  if (fill.holes > 0 || fill.non_manifold)
+    stage("fill holes", secondsSince(t0),
+          fill.non_manifold
+              ? std::string("non-manifold input: holes left open")
+              : fmt::format("{} of {} boundary loops filled ({} faces, {:.2f}% of the input's "
+                            "area{}), {} larger than {} of the diagonal left open{}",
+                            fill.filled, fill.holes, fill.faces_added, 100 * fill.area_fraction,
+                            fill.unfaired ? fmt::format(", {} unfaired", fill.unfaired) : "",
+                            fill.open, options.fill_holes_rel,
+                            fill.failed ? fmt::format(", {} failed", fill.failed) : ""));
+
   const BaseResult b = buildBase(original, options, src, &r);
   for (const auto& [name, s] : b.seconds) {
     std::string detail;
@@ -310,13 +333,30 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
                 {"flipped_faces", r.flipped_faces},
                 {"boundary_edges", r.boundary_edges},
                 {"non_manifold_edges", r.non_manifold_edges},
+                {"holes",
+                 {{"loops", fill.holes},
+                  {"filled", fill.filled},
+                  {"unfaired", fill.unfaired},
+                  {"open", fill.open},
+                  {"failed", fill.failed},
+                  {"non_manifold", fill.non_manifold},
+                  {"largest_extent_rel", fill.largest_extent / diag},
+                  {"fill_faces", fill.faces_added},
+                  {"fill_vertices", fill.vertices_added},
+                  {"fill_area_fraction", fill.area_fraction}}},
                 {"materials", r.material_names}};
   nlohmann::json& p = j["preprocess"];
-  p["mesh"] = {{"resolution", options.resolution}, {"base_faces", options.base_faces},
-               {"alpha_rel", options.alpha_rel},   {"offset_rel", options.offset_rel},
-               {"outer_rel", options.outer_rel},   {"heightfield_angle", options.heightfield_angle},
-               {"retries", options.retries},       {"shell_retries", options.shell_retries},
-               {"gutter", options.gutter},         {"threads", options.threads}};
+  p["mesh"] = {{"resolution", options.resolution},
+               {"base_faces", options.base_faces},
+               {"alpha_rel", options.alpha_rel},
+               {"offset_rel", options.offset_rel},
+               {"outer_rel", options.outer_rel},
+               {"heightfield_angle", options.heightfield_angle},
+               {"retries", options.retries},
+               {"shell_retries", options.shell_retries},
+               {"fill_holes_rel", options.fill_holes_rel},
+               {"gutter", options.gutter},
+               {"threads", options.threads}};
   j["base"] = {
       {"shell_faces", b.shell.faces.size()},
       {"shell_alpha_rel", b.alpha / diag},

@@ -18,10 +18,10 @@
 #include <CGAL/Polygon_mesh_processing/self_intersections.h>
 #include <CGAL/Polygon_mesh_processing/shape_predicates.h>
 #include <CGAL/Side_of_triangle_mesh.h>
-#include <CGAL/Surface_mesh.h>
 #include <CGAL/alpha_wrap_3.h>
 #include <fmt/format.h>
 
+#include "cgal_mesh.h"
 #include "mesh_internal.h"
 #include "windworn/error.h"
 #include "windworn/mesh_preprocess.h"
@@ -29,48 +29,14 @@
 namespace windworn {
 namespace {
 
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
+using Kernel = detail::CgalKernel;
 using Point = Kernel::Point_3;
-using Mesh = CGAL::Surface_mesh<Point>;
+using Mesh = detail::CgalMesh;
+using detail::fromSurfaceMesh;
+using detail::toSurfaceMesh;
 using Primitive = CGAL::AABB_face_graph_triangle_primitive<Mesh>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 namespace PMP = CGAL::Polygon_mesh_processing;
-
-/// Builds a Surface_mesh; returns false when a face cannot be added (non-manifold input).
-bool toSurfaceMesh(const TriMesh& t, Mesh& m) {
-  m.clear();
-  m.reserve(Mesh::size_type(t.positions.size()), Mesh::size_type(3 * t.faces.size() / 2),
-            Mesh::size_type(t.faces.size()));
-  for (const auto& p : t.positions) m.add_vertex(Point(p[0], p[1], p[2]));
-  bool ok = true;
-  for (const auto& f : t.faces) {
-    const auto fd =
-        m.add_face(Mesh::Vertex_index(f[0]), Mesh::Vertex_index(f[1]), Mesh::Vertex_index(f[2]));
-    if (fd == Mesh::null_face()) ok = false;
-  }
-  return ok;
-}
-
-TriMesh fromSurfaceMesh(const Mesh& m) {
-  TriMesh t;
-  std::vector<uint32_t> index(m.number_of_vertices() + m.number_of_removed_vertices(), 0);
-  for (auto v : m.vertices()) {
-    index[v.idx()] = uint32_t(t.positions.size());
-    const Point& p = m.point(v);
-    t.positions.push_back({p.x(), p.y(), p.z()});
-  }
-  for (auto f : m.faces()) {
-    std::array<uint32_t, 3> tri{};
-    int k = 0;
-    for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) {
-      if (k < 3) tri[size_t(k)] = index[v.idx()];
-      ++k;
-    }
-    WINDWORN_CHECK(k == 3);
-    t.faces.push_back(tri);
-  }
-  return t;
-}
 
 double signedVolume(const TriMesh& m) {
   double v6 = 0;

@@ -144,28 +144,8 @@ std::vector<Sample> inputSamples(const TriMesh& m, double crease_deg = 45.0) {
     unit_n[f] = detail::normalized(area_n[f]);
   }
   // Open components (boundary or non-manifold edges): samples there are two-sided.
-  std::vector<uint32_t> parent(nf);
-  std::iota(parent.begin(), parent.end(), 0u);
-  auto find = [&](uint32_t x) {
-    while (parent[x] != x) x = parent[x] = parent[parent[x]];
-    return x;
-  };
-  const auto uses = detail::edgeUses(m);
-  std::vector<uint8_t> open_face(nf, 0), rim(nv, 0);
-  for (size_t i = 0; i < uses.size();) {
-    size_t j = i;
-    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
-    if (j - i == 2) {
-      parent[find(uses[i].face)] = find(uses[i + 1].face);
-    } else {
-      for (size_t k = i; k < j; ++k) open_face[uses[k].face] = 1;
-      rim[uint32_t(uses[i].key >> 32)] = rim[uint32_t(uses[i].key & 0xffffffffu)] = 1;
-    }
-    i = j;
-  }
-  std::vector<uint8_t> open_comp(nf, 0);
-  for (uint32_t f = 0; f < nf; ++f)
-    if (open_face[f]) open_comp[find(f)] = 1;
+  const detail::OpenParts parts = detail::openParts(m);
+  const std::vector<uint8_t>& rim = parts.rim;
 
   const double cos_crease = std::cos(crease_deg * kPi / 180.0);
   std::vector<Sample> s(nf + nv);
@@ -185,7 +165,7 @@ std::vector<Sample> inputSamples(const TriMesh& m, double crease_deg = 45.0) {
     }
     s[f].p = detail::scale(1.0 / 3.0, c);
     s[f].n = detail::normalized(n);
-    s[f].two_sided = open_comp[find(uint32_t(f))] != 0;
+    s[f].two_sided = parts.open[f] != 0;
     if (detail::norm(s[f].n) == 0) keep[f] = 0;
   });
   detail::parallelFor(nv, [&](size_t v) {
@@ -193,7 +173,7 @@ std::vector<Sample> inputSamples(const TriMesh& m, double crease_deg = 45.0) {
     bool two = false;
     for (uint32_t k = start[v]; k < start[v + 1]; ++k) {
       n = detail::add(n, area_n[list[k]]);
-      two = two || open_comp[find(list[k])];
+      two = two || parts.open[list[k]];
     }
     Sample& x = s[nf + v];
     x.p = m.positions[v];
@@ -662,24 +642,13 @@ double maxDistanceToMesh(const std::vector<std::array<double, 3>>& points, const
 
 RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_depth,
                       double grazing_angle, int steps, bool collect) {
-  const std::vector<detail::EdgeUse> uses = detail::edgeUses(original);
-  const detail::EdgeCounts ec = detail::countEdges(uses);
-  const bool closed = ec.boundary == 0 && ec.non_manifold == 0;
+  const detail::OpenParts parts = detail::openParts(original);
+  const bool closed = !parts.any;
   // Rim faces (with a vertex on a boundary or non-manifold edge): the shell wraps around the
   // rim, so rays passing it at any angle are inherent there, not a defect of the base.
   std::vector<uint8_t> rim_face(original.faces.size(), 0);
-  if (!closed) {
-    std::vector<uint8_t> rim_vertex(original.positions.size(), 0);
-    for (size_t i = 0; i < uses.size();) {
-      size_t j = i;
-      while (j < uses.size() && uses[j].key == uses[i].key) ++j;
-      if (j - i != 2)
-        rim_vertex[uint32_t(uses[i].key >> 32)] = rim_vertex[uint32_t(uses[i].key)] = 1;
-      i = j;
-    }
-    for (size_t f = 0; f < original.faces.size(); ++f)
-      for (uint32_t v : original.faces[f]) rim_face[f] |= rim_vertex[v];
-  }
+  for (size_t f = 0; f < original.faces.size(); ++f)
+    for (uint32_t v : original.faces[f]) rim_face[f] |= parts.rim[v];
   const TriangleVector tris = trianglesOf(original);
   TriangleTree tree(tris.begin(), tris.end());
   tree.build();

@@ -5,7 +5,7 @@ target_include_directories(test_preprocess PRIVATE ${PROJECT_SOURCE_DIR}/tests/c
 
 # Mesh pipeline (issue 4). Fast: loading/cleaning and the export of built-in shapes.
 windworn_add_test(test_mesh
-  SOURCES test_mesh_io.cpp test_export.cpp
+  SOURCES test_mesh_io.cpp test_export.cpp test_fill_holes.cpp
   LIBS windworn::preprocess)
 
 # Slow: the pipeline on the libcgal-demo corpus, extracted here at configure time (only the
@@ -27,16 +27,16 @@ if(EXISTS ${WINDWORN_CORPUS_ARCHIVE})
       PATTERNS ${_corpus_patterns})
   endif()
 endif()
-# The corpus acceptance tests of issue 4 still fail on elephant-with-holes (hit fraction 0.46,
-# hausdorff_rel 0.012: rays pass through its large holes) and on one armadillo stage check;
-# bunny, knot1, eight and fandisk pass. They are built and listed but DISABLED until all pass
-# (issue 4 stays open). Run them by hand (~5 min): build/<preset>/bin/test_mesh_corpus.
+# The corpus acceptance tests of issue 4 (~3 min on 2 cores): shell and base stages, the whole
+# pipeline at 1024^2 per mesh, and `windworn run` on a scene naming a corpus mesh.
 add_executable(test_mesh_corpus test_mesh_pipeline.cpp)
-target_link_libraries(test_mesh_corpus PRIVATE windworn::preprocess GTest::gtest GTest::gtest_main
-  windworn::warnings)
+target_link_libraries(test_mesh_corpus PRIVATE windworn::preprocess OpenImageIO::OpenImageIO
+  GTest::gtest GTest::gtest_main windworn::warnings)
 target_compile_definitions(test_mesh_corpus PRIVATE ${WINDWORN_TEST_DEFINITIONS}
-  WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}")
-gtest_discover_tests(test_mesh_corpus DISCOVERY_TIMEOUT 60 PROPERTIES DISABLED TRUE)
+  WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}"
+  $<$<BOOL:${WINDWORN_BUILD_RENDER}>:WINDWORN_TEST_HAVE_RENDER=1>)
+add_dependencies(test_mesh_corpus windworn)
+gtest_discover_tests(test_mesh_corpus DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 # Atlas and bake stages (issue 4): charts, parameterization, packing, seams and bake on
 # generated spheres and tori (no corpus needed).

@@ -37,6 +37,8 @@ struct MeshPreprocessOptions {
                                     //   than 0.1% of the shell's bake rays cross a gap the wrap
                                     //   bridged (miss, back face, deeper than the outer bound);
                                     //   [0, 3] (each costs ~4x the previous wrap)
+  double fill_holes_rel = 0.25;     // --fill-holes: boundary loops spanning at most this much
+                                    //   of the diagonal are filled (fillHoles); 0 = none; [0, 2]
   int gutter = 4;                   // --gutter: gutter width, texels; [2, 64]
   int threads = 0;                  // --threads: worker threads, 0 = all cores; [0, 256]
   bool progress = true;             // --quiet clears it: one line per stage on stderr
@@ -58,6 +60,25 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
                   const std::vector<std::vector<uint32_t>>& polygons,
                   const std::vector<uint8_t>& polygon_material, const std::string& source,
                   PreprocessReport* report = nullptr);
+
+/// What fillHoles found and did.
+struct HoleFillStats {
+  size_t holes = 0;     // boundary loops
+  size_t filled = 0;    // closed with a patch
+  size_t unfaired = 0;  // of those, patches whose fairing failed (triangulated and refined)
+  size_t open = 0;      // left open: larger than max_extent
+  size_t failed = 0;    // no triangulation found
+  size_t faces_added = 0, vertices_added = 0;
+  double area_fraction = 0;   // fill area / input area
+  double largest_extent = 0;  // of all loops (absolute)
+  bool non_manifold = false;  // no halfedge structure (non-manifold input): nothing filled
+};
+
+/// Fills every boundary loop of `mesh` whose extent (largest distance between two of its
+/// vertices, absolute) is at most `max_extent` with CGAL's triangulate_refine_and_fair_hole.
+/// Fill faces are appended after the input's faces and flagged in `face_fill`; they take the
+/// majority material of the faces around their loop. Non-manifold meshes are left unchanged.
+HoleFillStats fillHoles(TriMesh& mesh, double max_extent);
 
 /// Axis-aligned bounding box and its diagonal length.
 struct Bbox {

@@ -14,6 +14,7 @@ struct TriMesh {
   std::vector<std::array<double, 3>> positions;
   std::vector<std::array<uint32_t, 3>> faces;  // counter-clockwise seen from outside
   std::vector<uint8_t> face_material;          // per face material id (empty = all 0)
+  std::vector<uint8_t> face_fill;  // 1 = a face fillHoles added, not in the input (empty = none)
 };
 
 /// What the mesh pipeline measured and decided; written into manifest.json ("quality",
@@ -33,6 +34,13 @@ struct PreprocessReport {
   size_t shell_faces = 0;            // faces of the alpha-wrap outer shell
   double diagonal = 0;               // bbox diagonal of the cleaned input (model units)
   size_t base_attempts = 0;          // simplifications tried before the base validated
+
+  // Hole filling (fillHoles): boundary loops found, filled, left open (larger than the limit)
+  // and failed (no triangulation); faces and vertices added; filled area / input area.
+  size_t holes = 0, holes_filled = 0, holes_open = 0, holes_failed = 0;
+  size_t fill_faces = 0, fill_vertices = 0;
+  double fill_area_fraction = 0;
+  double fill_texel_fraction = 0;  // valid texels whose surface point lies on a fill face
 
   // Quality (DESIGN.md §3)
   double hausdorff_rel = 0;     // displaced surface vs input, relative to the bbox diagonal
