@@ -1,14 +1,22 @@
 // `windworn bench` (DESIGN.md §7): per atlas size, ms per step of the six kernels and the
 // refreshes from profiling events after warm-up, per-kernel ms, bytes moved per step, the
 // bandwidth of a triad kernel on the same device in the same run, their ratio, and the scalar
-// C++ reference's ms per step. One JSON object per line on stdout.
+// C++ reference's ms per step; the renderer's lines; the mesh pipeline's seconds per stage and
+// quality metrics on the bunny at 1024^2. One JSON object per line on stdout.
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <iostream>
 
 #include <fmt/format.h>
 
 #include "windworn/bench.h"
+#include "windworn/error.h"
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+#include "windworn/mesh_preprocess.h"
+#endif
 #include "windworn/opencl_context.h"
 #include "windworn/parametric.h"
 #include "windworn/reference.h"
@@ -47,6 +55,73 @@ double triadBandwidth(OpenClContext& cl, size_t elements, int repetitions) {
   }
   return 12.0 * double(elements) / best * 1e-9;
 }
+
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+/// The libcgal-demo corpus archive (Debian's libcgal-demo); the preprocess benchmark's default
+/// mesh is its bunny, extracted with tar into a temporary directory.
+constexpr const char* kCorpusArchive = "/usr/share/doc/libcgal-dev/data.tar.gz";
+constexpr const char* kCorpusBunny = "data/meshes/bunny00.off";
+
+/// One line per mesh: preprocess at 1024^2, seconds per stage and the quality metrics against
+/// the targets (<= 30 s in all, hausdorff_rel <= 0.005, hits >= 0.995, 0 violations).
+void preprocessBench(const BenchOptions& options) {
+  namespace fs = std::filesystem;
+  std::vector<std::string> meshes = options.meshes;
+  fs::path extracted;
+  if (meshes.empty()) {
+    if (!fs::exists(kCorpusArchive)) {
+      std::cout << nlohmann::json{{"bench", "preprocess"},
+                                  {"skipped",
+                                   std::string(kCorpusArchive) +
+                                       " not found (install libcgal-demo) and no --mesh"}}
+                       .dump()
+                << std::endl;
+      return;
+    }
+    extracted = fs::temp_directory_path() / fmt::format("windworn-bench-{}", ::getpid());
+    fs::create_directories(extracted);
+    const std::string cmd =
+        fmt::format("tar -xzf {} -C {} {}", kCorpusArchive, extracted.string(), kCorpusBunny);
+    if (std::system(cmd.c_str()) != 0) {
+      fs::remove_all(extracted);
+      throw Error("cannot extract " + std::string(kCorpusBunny) + " from " + kCorpusArchive);
+    }
+    meshes.push_back((extracted / kCorpusBunny).string());
+  }
+  for (const std::string& mesh : meshes) {
+    MeshPreprocessOptions mo;
+    mo.resolution = 1024;
+    mo.progress = false;
+    PreprocessReport r;
+    const auto t0 = std::chrono::steady_clock::now();
+    (void)preprocessMesh(mesh, mo, &r);
+    const double total =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    nlohmann::json stages = nlohmann::json::object();
+    for (const auto& [name, sec] : r.seconds) stages[name] = sec;
+    const bool quality = r.hausdorff_rel <= 0.005 && r.ray_hit_fraction >= 0.995 &&
+                         r.heightfield_violations == 0 && r.base_watertight &&
+                         !r.base_self_intersects;
+    nlohmann::json line = {{"bench", "preprocess"},
+                           {"mesh", fs::path(mesh).filename().string()},
+                           {"input_faces", r.input_faces},
+                           {"resolution", mo.resolution},
+                           {"seconds", stages},
+                           {"total_s", total},
+                           {"hausdorff_rel", r.hausdorff_rel},
+                           {"ray_hit_fraction", r.ray_hit_fraction},
+                           {"atlas_coverage", r.atlas_coverage},
+                           {"heightfield_violations", r.heightfield_violations},
+                           {"base_faces", r.base_faces},
+                           {"charts", r.charts},
+                           {"holes_filled", r.holes_filled},
+                           {"quality_targets_met", quality},
+                           {"target_total_s", 30.0}};
+    std::cout << line.dump() << std::endl;
+  }
+  if (!extracted.empty()) fs::remove_all(extracted);
+}
+#endif
 
 }  // namespace
 
@@ -121,6 +196,9 @@ int runBench(const BenchOptions& options) {
     for (const nlohmann::json& line : renderBenchmark(model, sim.state().displacement, ro))
       std::cout << line.dump() << std::endl;
   }
+#endif
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+  preprocessBench(options);
 #endif
   return 0;
 }

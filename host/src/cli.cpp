@@ -381,6 +381,10 @@ int runCli(int argc, char** argv) {
   BenchOptions bopt;
   bench->add_flag("--quick", bopt.quick, "Fewer repetitions, smaller sizes");
   bench->add_flag("--json", bopt.json, "JSON lines only (the default output is JSON too)");
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+  bench->add_option("--mesh", bopt.meshes,
+                    "Mesh to preprocess at 1024^2 (repeatable; default: the libcgal-demo bunny)");
+#endif
 
   try {
     app.parse(argc, argv);

@@ -3,12 +3,16 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 namespace windworn {
 
 struct BenchOptions {
   bool quick = false;  // fewer steps and repetitions
   bool json = true;    // output is JSON lines either way
+  // Meshes for the preprocess benchmark (--mesh); empty: the bunny of the libcgal-demo corpus
+  // when it is installed.
+  std::vector<std::string> meshes;
 };
 
 /// Runs the benchmarks and prints one JSON object per line on stdout. Returns the exit code.
