@@ -207,7 +207,24 @@ TEST_F(Cli, PreprocessRejectsBadOptions) {
   expectInputError(
       run("preprocess " + (dir / "nothing.obj").string() + " -o " + (dir / "x").string()),
       "nothing.obj");
+  // Bad mesh files and options: exit 2, one line naming the file (or flag) and the problem.
+  const fs::path empty = scene("empty.off", "");
+  expectInputError(run("preprocess " + empty.string() + " -o " + (dir / "x").string()),
+                   empty.string());
+  const fs::path garbage = scene("garbage.stl", std::string("\x01\x02\xff\xfe garbage", 12));
+  expectInputError(run("preprocess " + garbage.string() + " -o " + (dir / "x").string()),
+                   garbage.string());
+  const fs::path points = scene("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n");
+  expectInputError(run("preprocess " + points.string() + " -o " + (dir / "x").string()),
+                   "point cloud");
+  const fs::path tetra = scene("tetra.off",
+                               "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 "
+                               "2\n3 1 2 3\n");
+  expectInputError(
+      run("preprocess " + tetra.string() + " --fill-holes 5 -o " + (dir / "x").string()),
+      "fill_holes");
   EXPECT_FALSE(fs::exists(dir / "x"));
+  EXPECT_FALSE(leftovers(dir));
 }
 
 TEST_F(Cli, InfoListsTheOpenClDevice) {
