@@ -46,13 +46,13 @@ std::vector<uint32_t> baseCharts(const BaseMesh& bm, const std::vector<uint32_t>
       uses.push_back(u);
     }
   std::sort(uses.begin(), uses.end(), [](const Use& x, const Use& y) { return x.key < y.key; });
-  for (size_t i = 0; i < uses.size();) {
-    size_t j = i;
-    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
-    for (size_t k = i + 1; k < j; ++k)
-      if (uses[k].uv_lo == uses[i].uv_lo && uses[k].uv_hi == uses[i].uv_hi)
-        parent[find(uses[k].face)] = find(uses[i].face);
-    i = j;
+  for (auto first = uses.begin(); first != uses.end();) {
+    const auto last =
+        std::find_if(first, uses.end(), [&](const Use& u) { return u.key != first->key; });
+    for (auto it = first + 1; it < last; ++it)
+      if (it->uv_lo == first->uv_lo && it->uv_hi == first->uv_hi)
+        parent[find(it->face)] = find(first->face);
+    first = last;
   }
   std::vector<uint32_t> chart(nf);
   for (uint32_t f = 0; f < nf; ++f) chart[f] = find(f);
