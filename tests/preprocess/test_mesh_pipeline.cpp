@@ -15,6 +15,7 @@
 
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -155,6 +156,20 @@ TEST_P(Corpus, EndToEndAt1024) {
   EXPECT_EQ(m.manifest["quality"]["hausdorff_rel"].get<double>(), r.hausdorff_rel);
   EXPECT_TRUE(m.manifest["seconds"].contains("shell"));
   EXPECT_TRUE(m.manifest["seconds"].contains("bake"));
+
+  // Every chart one-to-one: no uv triangle of the base is degenerate or turned against the
+  // others (the atlas keeps one orientation for all charts).
+  const BaseMesh& bm = m.base_mesh;
+  size_t positive = 0, negative = 0;
+  for (const auto& tri : bm.uv_indices) {
+    const auto &a = bm.uvs[tri[0]], &b = bm.uvs[tri[1]], &c = bm.uvs[tri[2]];
+    const double area2 = (double(b[0]) - a[0]) * (double(c[1]) - a[1]) -
+                         (double(b[1]) - a[1]) * (double(c[0]) - a[0]);
+    positive += area2 > 0;
+    negative += area2 < 0;
+  }
+  EXPECT_EQ(std::min(positive, negative), 0u);
+  EXPECT_EQ(positive + negative, bm.uv_indices.size());
 
   // Export of the un-eroded model against the input, both ways: every input point is on the
   // export, and every exported point is on the input or on one of its hole fills (the same

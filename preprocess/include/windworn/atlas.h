@@ -20,9 +20,10 @@
 // else to the point of the inward ray closest to the original.
 //
 // Quality (manifest "quality", PreprocessReport): ray_hit_fraction = valid texels with a
-// front-facing inward hit; heightfield_violations = valid texels whose hit is within
-// `grazing_angle` of the tangent plane, or whose first hit is a back face on a closed original
-// (on an open one those are rays through holes, counted in misses.back_face instead);
+// front-facing inward hit (on open components, whose back is surface too, a hit on either side
+// within 8x the distance to the mesh; farther ones went through a hole and fall back);
+// heightfield_violations = valid texels whose hit is within `grazing_angle` of the tangent
+// plane (off rims), or whose first hit is a back face on a closed original;
 // hausdorff_rel = max of both one-sided distances between the displaced surface P = B - d0 N_B
 // at the texels (float maps; texel quads for original -> displaced) and the original, over the
 // bbox diagonal; plus stretch, texel density, seam statistics and inverted_texels (valid texels
