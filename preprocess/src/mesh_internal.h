@@ -1,6 +1,7 @@
 // Helpers shared by the mesh pipeline's translation units (mesh_io, outer_shell, simplify_base,
-// mesh_preprocess, export): small double vectors, edge topology of a TriMesh, and a parallel
-// loop on TBB. No CGAL here, so including it costs nothing.
+// mesh_preprocess, export, fill_holes): small double vectors, edge topology of a TriMesh, its
+// open parts, and (parallel_for.h) the parallel loop on TBB. No CGAL here, so including it costs
+// nothing.
 #pragma once
 
 #include <algorithm>
@@ -9,9 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
-
+#include "parallel_for.h"
 #include "windworn/mesh_types.h"
 
 namespace windworn::detail {
@@ -128,16 +127,6 @@ inline OpenParts openParts(const TriMesh& m) {
     if (open_face[f]) open_root[find(f)] = 1;
   for (uint32_t f = 0; f < nf; ++f) o.open[f] = open_root[find(f)];
   return o;
-}
-
-/// Parallel loop over [0, n) on TBB (the caller's tbb::global_control limits the threads).
-/// Bodies must write disjoint outputs.
-template <class Body>
-void parallelFor(size_t n, const Body& body, size_t grain = 256) {
-  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, grain),
-                    [&](const tbb::blocked_range<size_t>& r) {
-                      for (size_t i = r.begin(); i != r.end(); ++i) body(i);
-                    });
 }
 
 }  // namespace windworn::detail

@@ -1,45 +1,46 @@
-// parallelFor: runs body(k) for k in [0, count) on `workers` threads (the calling thread is one
-// of them), handing out indices one at a time; the first exception is rethrown after all
-// threads joined. Shared by the parametric producer and the atlas stages.
+// Parallel loops of the preprocess stages, both on TBB. Bodies must write disjoint outputs; the
+// first exception a body throws is rethrown in the caller (TBB cancels the rest).
+//   parallelFor(count, workers, body): body(k) for k in [0, count) on at most `workers` threads
+//     (an arena of that size; 1 runs inline), one index at a time: the parametric producer and
+//     the atlas stages, whose options carry a thread count.
+//   detail::parallelFor(n, body, grain): body(i) for i in [0, n) in chunks of `grain` under
+//     whatever tbb::global_control the caller set: the mesh stages.
 #pragma once
 
-#include <algorithm>
-#include <atomic>
-#include <exception>
-#include <mutex>
-#include <thread>
-#include <vector>
+#include <cstddef>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
 
 namespace windworn {
 
 template <class Body>
 void parallelFor(int count, int workers, const Body& body) {
-  workers = std::min(workers, count);
-  if (workers <= 1) {
+  if (workers <= 1 || count <= 1) {
     for (int k = 0; k < count; ++k) body(k);
     return;
   }
-  std::atomic<int> next{0};
-  std::exception_ptr failure;
-  std::mutex failure_mutex;
-  auto run = [&] {
-    for (;;) {
-      const int k = next.fetch_add(1);
-      if (k >= count) return;
-      try {
-        body(k);
-      } catch (...) {
-        std::lock_guard<std::mutex> lock(failure_mutex);
-        if (!failure) failure = std::current_exception();
-        next.store(count);
-      }
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 1; w < workers; ++w) pool.emplace_back(run);
-  run();
-  for (auto& t : pool) t.join();
-  if (failure) std::rethrow_exception(failure);
+  tbb::task_arena arena(workers);
+  arena.execute([&] {
+    tbb::parallel_for(
+        tbb::blocked_range<int>(0, count, 1),
+        [&](const tbb::blocked_range<int>& r) {
+          for (int k = r.begin(); k != r.end(); ++k) body(k);
+        },
+        tbb::simple_partitioner());
+  });
 }
 
+namespace detail {
+
+template <class Body>
+void parallelFor(size_t n, const Body& body, size_t grain = 256) {
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, grain),
+                    [&](const tbb::blocked_range<size_t>& r) {
+                      for (size_t i = r.begin(); i != r.end(); ++i) body(i);
+                    });
+}
+
+}  // namespace detail
 }  // namespace windworn
