@@ -1,5 +1,7 @@
-// One triangle covering the viewport (the full-screen relief march).
+// Screen-space rectangles (NDC xy) over the tiles the shell may cover: the relief march runs
+// there only (Renderer::Impl::marchTiles).
+layout(location = 0) in vec2 aNdc;
+
 void main() {
-  vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
-  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+  gl_Position = vec4(aNdc, 0.0, 1.0);
 }

@@ -11,36 +11,40 @@
 // atlas (uH: the height of P above the plane of the base triangle that owns the texel; faces
 // meet at their edges, so heights agree there up to the dihedral angle times a texel). The search
 // interval comes from per-triangle depth ranges (a min-max bound over the ring of triangles
-// around the entry face); linear search, then binary refinement and a final secant step. A ray
-// that climbs back above the face plane has left the shell without a hit: it is discarded, which
-// gives the displaced silhouette (what Chen & Chang 2008 obtain with per-vertex curvature).
-// Texels without data (not valid and not a seam destination) count as no surface.
+// around the entry face); linear search with safe steps (the height above the surface divided by
+// the fastest rate at which the gap can close, from a per-triangle bound on the surface's slope:
+// never through the surface, and at least the standard depth resolution), then binary refinement
+// and a final secant step. A ray that climbs back above the face plane has left the shell without
+// a hit: it is discarded, which gives the displaced silhouette (what Chen & Chang 2008 obtain with
+// per-vertex curvature). Texels without data (not valid and not a seam destination) count as no
+// surface.
 //
-// llvmpipe runs shaders as SIMD lanes under masks: both sides of every branch execute, only a
-// loop that no lane continues is skipped, and every gathered vec4 costs about one march step.
-// So features are compile-time switches (BACK_PASS, SELF_SHADOWS), triangle records are 64
-// bytes, faces are extrapolated across edges inside a chart (by a per-triangle overhang that
-// keeps the height error below a quarter pixel: far on flat parts, little on curved ones, never
-// across a seam) before the march moves on, and the march is a loop of "rounds": steps inside
-// one face, then one edge crossing for the lanes that left it.
+// llvmpipe runs shaders as SIMD lanes under masks: both sides of every branch execute (so does
+// the body of a loop no lane enters, once), only further iterations of a loop that no lane
+// continues are skipped, and an iteration of the march loop costs several texture fetches. So
+// features are compile-time switches (BACK_PASS, SELF_SHADOWS), triangle records are 64 bytes in
+// a texel buffer (storage-buffer loads run lane by lane), the linear search takes safe steps,
+// faces are extrapolated across edges inside a chart (by a per-triangle overhang that keeps the
+// height error below a quarter pixel: far on flat parts, little on curved ones, never across a
+// seam) before the march moves on, and the march is a loop of "rounds": steps inside one face,
+// then one edge crossing for the lanes that left it.
 
-// A base triangle (64 bytes): barycentric planes as affine functions of world position (the face
-// normal is their cross product), the face plane's offset, atlas uvs (edge vectors as half
-// floats), and packed neighbours (20 bits each: the triangle across the edge opposite vertex 0,
-// 1, 2, 0xfffff = none; bits 60-62: that edge is a uv seam). Packed bits live in a uvec4: read as
-// floats they could form NaN patterns, which float moves may canonicalize.
-struct Tri {
-  vec4 bary1;  // barycentric 1 of X's projection: dot(xyz, X) + w
-  vec4 bary2;  // barycentric 2
-  vec4 uv;     // x: face plane offset (height = dot(n, X) + x), yz: uv of vertex 0,
-               //   w: overhang (barycentric units) across edges that are not seams
-  uvec4 misc;  // x: uv1 - uv0, y: uv2 - uv0 (packHalf2x16), z, w: neighbours and seam bits
-};
-layout(std430, binding = 0) readonly buffer Triangles { Tri uTris[]; };
+// A base triangle (64 bytes, four RGBA32UI texels of a texel buffer: llvmpipe gathers texels as
+// vectors but loads storage buffers lane by lane): barycentric planes as affine functions of world
+// position (the face normal is their cross product), the face plane's offset, atlas uvs (edge
+// vectors as half floats), and packed neighbours (20 bits each: the triangle across the edge
+// opposite vertex 0, 1, 2, 0xfffff = none; bits 60-62: that edge is a uv seam). Texel 0: bary1
+// (barycentric 1 of X's projection: dot(xyz, X) + w), 1: bary2 (barycentric 2), 2: x: face plane
+// offset (height = dot(n, X) + x), yz: uv of vertex 0, w: overhang (barycentric units) across
+// edges that are not seams, 3: x: uv1 - uv0, y: uv2 - uv0 (packHalf2x16), z, w: neighbours and
+// seam bits. Fetched as integers: packed bits read as floats could form NaN patterns, which float
+// moves may canonicalize.
+layout(binding = 5) uniform usamplerBuffer uTris;
 // Per triangle, updated with the displacement: x, y = shallowest and deepest P below the face
 // plane over the triangles sharing a vertex with it; z = how far (laterally) a ray entering the
-// face travels at least before it can leave that ring.
-layout(std430, binding = 1) readonly buffer Ranges { vec4 uRanges[]; };
+// face travels at least before it can leave that ring; w = a bound on the slope of the height
+// field (|dH| per unit of lateral distance) over two rings of triangles around the face.
+layout(binding = 7) uniform samplerBuffer uRanges;
 
 layout(binding = 0) uniform sampler2D uH;  // height of P above its owner face; no data: -1e10
 
@@ -49,6 +53,7 @@ uniform float uDepthStep;  // depth resolution of the linear search: deepest P /
 uniform float uExitEps;    // height above the face plane that counts as outside the shell
 uniform int uLinearSteps;
 uniform int uBinarySteps;
+const float kMaxSafeSteps = 8.0;  // longest safe step of the linear search, in linear steps
 
 // The base triangle the ray is in: the ray's height above the face plane and its atlas uv as
 // linear functions of the ray parameter t (ray o + t dir), and the interval [t0, t1] over which
@@ -67,8 +72,10 @@ struct Frame {
 Frame enter(int t, vec3 o, vec3 dir) {
   Frame f;
   f.tri = t;
-  vec4 q1 = uTris[t].bary1, q2 = uTris[t].bary2, uv = uTris[t].uv;
-  uvec4 misc = uTris[t].misc;
+  vec4 q1 = uintBitsToFloat(texelFetch(uTris, 4 * t));
+  vec4 q2 = uintBitsToFloat(texelFetch(uTris, 4 * t + 1));
+  vec4 uv = uintBitsToFloat(texelFetch(uTris, 4 * t + 2));
+  uvec4 misc = texelFetch(uTris, 4 * t + 3);
   vec3 n = normalize(cross(q1.xyz, q2.xyz));
   vec2 e1 = unpackHalf2x16(misc.x), e2 = unpackHalf2x16(misc.y);
   uint lo = misc.z, hi = misc.w;
@@ -194,16 +201,19 @@ float keyVisibility(int tri, vec3 X, vec3 N) {
 #endif
 
 
-// Marches from o (on or inside the face of frame f, entered for this ray) along dir up to t_limit. Front semantics: the first
-// crossing into the object. BACK_PASS: the ray runs from the shell's exit point back towards the
-// eye, and the last crossing out of the object on that way is the first one seen from the eye.
-// Returns true on a hit; f_hit is the face frame there and t_hit the ray parameter.
+// Marches from o (on or inside the face of frame f, entered for this ray) along dir up to
+// t_limit. Front semantics: the first crossing into the object. BACK_PASS: the ray runs from the
+// shell's exit point back towards the eye, and the last crossing out of the object on that way
+// is the first one seen from the eye. Returns true on a hit; f_hit is the face frame there and
+// t_hit the ray parameter.
 bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float t_hit) {
   int tri = f.tri;
   // Start where the ray reaches the shallowest surface around this face (unless it could leave
-  // the ring of faces before), step at the standard relief-mapping depth resolution (deepest P /
-  // linear steps), or a span fraction for grazing rays.
-  vec4 range = uRanges[tri];
+  // the ring of faces before); the shortest step is the standard relief-mapping depth resolution
+  // (deepest P / linear steps), or a span fraction for grazing rays. Safe steps use the slope
+  // bound of the entry face's two rings of triangles; beyond them (grazing rays) the longest step
+  // (kMaxSafeSteps) bounds what a step could skip.
+  vec4 range = texelFetch(uRanges, tri);
   float c = max(-f.ds, 1e-4);
   float sine = sqrt(max(1.0 - c * c, 1e-8));
 #if BACK_PASS
@@ -214,6 +224,12 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
   float dt = max(min(uDepthStep / c, uMaxSpan / float(uLinearSteps)), 1e-4 * uMaxSpan);
   t_limit = min(t_limit, t_start + 4.0 * uMaxSpan);
   int iterations = 2 * uLinearSteps;
+#if BACK_PASS
+  float slope = -1.0;  // uniform steps (the ray starts inside the object)
+#else
+  float slope = range.w;
+#endif
+  float t = t_start;
 
   bool found = false;
   bool done = false;
@@ -228,18 +244,20 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
   int extensions = 0;
   bool strict = false;
   for (int round = 0; round < 64 && !done; ++round) {
+    // Safe step: moving dt' along the ray closes the gap v above the surface by at most
+    // (descent + slope * lateral) dt'; at least dt, at most kMaxSafeSteps dt, and dt where
+    // texels without data reach into the sample (v huge).
+    float rate = -f.ds + slope * sqrt(max(1.0 - f.ds * f.ds, 0.0));
+    float inv_rate = slope >= 0.0 && rate > 0.0 ? 1.0 / rate : 0.0;
+    bool above = false;
     for (; i <= iterations; ++i) {
-      float t = t_start + float(i) * dt;
       if (t < f.t0 || t > f.t1) break;  // left the face: cross an edge below
       if (t > t_limit) {  // too far
         done = true;
         break;
       }
-      if (f.s0 + t * f.ds > uExitEps) {  // above the face plane: left the shell...
-        // ... unless this is the face's overhang over a concave edge, where the next face rises
-        // above the extended plane: move there and look again.
-        done = onFace(f, t);
-        strict = !done;
+      if (f.s0 + t * f.ds > uExitEps) {  // above the face plane: left the shell (see below)
+        above = true;
         break;
       }
       float v = field(f, t);
@@ -265,19 +283,25 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
         t_in = t;
         f_in = v;
         found = true;
-        done = true;
-        f_hit = f;
+        done = true;  // f stays the hit's frame (no crossing follows)
         break;
       }
       t_out = t;
       f_out = v;
 #endif
+      t += v < uMaxSpan ? clamp(v * inv_rate, dt, kMaxSafeSteps * dt) : dt;
+    }
+    if (above) {
+      // Above the face plane: the ray left the shell, unless this is the face's overhang over
+      // a concave edge, where the next face rises above the extended plane: move there and
+      // look again.
+      done = onFace(f, t);
+      strict = !done;
     }
     if (i > iterations) {
       // Still inside the shell layer after the step budget (a grazing ray along a concave part,
       // where the layer bends towards the ray): go on with steps twice as long, twice.
       if (extensions < 2 && !found) {
-        t_start += float(i) * dt;
         dt *= 2.0;
         i = 0;
         ++extensions;
@@ -286,11 +310,14 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
       done = true;
     }
     if (!done) {
-      const bool moved = crossEdge(f, o, dir, t_start + float(i) * dt, from, strict);
+      const bool moved = crossEdge(f, o, dir, t, from, strict);
       if (strict && !moved) done = true;  // no face to go to: the ray did leave the shell
       strict = false;
     }
   }
+#if !BACK_PASS
+  f_hit = f;
+#endif
   t_hit = found ? refine(f_hit, t_out, f_out, t_in, f_in) : 0.0;
   return found;
 }

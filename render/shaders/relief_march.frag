@@ -1,8 +1,8 @@
-// Relief mode, pass 2 (full screen): the ray march for every pixel the stencil marks as covered
-// by the shell, from the nearest entry face and, where that ray leaves the shell without a hit,
-// from the farthest one. Running per pixel rather than per base-triangle fragment keeps
-// llvmpipe's SIMD lanes full (base triangles cover ~10 pixels each, so a forward pass runs
-// half-empty 8-lane groups); the early stencil test skips the background.
+// Relief mode, pass 2 (screen tiles the shell covers): the ray march for every pixel the stencil
+// marks as covered by the shell, from the nearest entry face and, where that ray leaves the shell
+// without a hit, from the farthest one. Running per pixel rather than per base-triangle fragment
+// keeps llvmpipe's SIMD lanes full (base triangles cover ~10 pixels each, so a forward pass runs
+// half-empty 8-lane groups); the early stencil test skips the background inside the tiles.
 layout(early_fragment_tests) in;
 layout(binding = 3) uniform sampler2D uFaces;  // packed nearest / farthest entry faces
                                                // (relief_id.frag: always normal floats)

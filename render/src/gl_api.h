@@ -30,6 +30,7 @@ namespace windworn::gl {
   X(PFNGLTEXTURESTORAGE2DPROC, TextureStorage2D)                       \
   X(PFNGLTEXTURESUBIMAGE2DPROC, TextureSubImage2D)                     \
   X(PFNGLTEXTUREPARAMETERIPROC, TextureParameteri)                     \
+  X(PFNGLTEXTUREBUFFERPROC, TextureBuffer)                             \
   X(PFNGLBINDTEXTUREUNITPROC, BindTextureUnit)                         \
   X(PFNGLGETTEXTURESUBIMAGEPROC, GetTextureSubImage)                   \
   X(PFNGLCOPYIMAGESUBDATAPROC, CopyImageSubData)                       \

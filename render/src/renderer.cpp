@@ -5,11 +5,12 @@
 // march.
 //
 // Performance notes (llvmpipe, the target): a fragment shader runs as SIMD lanes under masks, so
-// both sides of every branch execute and only loops are skipped; each gathered vec4 (texture or
-// storage buffer) costs about as much as one march step. Hence compile-time feature switches,
-// compact 64-byte triangle records, a per-triangle depth interval that skips the empty part of
-// the shell layer, faces extrapolated across edges inside a chart, per-texel albedo and normal
-// textures computed once per displacement, and the march run per pixel in a full-screen pass
+// both sides of every branch execute and only loops are skipped; a march iteration costs several
+// texture fetches, and storage buffers are loaded lane by lane. Hence compile-time feature
+// switches, compact 64-byte triangle records in texel buffers, a per-triangle depth interval that
+// skips the empty part of the shell layer and a slope bound for safe steps, faces extrapolated
+// across edges inside a chart, per-texel albedo and normal textures computed once per
+// displacement, and the march run per pixel in a screen pass over the tiles the shell covers
 // (base triangles cover ~10 pixels, so a per-triangle fragment pass runs half-empty lanes).
 #include "windworn/renderer.h"
 
@@ -86,6 +87,11 @@ constexpr float kNoSurface = -1e10f;
 /// kMaxOverhang triangles, and ends half a triangle short of the nearest uv seam.
 constexpr double kOverhangError = 3e-4;
 constexpr double kMaxOverhang = 4.0;
+
+/// The march's safe step divides the height above the surface by the rate at which the gap can
+/// close; the surface's slope comes from texel differences, which bilinear filtering exceeds
+/// along diagonals by up to sqrt(2): margin 1.5.
+constexpr float kSlopeMargin = 1.5f;
 
 float srgbToLinear(float c) {
   return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
@@ -175,11 +181,16 @@ struct Renderer::Impl {
   std::vector<float> normal_map;    // RGBA per texel (upload buffer, kept to avoid reallocation)
   std::vector<uint8_t> albedo_map;  // RGBA8 sRGB per texel
   gl::Object tex_p, tex_n, tex_albedo, tex_h;
-  bool p_dirty = true;  // tex_p (mesh mode) lags the displacement
-  gl::Object range_ssbo;
-  bool shading_dirty = true;  // albedo depends on options (tint, heat map)
-  gl::Object base_vbo, base_ibo, base_vao, tri_ssbo;
+  bool p_dirty = true;                 // tex_p (mesh mode) lags the displacement
+  gl::Object range_buffer, range_tex;  // per-triangle depth ranges (RGBA32F texel buffer)
+  bool shading_dirty = true;           // albedo depends on options (tint, heat map)
+  gl::Object base_vbo, base_ibo, base_vao;
+  gl::Object tri_buffer, tri_tex;  // triangle records (RGBA32UI texel buffer, 4 texels each)
   GLsizei base_index_count = 0;
+  std::vector<float> base_positions;  // CPU copies for the march's screen tiles
+  std::vector<uint32_t> base_indices;
+  gl::Object tile_vbo, tile_vao;  // the march's screen rectangles (NDC xy, 6 per run)
+  size_t tile_vbo_floats = 0;
   bool relief_ok = true;  // false: too many base triangles for the 20-bit records
   gl::Object texel_ibo;
   GLsizei texel_index_count = -1;  // -1: not built yet
@@ -311,6 +322,7 @@ struct Renderer::Impl {
     return f;
   }
 
+  GLsizei marchTiles(const glm::dmat4& view_proj, int w, int h);
   void setModel(const ModelBundle& m);
   void buildHeightField(const ModelBundle& m, const std::vector<glm::dvec3>& tri_p0,
                         const std::vector<glm::dvec3>& tri_n);
@@ -596,12 +608,20 @@ void Renderer::Impl::setModel(const ModelBundle& m) {
   gl.VertexArrayAttribFormat(base_vao.id(), 0, 3, GL_FLOAT, GL_FALSE, 0);
   gl.VertexArrayAttribBinding(base_vao.id(), 0, 0);
   base_index_count = GLsizei(indices.size());
-  tri_ssbo = gl::createBuffer(gl);
-  gl.NamedBufferStorage(tri_ssbo.id(), GLsizeiptr(tris.size() * sizeof(TriangleRecord)),
+  base_positions = positions;
+  base_indices = indices;
+  // Texel buffers rather than storage buffers: llvmpipe fetches texels with vector gathers, but
+  // loads a storage buffer lane by lane (a loop with a branch per lane and component).
+  tri_buffer = gl::createBuffer(gl);
+  gl.NamedBufferStorage(tri_buffer.id(), GLsizeiptr(tris.size() * sizeof(TriangleRecord)),
                         tris.data(), 0);
-  range_ssbo = gl::createBuffer(gl);
-  gl.NamedBufferStorage(range_ssbo.id(), GLsizeiptr(nt * 4 * sizeof(float)), nullptr,
+  tri_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
+  gl.TextureBuffer(tri_tex.id(), GL_RGBA32UI, tri_buffer.id());
+  range_buffer = gl::createBuffer(gl);
+  gl.NamedBufferStorage(range_buffer.id(), GLsizeiptr(nt * 4 * sizeof(float)), nullptr,
                         GL_DYNAMIC_STORAGE_BIT);
+  range_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
+  gl.TextureBuffer(range_tex.id(), GL_RGBA32F, range_buffer.id());
 
   texel_ibo.reset();
   texel_index_count = -1;
@@ -731,6 +751,35 @@ void Renderer::Impl::updateHeights(const std::vector<float>& d) {
   }
   max_face_depth = 0;
   for (size_t t = 0; t < nt; ++t) max_face_depth = std::max(max_face_depth, hi[t]);
+  // Steepest slope of the height field per triangle (|dH| over the world distance between
+  // linked texels, along u and v; a texel pair counts for both owners), then its maximum over
+  // the ring and over the ring's rings: the march's safe step (relief_common.glsl) uses it.
+  std::vector<float> slope(nt, 0.0f);
+  for (int y = 0; y < ah; ++y)
+    for (int x = 0; x < aw; ++x) {
+      const size_t i = size_t(y) * aw + x;
+      if (height[i] == kNoSurface) continue;
+      for (int a = 0; a < 2; ++a) {
+        if (!(links[i] & (a == 0 ? 1u : 4u))) continue;
+        const size_t j = i + (a == 0 ? size_t(1) : size_t(aw));
+        if (height[j] == kNoSurface) continue;
+        const float dx = base_pos[3 * i] - base_pos[3 * j],
+                    dy = base_pos[3 * i + 1] - base_pos[3 * j + 1],
+                    dz = base_pos[3 * i + 2] - base_pos[3 * j + 2];
+        const float g = std::abs(height[i] - height[j]) /
+                        std::max(std::sqrt(dx * dx + dy * dy + dz * dz), 1e-12f);
+        slope[size_t(owner[i])] = std::max(slope[size_t(owner[i])], g);
+        slope[size_t(owner[j])] = std::max(slope[size_t(owner[j])], g);
+      }
+    }
+  auto ringMax = [&](const std::vector<float>& v) {
+    std::vector<float> r(nt, 0.0f);
+    for (size_t t = 0; t < nt; ++t)
+      for (uint32_t k = ring_offsets[t]; k < ring_offsets[t + 1]; ++k)
+        r[t] = std::max(r[t], v[ring_tris[k]]);
+    return r;
+  };
+  const std::vector<float> slope2 = ringMax(ringMax(slope));
   std::vector<float> ranges(4 * nt);
   for (size_t t = 0; t < nt; ++t) {
     float a = std::numeric_limits<float>::max(), b = -std::numeric_limits<float>::max();
@@ -743,9 +792,9 @@ void Renderer::Impl::updateHeights(const std::vector<float>& d) {
     ranges[4 * t] = a - pad;
     ranges[4 * t + 1] = b + pad;
     ranges[4 * t + 2] = ring_margin[t];
-    ranges[4 * t + 3] = 0.0f;
+    ranges[4 * t + 3] = kSlopeMargin * slope2[t];
   }
-  gl.NamedBufferSubData(range_ssbo.id(), 0, GLsizeiptr(ranges.size() * sizeof(float)),
+  gl.NamedBufferSubData(range_buffer.id(), 0, GLsizeiptr(ranges.size() * sizeof(float)),
                         ranges.data());
   upload(tex_h, aw, ah, GL_RED, GL_FLOAT, height.data());
 }
@@ -1145,6 +1194,76 @@ void Renderer::Impl::ensureFrame(int w, int h, bool linear) {
   gl.check("frame buffers");
 }
 
+/// Uploads the screen rectangles the relief march covers and returns their vertex count: the
+/// 16x16-pixel tiles that the pixel bounding box (plus a pixel) of some base triangle touches,
+/// merged into runs along each tile row (the displaced surface lies inside the shell, so its
+/// pixels are among the shell's). The whole viewport where a vertex is not in front of the eye.
+/// Saves the shader's prologue on background blocks (the stencil test runs in the shader).
+GLsizei Renderer::Impl::marchTiles(const glm::dmat4& view_proj, int w, int h) {
+  constexpr int kTile = 16;
+  const int tx = (w + kTile - 1) / kTile, ty = (h + kTile - 1) / kTile;
+  const size_t nv = base_positions.size() / 3;
+  std::vector<float> px(2 * nv);
+  bool in_front = true;
+  for (size_t v = 0; v < nv && in_front; ++v) {
+    const glm::dvec4 q = view_proj * glm::dvec4(base_positions[3 * v], base_positions[3 * v + 1],
+                                                base_positions[3 * v + 2], 1.0);
+    in_front = q.w > 1e-9 * diagonal;
+    px[2 * v] = float((0.5 * q.x / q.w + 0.5) * w);
+    px[2 * v + 1] = float((0.5 * q.y / q.w + 0.5) * h);
+  }
+  std::vector<uint8_t> covered(size_t(tx) * size_t(ty), in_front ? 0 : 1);
+  if (in_front)
+    for (size_t k = 0; k + 2 < base_indices.size(); k += 3) {
+      float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
+      for (size_t c = 0; c < 3; ++c) {
+        const uint32_t v = base_indices[k + c];
+        x0 = std::min(x0, px[2 * v]);
+        x1 = std::max(x1, px[2 * v]);
+        y0 = std::min(y0, px[2 * v + 1]);
+        y1 = std::max(y1, px[2 * v + 1]);
+      }
+      if (!(x1 >= -1.0f && y1 >= -1.0f && x0 <= float(w) + 1.0f && y0 <= float(h) + 1.0f))
+        continue;                           // off screen (or not a number)
+      auto tile = [](float p, int tiles) {  // clamped before the conversion (p may be huge)
+        return int(std::clamp(std::floor(p / float(kTile)), 0.0f, float(tiles - 1)));
+      };
+      const int i0 = tile(x0 - 1.0f, tx), i1 = tile(x1 + 1.0f, tx);
+      const int j0 = tile(y0 - 1.0f, ty), j1 = tile(y1 + 1.0f, ty);
+      for (int j = j0; j <= j1; ++j)
+        for (int i = i0; i <= i1; ++i) covered[size_t(j) * tx + i] = 1;
+    }
+  std::vector<float> quads;
+  auto ndc = [](int p, int size) { return float(std::min(p, size)) / float(size) * 2.0f - 1.0f; };
+  for (int j = 0; j < ty; ++j)
+    for (int i = 0; i < tx;) {
+      if (!covered[size_t(j) * tx + i]) {
+        ++i;
+        continue;
+      }
+      int e = i;
+      while (e < tx && covered[size_t(j) * tx + e]) ++e;
+      const float a = ndc(i * kTile, w), b = ndc(e * kTile, w);
+      const float c = ndc(j * kTile, h), d = ndc((j + 1) * kTile, h);
+      quads.insert(quads.end(), {a, c, b, c, b, d, a, c, b, d, a, d});
+      i = e;
+    }
+  if (quads.size() > tile_vbo_floats || !tile_vbo) {
+    tile_vbo_floats = std::max(quads.size(), size_t(12) * size_t(tx) * size_t(ty));
+    tile_vbo = gl::createBuffer(gl);
+    gl.NamedBufferStorage(tile_vbo.id(), GLsizeiptr(tile_vbo_floats * sizeof(float)), nullptr,
+                          GL_DYNAMIC_STORAGE_BIT);
+    tile_vao = gl::createVertexArray(gl);
+    gl.VertexArrayVertexBuffer(tile_vao.id(), 0, tile_vbo.id(), 0, 2 * sizeof(float));
+    gl.EnableVertexArrayAttrib(tile_vao.id(), 0);
+    gl.VertexArrayAttribFormat(tile_vao.id(), 0, 2, GL_FLOAT, GL_FALSE, 0);
+    gl.VertexArrayAttribBinding(tile_vao.id(), 0, 0);
+  }
+  if (!quads.empty())
+    gl.NamedBufferSubData(tile_vbo.id(), 0, GLsizeiptr(quads.size() * sizeof(float)), quads.data());
+  return GLsizei(quads.size() / 2);
+}
+
 RenderResult Renderer::Impl::render(const Camera& camera,
                                     const std::optional<std::array<double, 3>>& wind,
                                     const RenderOutputs& outputs) {
@@ -1289,8 +1408,8 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     set3f(id_prog, "uViewDir", glm::vec3(fwd));
     set2f(id_prog, "uDepthMap", float(zlo - pad), float(1.0 / (zhi - zlo + 2 * pad)));
 
-    gl.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 0, tri_ssbo.id());
-    gl.BindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, range_ssbo.id());
+    gl.BindTextureUnit(5, tri_tex.id());
+    gl.BindTextureUnit(7, range_tex.id());
     gl.BindTextureUnit(0, tex_h.id());
     // Entry faces: MAX-blended packed codes (no depth test), stencil = 1 where covered.
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_id.id());
@@ -1316,9 +1435,10 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.StencilFunc(GL_EQUAL, 1, 0xff);
     gl.StencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
     gl.BindTextureUnit(3, tex_faces.id());
+    const GLsizei tile_vertices = marchTiles(proj * view, W, H);
     gl.UseProgram(march_prog.id());
-    gl.BindVertexArray(vao_empty.id());
-    gl.DrawArrays(GL_TRIANGLES, 0, 3);
+    gl.BindVertexArray(tile_vao.id());
+    if (tile_vertices > 0) gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
     gl.Disable(GL_STENCIL_TEST);
     phase("march");
     if (back_prog) {

@@ -140,7 +140,7 @@ struct RenderCommandOptions {
                                                    //   wind (state.json), none for a model
   int supersample = 1;                             // --supersample K, [1, 4]
   int linear_steps = 32;                           // --linear-steps
-  int binary_steps = 6;                            // --binary-steps
+  int binary_steps = 4;                            // --binary-steps
   bool contact_sheet = true;                       // contact_sheet.png
   bool video = true;                               // turntable.mp4 when ffmpeg is on the PATH
   bool quiet = false;                              // no progress on stderr

@@ -3,15 +3,16 @@
 //
 // Relief mode (default) ray-casts the displacement atlas on the base mesh (the outer shell): a
 // cheap raster pass finds, per pixel, the base triangle where the view ray enters the shell (the
-// nearest and the farthest front face: two shell layers), then a full-screen pass marches each
-// ray through the shell layer in the tangent frame of the base triangle under it, crossing to the
-// adjacent triangle across an edge (so seams and sharp rims are no special case): linear search
-// then binary refinement (Policarpo et al. 2005) against the displaced surface P = B - d N_B
-// sampled from the atlas, over a per-triangle depth interval. Rays that leave the shell without a
-// hit are discarded, which gives the displaced silhouette (the aim of Chen & Chang 2008, here by
-// walking the shell instead of per-vertex curvature); the hit's depth is the frame's depth. With
-// the eye inside (or next to) the model's bounding box, a back-face pass marches back from where
-// the ray leaves the shell, for what the front faces cut by the near plane cannot show.
+// nearest and the farthest front face: two shell layers), then a screen pass (over the tiles the
+// shell covers) marches each ray through the shell layer in the tangent frame of the base
+// triangle under it, crossing to the adjacent triangle across an edge (so seams and sharp rims
+// are no special case): linear search with safe steps (from a per-triangle slope bound) then
+// binary refinement and a secant step (Policarpo et al. 2005) against the displaced surface
+// P = B - d N_B sampled from the atlas, over a per-triangle depth interval. Rays that leave the
+// shell without a hit are discarded, which gives the displaced silhouette (the aim of Chen & Chang
+// 2008, here by walking the shell instead of per-vertex curvature); the hit's depth is the frame's
+// depth. With the eye inside (or next to) the model's bounding box, a back-face pass marches back
+// from where the ray leaves the shell, for what the front faces cut by the near plane cannot show.
 //
 // Mesh mode is the reference (the seed's "CPU method"): one vertex per atlas texel that has data
 // (valid or gutter), two triangles per 2x2 block of texels of one chart, rasterized. Both modes
@@ -60,7 +61,7 @@ struct RenderOptions {
   int height = 800;  // frame height, pixels, [1, 8192]
   RenderMode mode = RenderMode::kRelief;
   int linear_steps = 32;      // relief: linear-search steps per ray, [2, 512]
-  int binary_steps = 6;       // relief: binary-refinement steps, [0, 32]
+  int binary_steps = 4;       // relief: binary-refinement steps (then a secant step), [0, 32]
   bool self_shadows = false;  // relief: a second ray toward the key light
   bool heatmap = false;       // tint by cumulative erosion (warm) / deposition (cool)
   bool exposure_tint = true;  // freshly exposed rock (d > d0) a shade lighter
