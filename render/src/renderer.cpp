@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
 #include <limits>
 #include <map>
 #include <numbers>
@@ -322,7 +323,8 @@ struct Renderer::Impl {
     return f;
   }
 
-  GLsizei marchTiles(const glm::dmat4& view_proj, int w, int h);
+  std::vector<float> marchTiles(const glm::dmat4& view_proj, int w, int h) const;
+  GLsizei uploadMarchTiles(const std::vector<float>& quads, int w, int h);
   void setModel(const ModelBundle& m);
   void buildHeightField(const ModelBundle& m, const std::vector<glm::dvec3>& tri_p0,
                         const std::vector<glm::dvec3>& tri_n);
@@ -1194,12 +1196,14 @@ void Renderer::Impl::ensureFrame(int w, int h, bool linear) {
   gl.check("frame buffers");
 }
 
-/// Uploads the screen rectangles the relief march covers and returns their vertex count: the
+/// The screen rectangles the relief march covers (two NDC triangles each, xy pairs): the
 /// 16x16-pixel tiles that the pixel bounding box (plus a pixel) of some base triangle touches,
 /// merged into runs along each tile row (the displaced surface lies inside the shell, so its
-/// pixels are among the shell's). The whole viewport where a vertex is not in front of the eye.
-/// Saves the shader's prologue on background blocks (the stencil test runs in the shader).
-GLsizei Renderer::Impl::marchTiles(const glm::dmat4& view_proj, int w, int h) {
+/// pixels are among the shell's); only front faces count (they alone set the stencil). The whole
+/// viewport where a vertex is not in front of the eye. Saves the shader's prologue on background
+/// blocks (the stencil test runs in the shader). CPU only (render runs it on a helper thread while
+/// the entry-face draw bins its triangles).
+std::vector<float> Renderer::Impl::marchTiles(const glm::dmat4& view_proj, int w, int h) const {
   constexpr int kTile = 16;
   const int tx = (w + kTile - 1) / kTile, ty = (h + kTile - 1) / kTile;
   const size_t nv = base_positions.size() / 3;
@@ -1215,6 +1219,13 @@ GLsizei Renderer::Impl::marchTiles(const glm::dmat4& view_proj, int w, int h) {
   std::vector<uint8_t> covered(size_t(tx) * size_t(ty), in_front ? 0 : 1);
   if (in_front)
     for (size_t k = 0; k + 2 < base_indices.size(); k += 3) {
+      // Back faces (clockwise on screen) are culled in the entry-face pass, so only front faces
+      // put pixels in the stencil: theirs are the tiles to march (a tolerance far above the
+      // rounding of the edge products keeps every triangle the rasterizer may count as front).
+      const float* a = &px[2 * base_indices[k]];
+      const float* b = &px[2 * base_indices[k + 1]];
+      const float* c2 = &px[2 * base_indices[k + 2]];
+      if ((b[0] - a[0]) * (c2[1] - a[1]) - (c2[0] - a[0]) * (b[1] - a[1]) < -0.01f) continue;
       float x0 = 1e30f, y0 = 1e30f, x1 = -1e30f, y1 = -1e30f;
       for (size_t c = 0; c < 3; ++c) {
         const uint32_t v = base_indices[k + c];
@@ -1248,6 +1259,13 @@ GLsizei Renderer::Impl::marchTiles(const glm::dmat4& view_proj, int w, int h) {
       quads.insert(quads.end(), {a, c, b, c, b, d, a, c, b, d, a, d});
       i = e;
     }
+  return quads;
+}
+
+/// Uploads marchTiles' rectangles and returns their vertex count.
+GLsizei Renderer::Impl::uploadMarchTiles(const std::vector<float>& quads, int w, int h) {
+  constexpr int kTile = 16;
+  const int tx = (w + kTile - 1) / kTile, ty = (h + kTile - 1) / kTile;
   if (quads.size() > tile_vbo_floats || !tile_vbo) {
     tile_vbo_floats = std::max(quads.size(), size_t(12) * size_t(tx) * size_t(ty));
     tile_vbo = gl::createBuffer(gl);
@@ -1408,6 +1426,23 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     set3f(id_prog, "uViewDir", glm::vec3(fwd));
     set2f(id_prog, "uDepthMap", float(zlo - pad), float(1.0 / (zhi - zlo + 2 * pad)));
 
+    // The march's screen tiles, on a helper thread while this one bins the entry faces (the
+    // rasterizer threads wait for that scene meanwhile).
+    std::vector<float> tile_quads;
+    std::exception_ptr tiles_error;
+    std::thread tiles_thread([&, view_proj_d = proj * view] {
+      try {
+        tile_quads = marchTiles(view_proj_d, W, H);
+      } catch (...) {
+        tiles_error = std::current_exception();
+      }
+    });
+    struct Joiner {
+      std::thread& t;
+      ~Joiner() {
+        if (t.joinable()) t.join();
+      }
+    } tiles_joiner{tiles_thread};
     gl.BindTextureUnit(5, tri_tex.id());
     gl.BindTextureUnit(7, range_tex.id());
     gl.BindTextureUnit(0, tex_h.id());
@@ -1435,7 +1470,9 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.StencilFunc(GL_EQUAL, 1, 0xff);
     gl.StencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
     gl.BindTextureUnit(3, tex_faces.id());
-    const GLsizei tile_vertices = marchTiles(proj * view, W, H);
+    tiles_thread.join();
+    if (tiles_error) std::rethrow_exception(tiles_error);
+    const GLsizei tile_vertices = uploadMarchTiles(tile_quads, W, H);
     gl.UseProgram(march_prog.id());
     gl.BindVertexArray(tile_vao.id());
     if (tile_vertices > 0) gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
