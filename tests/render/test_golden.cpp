@@ -62,7 +62,9 @@ void checkGolden(const GoldenScene& scene) {
   const ImageBuf result = toImageBuf(frame);
   const ImageBufAlgo::CompareResults cmp =
       ImageBufAlgo::compare(result, reference, scene.fail_threshold, scene.fail_threshold / 4);
-  ASSERT_FALSE(cmp.error) << result.geterror();
+  // OIIO 2.4 also sets `error` when any pixel is over fail_threshold; the sizes were checked
+  // above, so only an error without failing pixels is a failure of the comparison itself.
+  ASSERT_FALSE(cmp.error && cmp.nfail == 0) << result.geterror() << reference.geterror();
   const double fail_fraction = double(cmp.nfail) / double(frame.width * frame.height);
   std::printf("%s: mean %.5f, max %.3f, %zu pixels over %.2f (%.3f%%)\n", scene.name, cmp.meanerror,
               cmp.maxerror, size_t(cmp.nfail), double(scene.fail_threshold), 100.0 * fail_fraction);
