@@ -66,7 +66,7 @@ bool haveRenderer() {
 #endif
 }
 
-ModelBundle loadModelSource(const std::string& source, int resolution) {
+ModelBundle loadModelSource(const std::string& source, int resolution, const MeshSpec& mesh) {
   if (source.rfind("builtin:", 0) == 0) {
     ParametricOptions options;
     options.shape = source.substr(8);
@@ -79,8 +79,10 @@ ModelBundle loadModelSource(const std::string& source, int resolution) {
 #ifdef WINDWORN_WITH_MESH_PIPELINE
   MeshPreprocessOptions options;
   options.resolution = resolution;
+  applyMeshSpec(mesh, options);
   return preprocessMesh(path, options);
 #else
+  (void)mesh;
   throw InputError(source, "this build has no mesh pipeline; use builtin:NAME or a bundle");
 #endif
 }

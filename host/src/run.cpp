@@ -35,7 +35,8 @@ int runDemo(const std::string& scene_file, const std::string& out_dir, bool json
   // A bundle is used in place; a built-in shape or a mesh file is preprocessed into OUT/model.
   const bool bundle = fs::is_directory(scene.model);
   const fs::path model_path = bundle ? fs::path(scene.model) : out / "model";
-  if (!bundle) writeModelBundle(model_path, loadModelSource(scene.model, scene.resolution));
+  if (!bundle)
+    writeModelBundle(model_path, loadModelSource(scene.model, scene.resolution, scene.mesh));
 
   SimulateOptions sim;
   sim.input = model_path;

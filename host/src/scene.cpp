@@ -78,6 +78,17 @@ void validate(const Scene& s, const Reporter& r) {
     r.fail("simulation.curvature_percentile", "must be in (0, 1]");
   if (!(sim.smoothing >= 0 && sim.smoothing <= 1))
     r.fail("simulation.smoothing", "must be in [0, 1]");
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+  if (s.mesh.any()) {
+    MeshPreprocessOptions o;
+    applyMeshSpec(s.mesh, o);
+    try {
+      validateOptions(o, "");
+    } catch (const InputError& e) {
+      r.fail("mesh", e.what());
+    }
+  }
+#endif
   if (s.materials.empty()) r.fail("material", "at least one material is needed");
   if (s.materials.size() > WW_MAX_MATERIALS) r.fail("material", "at most 16 materials");
   std::set<int> ids;
@@ -96,6 +107,17 @@ void validate(const Scene& s, const Reporter& r) {
 
 }  // namespace
 
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+void applyMeshSpec(const MeshSpec& mesh, MeshPreprocessOptions& o) {
+  if (mesh.base_faces) o.base_faces = *mesh.base_faces;
+  if (mesh.alpha) o.alpha_rel = *mesh.alpha;
+  if (mesh.offset) o.offset_rel = *mesh.offset;
+  if (mesh.outer_bound) o.outer_rel = *mesh.outer_bound;
+  if (mesh.heightfield_angle) o.heightfield_angle = *mesh.heightfield_angle;
+  if (mesh.fill_holes) o.fill_holes_rel = *mesh.fill_holes;
+}
+#endif
+
 void validateScene(const Scene& scene) {
   validate(scene, Reporter{scene.file.string()});
 }
@@ -111,7 +133,8 @@ Scene readScene(const fs::path& file) {
   }
   Scene s;
   s.file = file;
-  checkKeys(root, {"model", "resolution", "wind", "simulation", "material", "render"}, "", r);
+  checkKeys(root, {"model", "resolution", "wind", "simulation", "mesh", "material", "render"}, "",
+            r);
   if (auto n = root.get("model")) {
     if (!n->is_string()) r.fail("model", "must be a string");
     s.model = *n->value<std::string>();
@@ -148,6 +171,21 @@ Scene readScene(const fs::path& file) {
     if (auto v = t->get("curvature_percentile"))
       sim.curvature_percentile = number(*v, "simulation.curvature_percentile", r);
     if (auto v = t->get("smoothing")) sim.smoothing = number(*v, "simulation.smoothing", r);
+  }
+  if (auto n = root.get("mesh")) {
+    const toml::table* t = n->as_table();
+    if (!t) r.fail("mesh", "must be a table");
+    checkKeys(*t,
+              {"base_faces", "alpha", "offset", "outer_bound", "heightfield_angle", "fill_holes"},
+              "mesh.", r);
+    MeshSpec& m = s.mesh;
+    if (auto v = t->get("base_faces")) m.base_faces = integer(*v, "mesh.base_faces", r);
+    if (auto v = t->get("alpha")) m.alpha = number(*v, "mesh.alpha", r);
+    if (auto v = t->get("offset")) m.offset = number(*v, "mesh.offset", r);
+    if (auto v = t->get("outer_bound")) m.outer_bound = number(*v, "mesh.outer_bound", r);
+    if (auto v = t->get("heightfield_angle"))
+      m.heightfield_angle = number(*v, "mesh.heightfield_angle", r);
+    if (auto v = t->get("fill_holes")) m.fill_holes = number(*v, "mesh.fill_holes", r);
   }
   if (auto n = root.get("material")) {
     const toml::array* a = n->as_array();
@@ -190,6 +228,16 @@ std::string sceneToJson(const Scene& s) {
       {"curvature_scale", sim.curvature_scale ? nlohmann::json(*sim.curvature_scale) : "auto"},
       {"curvature_percentile", sim.curvature_percentile},
       {"smoothing", sim.smoothing}};
+  const MeshSpec& mesh = s.mesh;
+  auto put = [&](const char* key, const auto& v) {
+    if (v) j["mesh"][key] = *v;
+  };
+  put("base_faces", mesh.base_faces);
+  put("alpha", mesh.alpha);
+  put("offset", mesh.offset);
+  put("outer_bound", mesh.outer_bound);
+  put("heightfield_angle", mesh.heightfield_angle);
+  put("fill_holes", mesh.fill_holes);
   for (const MaterialSpec& m : s.materials)
     j["material"].push_back({{"id", m.id},
                              {"name", m.name},
@@ -221,6 +269,18 @@ Scene sceneFromJson(const std::string& text, const fs::path& origin) {
     s.simulation.curvature_scale = opt(sim.at("curvature_scale"));
     s.simulation.curvature_percentile = sim.at("curvature_percentile").get<double>();
     s.simulation.smoothing = sim.at("smoothing").get<double>();
+    if (j.contains("mesh")) {
+      const nlohmann::json& m = j.at("mesh");
+      if (m.contains("base_faces")) s.mesh.base_faces = m.at("base_faces").get<int>();
+      auto get = [&](const char* key, std::optional<double>& out) {
+        if (m.contains(key)) out = m.at(key).get<double>();
+      };
+      get("alpha", s.mesh.alpha);
+      get("offset", s.mesh.offset);
+      get("outer_bound", s.mesh.outer_bound);
+      get("heightfield_angle", s.mesh.heightfield_angle);
+      get("fill_holes", s.mesh.fill_holes);
+    }
     s.materials.clear();
     for (const nlohmann::json& m : j.at("material")) {
       MaterialSpec spec;

@@ -160,9 +160,44 @@ e_max = 55
   ASSERT_EQ(s.materials.size(), 1u);
   EXPECT_EQ(s.materials[0].id, 1);
   EXPECT_FALSE(s.materials[0].e_medium);
+  EXPECT_FALSE(s.mesh.any());
   // Round trip through the JSON stored in states.
   const Scene back = sceneFromJson(sceneToJson(s), "x");
   EXPECT_EQ(sceneToJson(back), sceneToJson(s));
+}
+
+TEST_F(SceneFile, MeshTableSetsThePreprocessOptions) {
+  const Scene s = readScene(write(R"(
+model = "bunny.off"
+[mesh]
+base_faces = 3000
+alpha = 0.005
+offset = 0.001
+outer_bound = 0.02
+heightfield_angle = 70
+fill_holes = 0
+)"));
+  EXPECT_EQ(fs::path(s.model), (dir / "bunny.off").lexically_normal());
+  ASSERT_TRUE(s.mesh.any());
+  MeshPreprocessOptions o;
+  applyMeshSpec(s.mesh, o);
+  EXPECT_EQ(o.base_faces, 3000);
+  EXPECT_EQ(o.alpha_rel, 0.005);
+  EXPECT_EQ(o.offset_rel, 0.001);
+  EXPECT_EQ(o.outer_rel, 0.02);
+  EXPECT_EQ(o.heightfield_angle, 70.0);
+  EXPECT_EQ(o.fill_holes_rel, 0.0);
+  EXPECT_EQ(o.retries, MeshPreprocessOptions{}.retries);  // untouched fields keep defaults
+  const Scene back = sceneFromJson(sceneToJson(s), "x");
+  EXPECT_EQ(sceneToJson(back), sceneToJson(s));
+  EXPECT_EQ(*back.mesh.base_faces, 3000);
+
+  const std::string file = (dir / "scene.toml").string();
+  EXPECT_EQ(error("[mesh]\nfill_holes = 5\n"), file + ": mesh: fill_holes = 5 outside [0, 2]");
+  EXPECT_EQ(error("[mesh]\nbase_faces = 10\n"),
+            file + ": mesh: base_faces = 10 outside [200, 500000]");
+  EXPECT_EQ(error("[mesh]\nalpa = 0.01\n"), file + ": mesh.alpa: unknown key");
+  EXPECT_EQ(error("[mesh]\nalpha = \"big\"\n"), file + ": mesh.alpha: must be a number");
 }
 
 TEST_F(SceneFile, BadScenesNameTheFileAndField) {

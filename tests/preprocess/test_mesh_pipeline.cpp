@@ -219,7 +219,8 @@ TEST(CorpusRun, SceneNamingAMeshRunsEndToEnd) {
   fs::create_directories(dir);
   const fs::path scene = dir / "knot.toml";
   std::ofstream(scene) << "model = \"" << mesh.string() << "\"\nresolution = 512\n"
-                       << "[wind]\nfrom = [-1.0, 0.5, 0.0]\n[simulation]\nsteps = 3\n";
+                       << "[wind]\nfrom = [-1.0, 0.5, 0.0]\n[simulation]\nsteps = 3\n"
+                       << "[mesh]\nbase_faces = 3000\n";
   const fs::path out = dir / "out";
   const std::string cmd = std::string(WINDWORN_EXE) + " run " + scene.string() + " -o " +
                           out.string() + " > " + (dir / "log.txt").string() + " 2>&1";
@@ -230,6 +231,9 @@ TEST(CorpusRun, SceneNamingAMeshRunsEndToEnd) {
   const ModelBundle model = readModelBundle(out / "model");
   EXPECT_EQ(model.width, 512);
   EXPECT_NE(model.manifest["source"].get<std::string>().find("knot1.off"), std::string::npos);
+  // The scene's [mesh] settings reached the pipeline.
+  EXPECT_EQ(model.manifest["preprocess"]["mesh"]["base_faces"].get<int>(), 3000);
+  EXPECT_LE(model.manifest["base_faces"].get<int>(), 3000);
   ASSERT_TRUE(isStateBundle(out / "state"));
   const StateData state = readState(out / "state", model);
   EXPECT_EQ(state.step, 3);

@@ -11,9 +11,9 @@
 
 namespace windworn {
 
-/// A model from a source string: "builtin:NAME" (parametric producer) or a model/state bundle
-/// directory. Mesh files are the mesh pipeline's (issue 4) and rejected here with exit code 2.
-ModelBundle loadModelSource(const std::string& source, int resolution);
+/// A model from a source string: "builtin:NAME" (parametric producer), a model/state bundle
+/// directory, or a mesh file (the mesh pipeline, with `mesh`'s settings over its defaults).
+ModelBundle loadModelSource(const std::string& source, int resolution, const MeshSpec& mesh = {});
 
 struct SimulateOptions {
   std::filesystem::path input;   // model or state bundle

@@ -10,6 +10,9 @@
 #include <vector>
 
 #include "windworn_shared.h"
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+#include "windworn/mesh_preprocess.h"
+#endif
 
 namespace windworn {
 
@@ -42,6 +45,20 @@ struct SimulationSpec {
 
 inline constexpr double kAutoErosionScale = 2.0e-5;  // of the bbox diagonal per soil unit
 
+/// How a mesh-file model is preprocessed: the `windworn preprocess MESH` flags of the same
+/// names (ranges there; empty = that flag's default). Ignored for built-ins and bundles.
+struct MeshSpec {
+  std::optional<int> base_faces;            // --base-faces
+  std::optional<double> alpha;              // --alpha, of the bbox diagonal
+  std::optional<double> offset;             // --offset, of the bbox diagonal
+  std::optional<double> outer_bound;        // --outer-bound, of the bbox diagonal
+  std::optional<double> heightfield_angle;  // --heightfield-angle, degrees
+  std::optional<double> fill_holes;         // --fill-holes, of the bbox diagonal (0: none)
+  bool any() const {
+    return base_faces || alpha || offset || outer_bound || heightfield_angle || fill_holes;
+  }
+};
+
 /// Everything `windworn run` / `simulate` take; the TOML file holds all of it.
 struct Scene {
   std::filesystem::path file;           // where it was read from (empty = defaults/flags)
@@ -49,9 +66,15 @@ struct Scene {
   int resolution = 1024;                // atlas size when the model is preprocessed, [64, 8192]
   WindSpec wind;
   SimulationSpec simulation;
+  MeshSpec mesh;                           // [mesh]: preprocessing of a mesh-file model
   std::vector<MaterialSpec> materials = {  // default: the seed's figure 3.2 material
       MaterialSpec{0, "sandstone", 42.0, 100.0, 0.08}};
 };
+
+#ifdef WINDWORN_WITH_MESH_PIPELINE
+/// Sets the fields of `options` that `mesh` sets.
+void applyMeshSpec(const MeshSpec& mesh, MeshPreprocessOptions& options);
+#endif
 
 /// Reads and validates a scene file. Unknown keys, wrong types, non-finite numbers and out-of-
 /// range values throw InputError("FILE: field: problem"). Relative model paths are resolved
