@@ -22,6 +22,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <ostream>
 #include <string>
 #include <vector>
 
@@ -45,6 +46,11 @@ struct CorpusMesh {
   const char* file;
   const char* what;
 };
+
+// Test names and failure messages show the file, not the struct's bytes.
+void PrintTo(const CorpusMesh& m, std::ostream* os) {
+  *os << m.file;
+}
 
 const CorpusMesh kCorpus[] = {
     {"bunny00.off", "bunny, 75k faces"}, {"armadillo.off", "armadillo, 52k faces"},
