@@ -280,7 +280,7 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
   r.fill_vertices = fill.vertices_added;
   r.fill_area_fraction = fill.area_fraction;
   if (fill.holes > 0 || fill.non_manifold)
-    stage("fill holes", secondsSince(t0),
+    stage("fill", secondsSince(t0),
           fill.non_manifold
               ? std::string("non-manifold input: holes left open")
               : fmt::format("{} of {} boundary loops filled ({} faces, {:.2f}% of the input's "
