@@ -141,6 +141,31 @@ void icosphere(std::vector<float>& positions, std::vector<uint32_t>& indices) {
 
 }  // namespace
 
+/// A position-only indexed triangle mesh on the GPU (attribute 0: vec3).
+struct IndexedMesh {
+  gl::Object vbo, ibo, vao;
+  GLsizei index_count = 0;
+};
+
+IndexedMesh uploadIndexedMesh(const gl::Api& gl, const std::vector<float>& positions,
+                              const std::vector<uint32_t>& indices) {
+  IndexedMesh m;
+  m.vbo = gl::createBuffer(gl);
+  gl.NamedBufferStorage(m.vbo.id(), GLsizeiptr(positions.size() * sizeof(float)), positions.data(),
+                        0);
+  m.ibo = gl::createBuffer(gl);
+  gl.NamedBufferStorage(m.ibo.id(), GLsizeiptr(indices.size() * sizeof(uint32_t)), indices.data(),
+                        0);
+  m.vao = gl::createVertexArray(gl);
+  gl.VertexArrayVertexBuffer(m.vao.id(), 0, m.vbo.id(), 0, 3 * sizeof(float));
+  gl.VertexArrayElementBuffer(m.vao.id(), m.ibo.id());
+  gl.EnableVertexArrayAttrib(m.vao.id(), 0);
+  gl.VertexArrayAttribFormat(m.vao.id(), 0, 3, GL_FLOAT, GL_FALSE, 0);
+  gl.VertexArrayAttribBinding(m.vao.id(), 0, 0);
+  m.index_count = GLsizei(indices.size());
+  return m;
+}
+
 struct Renderer::Impl {
   RenderOptions options;
   std::unique_ptr<GlContext> context;
@@ -185,10 +210,9 @@ struct Renderer::Impl {
   bool p_dirty = true;                 // tex_p (mesh mode) lags the displacement
   gl::Object range_buffer, range_tex;  // per-triangle depth ranges (RGBA32F texel buffer)
   bool shading_dirty = true;           // albedo depends on options (tint, heat map)
-  gl::Object base_vbo, base_ibo, base_vao;
-  gl::Object tri_buffer, tri_tex;  // triangle records (RGBA32UI texel buffer, 4 texels each)
-  GLsizei base_index_count = 0;
-  std::vector<float> base_positions;  // CPU copies for the march's screen tiles
+  IndexedMesh base_gl;                 // the base mesh (entry-face pass)
+  gl::Object tri_buffer, tri_tex;      // triangle records (RGBA32UI texel buffer, 4 texels each)
+  std::vector<float> base_positions;   // CPU copies for the march's screen tiles
   std::vector<uint32_t> base_indices;
   gl::Object tile_vbo, tile_vao;  // the march's screen rectangles (NDC xy, 6 per run)
   size_t tile_vbo_floats = 0;
@@ -199,8 +223,7 @@ struct Renderer::Impl {
   float exposure_lo = 0, exposure_hi = 1;  // erosion depths of no / full exposure tint
   float heat_cold = -1, heat_neutral = 0, heat_hot = 1;  // heat-map ramp (net erosion)
 
-  gl::Object marker_vbo, marker_ibo, marker_vao;
-  GLsizei marker_index_count = 0;
+  IndexedMesh marker;  // the wind-source ball
 
   // Frame buffers.
   int fw = 0, fh = 0;
@@ -214,19 +237,7 @@ struct Renderer::Impl {
     std::vector<float> positions;
     std::vector<uint32_t> indices;
     icosphere(positions, indices);
-    marker_vbo = gl::createBuffer(gl);
-    gl.NamedBufferStorage(marker_vbo.id(), GLsizeiptr(positions.size() * sizeof(float)),
-                          positions.data(), 0);
-    marker_ibo = gl::createBuffer(gl);
-    gl.NamedBufferStorage(marker_ibo.id(), GLsizeiptr(indices.size() * sizeof(uint32_t)),
-                          indices.data(), 0);
-    marker_vao = gl::createVertexArray(gl);
-    gl.VertexArrayVertexBuffer(marker_vao.id(), 0, marker_vbo.id(), 0, 3 * sizeof(float));
-    gl.VertexArrayElementBuffer(marker_vao.id(), marker_ibo.id());
-    gl.EnableVertexArrayAttrib(marker_vao.id(), 0);
-    gl.VertexArrayAttribFormat(marker_vao.id(), 0, 3, GL_FLOAT, GL_FALSE, 0);
-    gl.VertexArrayAttribBinding(marker_vao.id(), 0, 0);
-    marker_index_count = GLsizei(indices.size());
+    marker = uploadIndexedMesh(gl, positions, indices);
     gl.check("building the marker");
   }
 
@@ -597,19 +608,7 @@ void Renderer::Impl::setModel(const ModelBundle& m) {
 
   buildHeightField(m, tri_p0, tri_n);
 
-  base_vbo = gl::createBuffer(gl);
-  gl.NamedBufferStorage(base_vbo.id(), GLsizeiptr(positions.size() * sizeof(float)),
-                        positions.data(), 0);
-  base_ibo = gl::createBuffer(gl);
-  gl.NamedBufferStorage(base_ibo.id(), GLsizeiptr(indices.size() * sizeof(uint32_t)),
-                        indices.data(), 0);
-  base_vao = gl::createVertexArray(gl);
-  gl.VertexArrayVertexBuffer(base_vao.id(), 0, base_vbo.id(), 0, 3 * sizeof(float));
-  gl.VertexArrayElementBuffer(base_vao.id(), base_ibo.id());
-  gl.EnableVertexArrayAttrib(base_vao.id(), 0);
-  gl.VertexArrayAttribFormat(base_vao.id(), 0, 3, GL_FLOAT, GL_FALSE, 0);
-  gl.VertexArrayAttribBinding(base_vao.id(), 0, 0);
-  base_index_count = GLsizei(indices.size());
+  base_gl = uploadIndexedMesh(gl, positions, indices);
   base_positions = positions;
   base_indices = indices;
   // Texel buffers rather than storage buffers: llvmpipe fetches texels with vector gathers, but
@@ -1459,8 +1458,8 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.Enable(GL_CULL_FACE);
     gl.CullFace(GL_BACK);
     gl.UseProgram(id_prog.id());
-    gl.BindVertexArray(base_vao.id());
-    gl.DrawElements(GL_TRIANGLES, base_index_count, GL_UNSIGNED_INT, nullptr);
+    gl.BindVertexArray(base_gl.vao.id());
+    gl.DrawElements(GL_TRIANGLES, base_gl.index_count, GL_UNSIGNED_INT, nullptr);
     gl.Disablei(GL_BLEND, 0);
     gl.Disable(GL_CULL_FACE);
     phase("id pass");
@@ -1489,8 +1488,8 @@ RenderResult Renderer::Impl::render(const Camera& camera,
       gl.Enable(GL_CULL_FACE);
       gl.CullFace(GL_FRONT);
       gl.UseProgram(back_prog->id());
-      gl.BindVertexArray(base_vao.id());
-      gl.DrawElements(GL_TRIANGLES, base_index_count, GL_UNSIGNED_INT, nullptr);
+      gl.BindVertexArray(base_gl.vao.id());
+      gl.DrawElements(GL_TRIANGLES, base_gl.index_count, GL_UNSIGNED_INT, nullptr);
       gl.Disable(GL_CULL_FACE);
     }
     gl.Disable(GL_DEPTH_TEST);
@@ -1523,10 +1522,10 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.TextureBarrier();
     gl.BindTextureUnit(6, tex_hit_depth.id());
     gl.UseProgram(p.id());
-    gl.BindVertexArray(marker_vao.id());
+    gl.BindVertexArray(marker.vao.id());
     gl.Enable(GL_CULL_FACE);
     gl.CullFace(GL_BACK);
-    gl.DrawElements(GL_TRIANGLES, marker_index_count, GL_UNSIGNED_INT, nullptr);
+    gl.DrawElements(GL_TRIANGLES, marker.index_count, GL_UNSIGNED_INT, nullptr);
     gl.Disable(GL_CULL_FACE);
   }
   gl.Disable(GL_FRAMEBUFFER_SRGB);
