@@ -28,6 +28,7 @@
 #include <fmt/format.h>
 
 #include "atlas_internal.h"
+#include "seam_taps.h"
 #include "windworn/error.h"
 
 namespace windworn::atlas {
@@ -354,72 +355,18 @@ WalkResult walk(const BaseTopology& topo, const std::vector<int32_t>& face_chart
 /// (a chart too small to hold texels near there) `fallback` alone; `clamped` says so.
 SeamEntry makeSeamEntry(uint32_t dst, V2 pos, int32_t chart, const AtlasLayout& a,
                         uint32_t fallback, bool& clamped) {
-  clamped = false;
   const int W = a.width, H = a.height;
-  auto ok = [&](int x, int y) {
+  auto texel = [&](int x, int y, size_t& idx) {
     if (x < 0 || y < 0 || x >= W || y >= H) return false;
-    const size_t idx = size_t(y) * W + x;
+    idx = size_t(y) * W + x;
     return a.valid[idx] && a.chart_of[idx] == chart;
   };
-  auto snap = [](double v) {
-    const double r = std::round(v);
-    return std::abs(v - r) < 1e-9 ? r : v;
-  };
-  const double px = snap(pos.x), py = snap(pos.y);
-  const int x0 = int(std::floor(px)), y0 = int(std::floor(py));
-  const double fx = px - x0, fy = py - y0;
-  const int tx[4] = {x0, x0 + 1, x0, x0 + 1}, ty[4] = {y0, y0, y0 + 1, y0 + 1};
-  const double tw[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
   SeamEntry e;
-  e.dst = dst;
-  uint32_t src[4];
-  double w[4];
-  int n = 0;
-  double sum = 0;
-  for (int k = 0; k < 4; ++k) {
-    if (tw[k] <= 0 || !ok(tx[k], ty[k])) continue;
-    src[n] = uint32_t(size_t(ty[k]) * W + tx[k]);
-    w[n] = tw[k];
-    sum += tw[k];
-    ++n;
-  }
-  if (n == 0 || sum <= 1e-12) {
-    // Nearest valid texel of the chart (rings until found, then a little wider).
-    const int cx = int(std::lround(px)), cy = int(std::lround(py));
-    double best = std::numeric_limits<double>::max();
-    size_t best_idx = 0;
-    int found_at = -1;
-    constexpr int kLimit = 8;
-    for (int r = 0; r <= kLimit; ++r) {
-      if (found_at >= 0 && r > int(std::ceil(found_at * std::numbers::sqrt2)) + 1) break;
-      for (int y = cy - r; y <= cy + r; ++y)
-        for (int x = cx - r; x <= cx + r; ++x) {
-          if (std::max(std::abs(x - cx), std::abs(y - cy)) != r || !ok(x, y)) continue;
-          const double d = (x - px) * (x - px) + (y - py) * (y - py);
-          if (d < best) {
-            best = d;
-            best_idx = size_t(y) * W + x;
-          }
-          if (found_at < 0) found_at = r;
-        }
-    }
-    if (found_at < 0) {
-      clamped = true;
-      best_idx = fallback;
-    }
-    e.src[0] = e.src[1] = e.src[2] = e.src[3] = uint32_t(best_idx);
+  clamped = !seamTaps(dst, pos.x, pos.y, 8, texel, e);
+  if (clamped) {
+    e.src[0] = e.src[1] = e.src[2] = e.src[3] = fallback;
     e.weight[0] = 1.0f;
-    return e;
   }
-  float total = 0;
-  for (int k = 0; k < 4; ++k) {
-    e.src[k] = src[k < n ? k : 0];
-    if (k < n - 1) {
-      e.weight[k] = float(w[k] / sum);
-      total += e.weight[k];
-    }
-  }
-  e.weight[n - 1] = 1.0f - total;
   return e;
 }
 

@@ -34,6 +34,7 @@
 
 #include "font5x7.h"
 #include "parallel_for.h"
+#include "seam_taps.h"
 #include "windworn/error.h"
 
 namespace windworn {
@@ -807,23 +808,7 @@ Atlas classifyTexels(const Shape& shape, int W, int H, int g) {
 SeamEntry makeSeamEntry(uint32_t dst, const Shape& shape, const Atlas& atlas, int chart, double i,
                         double j) {
   const Chart& ch = shape.charts()[size_t(chart)];
-  auto snap = [](double v) {
-    const double r = std::round(v);
-    return std::abs(v - r) < 1e-9 ? r : v;
-  };
-  i = snap(i);
-  j = snap(j);
-  const int i0 = int(std::floor(i)), j0 = int(std::floor(j));
-  const double fx = i - i0, fy = j - j0;
-  struct Tap {
-    int ii, jj;
-    double w;
-  };
-  const Tap taps[4] = {{i0, j0, (1 - fx) * (1 - fy)},
-                       {i0 + 1, j0, fx * (1 - fy)},
-                       {i0, j0 + 1, (1 - fx) * fy},
-                       {i0 + 1, j0 + 1, fx * fy}};
-  auto texelOf = [&](int ii, int jj, size_t& idx) {
+  auto texel = [&](int ii, int jj, size_t& idx) {
     if (ch.period_u > 0) ii = wrapIndex(ii, ch.period_u);
     if (ch.period_v > 0) jj = wrapIndex(jj, ch.period_v);
     const int x = ch.ox + ii, y = ch.oy + jj;
@@ -832,56 +817,7 @@ SeamEntry makeSeamEntry(uint32_t dst, const Shape& shape, const Atlas& atlas, in
     return atlas.valid[idx] != 0 && atlas.chart_of[idx] == chart;
   };
   SeamEntry e;
-  e.dst = dst;
-  uint32_t src[4];
-  double w[4];
-  int n = 0;
-  double sum = 0;
-  for (const Tap& t : taps) {
-    size_t idx = 0;
-    if (t.w <= 0 || !texelOf(t.ii, t.jj, idx)) continue;
-    src[n] = uint32_t(idx);
-    w[n] = t.w;
-    sum += t.w;
-    ++n;
-  }
-  if (n == 0 || sum <= 1e-12) {
-    // Nearest valid texel of the chart: grow a window until one is found, then widen it enough
-    // to be sure the Euclidean nearest is inside.
-    const int ci = int(std::lround(i)), cj = int(std::lround(j));
-    const int limit = std::max(ch.w, ch.h);
-    double best = std::numeric_limits<double>::max();
-    size_t best_idx = 0;
-    int found_at = -1;
-    for (int r = 0; r <= limit; ++r) {
-      if (found_at >= 0 && r > int(std::ceil(found_at * std::numbers::sqrt2)) + 1) break;
-      for (int jj = cj - r; jj <= cj + r; ++jj)
-        for (int ii = ci - r; ii <= ci + r; ++ii) {
-          if (std::max(std::abs(ii - ci), std::abs(jj - cj)) != r) continue;
-          size_t idx = 0;
-          if (!texelOf(ii, jj, idx)) continue;
-          const double d = (ii - i) * (ii - i) + (jj - j) * (jj - j);
-          if (d < best) {
-            best = d;
-            best_idx = idx;
-          }
-          if (found_at < 0) found_at = r;
-        }
-    }
-    WINDWORN_CHECK(found_at >= 0);
-    e.src[0] = e.src[1] = e.src[2] = e.src[3] = uint32_t(best_idx);
-    e.weight[0] = 1.0f;
-    return e;
-  }
-  float total = 0;
-  for (int k = 0; k < 4; ++k) {
-    e.src[k] = src[k < n ? k : 0];
-    if (k < n - 1) {
-      e.weight[k] = float(w[k] / sum);
-      total += e.weight[k];
-    }
-  }
-  e.weight[n - 1] = 1.0f - total;
+  WINDWORN_CHECK(seamTaps(dst, i, j, std::max(ch.w, ch.h), texel, e));
   return e;
 }
 
