@@ -37,33 +37,6 @@ double dot(const V3& a, const V3& b) {
 double norm(const V3& a) {
   return std::sqrt(dot(a, a));
 }
-V3 lerp(const V3& a, const V3& b, double t) {
-  return {a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1]), a[2] + t * (b[2] - a[2])};
-}
-
-/// Closest point on triangle abc (Ericson).
-V3 closestOnTriangle(const V3& p, const V3& a, const V3& b, const V3& c) {
-  const V3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const V3 bp = sub(p, b);
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return lerp(a, b, d1 / (d1 - d3));
-  const V3 cp = sub(p, c);
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return lerp(a, c, d2 / (d2 - d6));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return lerp(b, c, (d4 - d3) / ((d4 - d3) + (d5 - d6)));
-  const double den = 1.0 / (va + vb + vc);
-  return {a[0] + ab[0] * vb * den + ac[0] * vc * den, a[1] + ab[1] * vb * den + ac[1] * vc * den,
-          a[2] + ab[2] * vb * den + ac[2] * vc * den};
-}
-
 /// Topology of a triangle mesh: every edge used by exactly two faces in opposite directions.
 struct Topology {
   size_t edges = 0, bad_edges = 0;
@@ -107,58 +80,6 @@ size_t nearDuplicates(const std::vector<V3>& p, double tol) {
   }
   return pairs;
 }
-
-/// Distance from q to the mesh, through the faces around the nearest vertex (an upper bound of
-/// the true distance, exact when the closest point is on those faces).
-class NearestFaces {
- public:
-  NearestFaces(const SurfaceMesh& m, double cell) : m_(m), cell_(cell) {
-    around_.resize(m.positions.size());
-    for (uint32_t f = 0; f < m.faces.size(); ++f)
-      for (uint32_t v : m.faces[f]) around_[v].push_back(f);
-    for (uint32_t i = 0; i < m.positions.size(); ++i)
-      grid_[key(m.positions[i], 0, 0, 0)].push_back(i);
-  }
-  double distance(const V3& q) const {
-    // The faces around the few nearest vertices hold the closest point on a well-shaped mesh.
-    std::vector<std::pair<double, uint32_t>> near;
-    for (int r = 1; r <= 4 && near.size() < 8; ++r) {
-      near.clear();
-      for (int dz = -r; dz <= r; ++dz)
-        for (int dy = -r; dy <= r; ++dy)
-          for (int dx = -r; dx <= r; ++dx) {
-            const auto it = grid_.find(key(q, dx, dy, dz));
-            if (it == grid_.end()) continue;
-            for (uint32_t v : it->second) near.emplace_back(norm(sub(q, m_.positions[v])), v);
-          }
-    }
-    if (near.empty()) return 1e300;
-    const size_t k = std::min<size_t>(8, near.size());
-    std::partial_sort(near.begin(), near.begin() + long(k), near.end());
-    double best = near[0].first;
-    for (size_t i = 0; i < k; ++i)
-      for (uint32_t f : around_[near[i].second]) {
-        const auto& t = m_.faces[f];
-        const V3 c =
-            closestOnTriangle(q, m_.positions[t[0]], m_.positions[t[1]], m_.positions[t[2]]);
-        best = std::min(best, norm(sub(q, c)));
-      }
-    return best;
-  }
-
- private:
-  uint64_t key(const V3& x, int dx, int dy, int dz) const {
-    const int64_t c[3] = {int64_t(std::floor(x[0] / cell_)) + dx,
-                          int64_t(std::floor(x[1] / cell_)) + dy,
-                          int64_t(std::floor(x[2] / cell_)) + dz};
-    return (uint64_t(c[0] & 0x1fffff) << 42) | (uint64_t(c[1] & 0x1fffff) << 21) |
-           uint64_t(c[2] & 0x1fffff);
-  }
-  const SurfaceMesh& m_;
-  double cell_;
-  std::vector<std::vector<uint32_t>> around_;
-  std::unordered_map<uint64_t, std::vector<uint32_t>> grid_;
-};
 
 constexpr double kR = 1.0, kr = 0.4;  // ParametricOptions torus defaults
 
@@ -224,16 +145,17 @@ TEST_F(ExportTest, TorusLiesOnTheAnalyticSurface) {
     EXPECT_NEAR(norm(n), 1.0, 1e-5);
     worst_normal = std::min(worst_normal, dot(n, torusNormal(s.positions[i])));
   }
-  // Backward: a dense analytic grid against the mesh.
-  const NearestFaces near(s, 0.02);
-  double backward = 0;
+  // Backward: a dense analytic grid against the mesh (exact point-triangle distances).
+  std::vector<V3> grid;
   const int nu = 300, nv = 150;
   for (int j = 0; j < nv; ++j)
-    for (int i = 0; i < nu; ++i) {
-      const V3 q = torusPoint(2 * std::numbers::pi * (i + 0.37) / nu,
-                              2 * std::numbers::pi * (j + 0.61) / nv);
-      backward = std::max(backward, near.distance(q));
-    }
+    for (int i = 0; i < nu; ++i)
+      grid.push_back(torusPoint(2 * std::numbers::pi * (i + 0.37) / nu,
+                                2 * std::numbers::pi * (j + 0.61) / nv));
+  TriMesh exported;
+  exported.positions = s.positions;
+  exported.faces = s.faces;
+  const double backward = maxDistanceToMesh(grid, exported);
   std::printf(
       "torus 256^2: %zu vertices, %zu faces, Hausdorff forward %.2e backward %.2e of the "
       "diagonal, min normal dot %.5f\n",
