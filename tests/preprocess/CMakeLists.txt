@@ -47,3 +47,5 @@ windworn_add_test(test_atlas
 windworn_add_test(test_atlas_erosion
   SOURCES test_atlas_erosion.cpp
   LIBS windworn::preprocess windworn::host)
+target_include_directories(test_atlas PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
+target_include_directories(test_atlas_erosion PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)

@@ -24,6 +24,7 @@
 
 #include <unistd.h>
 
+#include "test_meshes.h"
 #include "windworn/atlas.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
@@ -31,6 +32,8 @@
 
 namespace windworn {
 namespace {
+
+using testing::icosphere;
 
 constexpr double kPi = std::numbers::pi;
 
@@ -80,43 +83,6 @@ void orientOutward(TriMesh& m, const Inside& inside) {
     const V3 centroid = (1.0 / 3.0) * (a + b + c);
     if (dot(cross(b - a, c - a), centroid - inside(centroid)) < 0) std::swap(f[1], f[2]);
   }
-}
-
-/// Icosphere: the icosahedron subdivided `levels` times, vertices on the sphere of `radius`.
-TriMesh icosphere(int levels, double radius) {
-  const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<V3> p = {{-1, t, 0},  {1, t, 0},  {-1, -t, 0}, {1, -t, 0}, {0, -1, t},  {0, 1, t},
-                       {0, -1, -t}, {0, 1, -t}, {t, 0, -1},  {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<std::array<uint32_t, 3>> f = {
-      {0, 11, 5},  {0, 5, 1},  {0, 1, 7},  {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-      {11, 10, 2}, {10, 7, 6}, {7, 1, 8},  {3, 9, 4},  {3, 4, 2},   {3, 2, 6}, {3, 6, 8},
-      {3, 8, 9},   {4, 9, 5},  {2, 4, 11}, {6, 2, 10}, {8, 6, 7},   {9, 8, 1}};
-  for (V3& v : p) v = unit(v);
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<uint32_t, uint32_t>, uint32_t> mid;
-    auto middle = [&](uint32_t a, uint32_t b) {
-      const auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      p.push_back(unit(0.5 * (p[a] + p[b])));
-      mid.emplace(key, uint32_t(p.size() - 1));
-      return uint32_t(p.size() - 1);
-    };
-    std::vector<std::array<uint32_t, 3>> next;
-    for (const auto& q : f) {
-      const uint32_t ab = middle(q[0], q[1]), bc = middle(q[1], q[2]), ca = middle(q[2], q[0]);
-      next.push_back({q[0], ab, ca});
-      next.push_back({q[1], bc, ab});
-      next.push_back({q[2], ca, bc});
-      next.push_back({ab, bc, ca});
-    }
-    f = std::move(next);
-  }
-  TriMesh m;
-  for (const V3& v : p) m.positions.push_back({radius * v.x, radius * v.y, radius * v.z});
-  m.faces = f;
-  orientOutward(m, [](V3) { return V3{}; });
-  return m;
 }
 
 /// A star-shaped bumpy sphere: radius r(n) along each icosphere direction n.
@@ -755,7 +721,7 @@ TEST(Atlas, SmallAtlasesAndGutters) {
       2, [](V3) { return 1.0; }, 0.02);
   for (const auto& [resolution, gutter] :
        {std::pair{96, 2}, std::pair{200, 3}, std::pair{256, 8}}) {
-    SCOPED_TRACE(testing::Message() << resolution << " / " << gutter);
+    SCOPED_TRACE(::testing::Message() << resolution << " / " << gutter);
     const Built b = build(original, base, resolution, gutter);
     EXPECT_EQ(b.model.width, resolution);
     EXPECT_EQ(b.model.gutter, gutter);
