@@ -25,6 +25,7 @@
 #include <unistd.h>
 
 #include "test_meshes.h"
+#include "test_vec.h"
 #include "windworn/atlas.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
@@ -34,42 +35,14 @@ namespace windworn {
 namespace {
 
 using testing::icosphere;
+using testing::pixel;
+using testing::surfaceAt;
+using testing::V3;
 
 constexpr double kPi = std::numbers::pi;
 
-struct V3 {
-  double x = 0, y = 0, z = 0;
-};
-V3 operator+(V3 a, V3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-V3 operator-(V3 a, V3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-V3 operator*(double s, V3 a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-double dot(V3 a, V3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-V3 cross(V3 a, V3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double len(V3 a) {
-  return std::sqrt(dot(a, a));
-}
-V3 unit(V3 a) {
-  return (1.0 / len(a)) * a;
-}
 V3 vec(const std::array<double, 3>& a) {
   return {a[0], a[1], a[2]};
-}
-V3 pixel(const PlanarImage& img, size_t idx, int c0 = 0) {
-  return {img.plane(c0)[idx], img.plane(c0 + 1)[idx], img.plane(c0 + 2)[idx]};
-}
-V3 surfaceAt(const ModelBundle& m, size_t idx) {
-  return pixel(m.base_position, idx) -
-         double(m.displacement.plane(0)[idx]) * pixel(m.base_normal, idx);
 }
 
 // ---------------------------------------------------------------------------------------------

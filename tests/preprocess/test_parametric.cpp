@@ -17,42 +17,16 @@
 #include <utility>
 #include <vector>
 
+#include "test_vec.h"
 #include "windworn/error.h"
 #include "windworn/parametric.h"
 
 namespace windworn {
 namespace {
 
-struct V3 {
-  double x = 0, y = 0, z = 0;
-};
-V3 operator+(V3 a, V3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-V3 operator-(V3 a, V3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-V3 operator*(double s, V3 a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-double dot(V3 a, V3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-V3 cross(V3 a, V3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-double len(V3 a) {
-  return std::sqrt(dot(a, a));
-}
-
-V3 pixel(const PlanarImage& img, size_t idx, int c0 = 0) {
-  return {img.plane(c0)[idx], img.plane(c0 + 1)[idx], img.plane(c0 + 2)[idx]};
-}
-/// S = B - d0 * N_B from the maps.
-V3 surfaceAt(const ModelBundle& m, size_t idx) {
-  return pixel(m.base_position, idx) -
-         double(m.displacement.plane(0)[idx]) * pixel(m.base_normal, idx);
-}
+using testing::pixel;
+using testing::surfaceAt;
+using testing::V3;
 
 /// Signed mean curvature (convex > 0 with the outward normal n = normalize(S_u x S_v)) from the
 /// stored derivatives via the fundamental forms. With an outward n, L = S_uu . n is negative on
