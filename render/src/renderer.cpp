@@ -141,6 +141,26 @@ void icosphere(std::vector<float>& positions, std::vector<uint32_t>& indices) {
 
 }  // namespace
 
+/// WINDWORN_RENDER_PROFILE=1: milliseconds per phase on stderr, each reading after glFinish,
+/// measured from the previous reading of the same timer.
+class PhaseTimer {
+ public:
+  explicit PhaseTimer(const char* prefix) : prefix_(prefix) {}
+  void operator()(const gl::Api& gl, const char* what) {
+    static const bool enabled = std::getenv("WINDWORN_RENDER_PROFILE") != nullptr;
+    if (!enabled) return;
+    gl.Finish();
+    const auto now = std::chrono::steady_clock::now();
+    std::fprintf(stderr, "%s%s %.1f ms\n", prefix_, what,
+                 std::chrono::duration<double, std::milli>(now - last_).count());
+    last_ = now;
+  }
+
+ private:
+  const char* prefix_;
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+};
+
 /// A position-only indexed triangle mesh on the GPU (attribute 0: vec3).
 struct IndexedMesh {
   gl::Object vbo, ibo, vao;
@@ -887,16 +907,7 @@ void Renderer::Impl::setDisplacement(const PlanarImage& d, const PlanarImage* er
   if (eroded) need(*eroded, "eroded_total");
   if (deposited) need(*deposited, "deposited_total");
   const size_t n = size_t(aw) * size_t(ah);
-  static const bool profile = std::getenv("WINDWORN_RENDER_PROFILE") != nullptr;
-  auto last = std::chrono::steady_clock::now();
-  auto phase = [&](const char* what) {
-    if (!profile) return;
-    gl.Finish();
-    const auto now = std::chrono::steady_clock::now();
-    std::fprintf(stderr, "  setDisplacement %s %.1f ms\n", what,
-                 std::chrono::duration<double, std::milli>(now - last).count());
-    last = now;
-  };
+  PhaseTimer phase("  setDisplacement ");
   stats = {};
   for (size_t i = 0; i < n; ++i)
     if (has_data[i] && std::isfinite(d.data[i]))
@@ -910,9 +921,9 @@ void Renderer::Impl::setDisplacement(const PlanarImage& d, const PlanarImage* er
   for (size_t i = 0; i < n; ++i)
     if (!std::isfinite(cur_d[i])) cur_d[i] = d0_map[i];  // never let a NaN into the maps
   refresh(cur_d);
-  phase("copy d");
+  phase(gl, "copy d");
   updateHeights(cur_d);
-  phase("heights");
+  phase(gl, "heights");
   // Exposure tint range: the 5th and 95th percentile of the erosion depth d - d0 over valid
   // texels (sampled), at least 0.2% of the diagonal apart, starting at no erosion.
   auto percentiles = [&](auto value, float& lo, float& hi) {
@@ -962,10 +973,10 @@ void Renderer::Impl::setDisplacement(const PlanarImage& d, const PlanarImage* er
     heat_cold = std::min(lo, 0.0f) - 1e-12f;
     heat_hot = std::max(hi, heat_neutral + 1e-9f);
   }
-  phase("percentiles, heat");
+  phase(gl, "percentiles, heat");
   shading_dirty = true;
   shadeAtlas(true);
-  phase("normals, albedo");
+  phase(gl, "normals, albedo");
 }
 
 namespace {
@@ -1019,16 +1030,7 @@ void Renderer::Impl::shadeAtlas(bool geometry) {
   if (!shading_dirty && !geometry) return;
   const int W = aw, H = ah;
   const size_t n = size_t(W) * size_t(H);
-  static const bool profile = std::getenv("WINDWORN_RENDER_PROFILE") != nullptr;
-  auto last = std::chrono::steady_clock::now();
-  auto phase = [&](const char* what) {
-    if (!profile) return;
-    gl.Finish();
-    const auto now = std::chrono::steady_clock::now();
-    std::fprintf(stderr, "    shadeAtlas %s %.1f ms\n", what,
-                 std::chrono::duration<double, std::milli>(now - last).count());
-    last = now;
-  };
+  PhaseTimer phase("    shadeAtlas ");
   if (geometry) {
     if (surface.size() != 3 * n) surface.assign(3 * n, 0.0f);
     parallelRows(H, [&](int y0, int y1) {
@@ -1038,7 +1040,7 @@ void Renderer::Impl::shadeAtlas(bool geometry) {
               has_data[i] ? base_pos[3 * i + size_t(c)] - cur_d[i] * base_nrm[3 * i + size_t(c)]
                           : 0.0f;
     });
-    phase("P");
+    phase(gl, "P");
     if (normal_map.size() != 4 * n) normal_map.assign(4 * n, 0.0f);
     std::vector<float>& normals = normal_map;
     parallelRows(H, [&](int y0, int y1) {
@@ -1081,10 +1083,10 @@ void Renderer::Impl::shadeAtlas(bool geometry) {
           o[3] = 1.0f;
         }
     });
-    phase("N");
+    phase(gl, "N");
     gl.PixelStorei(GL_UNPACK_ALIGNMENT, 1);
     gl.TextureSubImage2D(tex_n.id(), 0, 0, 0, W, H, GL_RGBA, GL_FLOAT, normals.data());
-    phase("N upload");
+    phase(gl, "N upload");
     p_dirty = true;
   }
 
@@ -1143,9 +1145,9 @@ void Renderer::Impl::shadeAtlas(bool geometry) {
       std::memcpy(&albedo[4 * i], &lut[4 * (size_t(material[i] & 15) * kLut + size_t(j))], 4);
     }
   });
-  phase("albedo");
+  phase(gl, "albedo");
   upload(tex_albedo, W, H, GL_RGBA, GL_UNSIGNED_BYTE, albedo.data());
-  phase("albedo upload");
+  phase(gl, "albedo upload");
   gl.check("atlas maps");
   shading_dirty = false;
 }
@@ -1291,17 +1293,9 @@ RenderResult Renderer::Impl::render(const Camera& camera,
                                            kMaxReliefTriangles - 1));
   const auto start = std::chrono::steady_clock::now();
   context->makeCurrent();
-  static const bool profile = std::getenv("WINDWORN_RENDER_PROFILE") != nullptr;
-  auto phase = [&](const char* what) {
-    if (!profile) return;
-    gl.Finish();
-    static auto last = std::chrono::steady_clock::now();
-    const auto now = std::chrono::steady_clock::now();
-    std::fprintf(stderr, "  %s %.1f ms\n", what,
-                 std::chrono::duration<double, std::milli>(now - last).count());
-    last = now;
-  };
-  phase("start");
+  // Across frames: "start" is the time since the previous frame's last phase.
+  static PhaseTimer phase("  ");
+  phase(gl, "start");
   shadeAtlas();
   const int ss = options.supersample;
   const int W = options.width * ss, H = options.height * ss;
@@ -1462,7 +1456,7 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.DrawElements(GL_TRIANGLES, base_gl.index_count, GL_UNSIGNED_INT, nullptr);
     gl.Disablei(GL_BLEND, 0);
     gl.Disable(GL_CULL_FACE);
-    phase("id pass");
+    phase(gl, "id pass");
     // The march, full screen, where the stencil says the shell is.
     if (!outputs.linear) gl.Enable(GL_FRAMEBUFFER_SRGB);
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_frame.id());
@@ -1476,7 +1470,7 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.BindVertexArray(tile_vao.id());
     if (tile_vertices > 0) gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
     gl.Disable(GL_STENCIL_TEST);
-    phase("march");
+    phase(gl, "march");
     if (back_prog) {
       gl.CopyImageSubData(tex_color.id(), GL_TEXTURE_2D, 0, 0, 0, 0, tex_mask.id(), GL_TEXTURE_2D,
                           0, 0, 0, 0, W, H, 1);
@@ -1530,7 +1524,7 @@ RenderResult Renderer::Impl::render(const Camera& camera,
   }
   gl.Disable(GL_FRAMEBUFFER_SRGB);
   gl.check("drawing the frame");
-  phase("marker");
+  phase(gl, "marker");
 
   // Read back (bottom-up), flip, filter, composite.
   RenderResult r;
@@ -1564,7 +1558,7 @@ RenderResult Renderer::Impl::render(const Camera& camera,
   }
   gl.BindFramebuffer(GL_FRAMEBUFFER, 0);
   gl.check("reading the frame back");
-  phase("readback");
+  phase(gl, "readback");
 
   const Background& bg = options.background;
   auto background = [&](int y, int c) {  // sRGB
@@ -1671,7 +1665,7 @@ RenderResult Renderer::Impl::render(const Camera& camera,
             r.normal[3 * dst + size_t(c)] = normal_big[4 * best + size_t(c)];
       }
   }
-  phase("cpu");
+  phase(gl, "cpu");
   r.render_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   return r;
