@@ -114,7 +114,7 @@ void preprocessBench(const BenchOptions& options) {
                            {"heightfield_violations", r.heightfield_violations},
                            {"base_faces", r.base_faces},
                            {"charts", r.charts},
-                           {"holes_filled", r.holes_filled},
+                           {"holes_filled", r.holes.filled},
                            {"quality_targets_met", quality},
                            {"target_total_s", 30.0}};
     std::cout << line.dump() << std::endl;

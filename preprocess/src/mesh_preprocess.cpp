@@ -271,14 +271,8 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
                     r.degenerate_faces, r.boundary_edges, r.non_manifold_edges));
 
   t0 = Clock::now();
-  const HoleFillStats fill = fillHoles(original, options.fill_holes_rel * diag);
-  r.holes = fill.holes;
-  r.holes_filled = fill.filled;
-  r.holes_open = fill.open;
-  r.holes_failed = fill.failed;
-  r.fill_faces = fill.faces_added;
-  r.fill_vertices = fill.vertices_added;
-  r.fill_area_fraction = fill.area_fraction;
+  r.holes = fillHoles(original, options.fill_holes_rel * diag);
+  const HoleFillStats& fill = r.holes;
   if (fill.holes > 0 || fill.non_manifold)
     stage("fill", secondsSince(t0),
           fill.non_manifold

@@ -184,8 +184,8 @@ TEST_P(Corpus, EndToEndAt1024) {
   const TriMesh original = loadMesh(file);
   TriMesh repaired = original;
   const HoleFillStats fill = fillHoles(repaired, o.fill_holes_rel * r.diagonal);
-  EXPECT_EQ(fill.filled, r.holes_filled);
-  EXPECT_EQ(fill.open, r.holes_open);
+  EXPECT_EQ(fill.filled, r.holes.filled);
+  EXPECT_EQ(fill.open, r.holes.open);
   TriMesh exported;
   exported.positions = s.positions;
   exported.faces = s.faces;
@@ -209,8 +209,8 @@ TEST_P(Corpus, EndToEndAt1024) {
       "%.1f%% of the texels), %zu open | export %zu vertices, Hausdorff %.2e / %.2e | "
       "seconds%s (measured %.2f)\n",
       GetParam().file, r.base_faces, r.charts, r.hausdorff_rel, r.ray_hit_fraction,
-      r.heightfield_violations, r.atlas_coverage, r.holes_filled, 100 * r.fill_area_fraction,
-      100 * r.fill_texel_fraction, r.holes_open, s.positions.size(), forward, backward,
+      r.heightfield_violations, r.atlas_coverage, r.holes.filled, 100 * r.holes.area_fraction,
+      100 * r.fill_texel_fraction, r.holes.open, s.positions.size(), forward, backward,
       seconds.c_str(), total);
 }
 

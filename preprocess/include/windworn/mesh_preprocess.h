@@ -61,19 +61,6 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
                   const std::vector<uint8_t>& polygon_material, const std::string& source,
                   PreprocessReport* report = nullptr);
 
-/// What fillHoles found and did.
-struct HoleFillStats {
-  size_t holes = 0;     // boundary loops
-  size_t filled = 0;    // closed with a patch
-  size_t unfaired = 0;  // of those, patches whose fairing failed (triangulated and refined)
-  size_t open = 0;      // left open: larger than max_extent
-  size_t failed = 0;    // no triangulation found
-  size_t faces_added = 0, vertices_added = 0;
-  double area_fraction = 0;   // fill area / input area
-  double largest_extent = 0;  // of all loops (absolute)
-  bool non_manifold = false;  // no halfedge structure (non-manifold input): nothing filled
-};
-
 /// Fills every boundary loop of `mesh` whose extent (largest distance between two of its
 /// vertices, absolute) is at most `max_extent` with CGAL's triangulate_refine_and_fair_hole.
 /// Fill faces are appended after the input's faces and flagged in `face_fill`; they take the

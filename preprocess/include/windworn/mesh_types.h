@@ -17,6 +17,19 @@ struct TriMesh {
   std::vector<uint8_t> face_fill;  // 1 = a face fillHoles added, not in the input (empty = none)
 };
 
+/// What fillHoles found and did.
+struct HoleFillStats {
+  size_t holes = 0;     // boundary loops
+  size_t filled = 0;    // closed with a patch
+  size_t unfaired = 0;  // of those, patches whose fairing failed (triangulated and refined)
+  size_t open = 0;      // left open: larger than max_extent
+  size_t failed = 0;    // no triangulation found
+  size_t faces_added = 0, vertices_added = 0;
+  double area_fraction = 0;   // fill area / input area
+  double largest_extent = 0;  // of all loops (absolute)
+  bool non_manifold = false;  // no halfedge structure (non-manifold input): nothing filled
+};
+
 /// What the mesh pipeline measured and decided; written into manifest.json ("quality",
 /// "seconds", "input" sections).
 struct PreprocessReport {
@@ -35,11 +48,7 @@ struct PreprocessReport {
   double diagonal = 0;               // bbox diagonal of the cleaned input (model units)
   size_t base_attempts = 0;          // simplifications tried before the base validated
 
-  // Hole filling (fillHoles): boundary loops found, filled, left open (larger than the limit)
-  // and failed (no triangulation); faces and vertices added; filled area / input area.
-  size_t holes = 0, holes_filled = 0, holes_open = 0, holes_failed = 0;
-  size_t fill_faces = 0, fill_vertices = 0;
-  double fill_area_fraction = 0;
+  HoleFillStats holes;             // hole filling (fillHoles)
   double fill_texel_fraction = 0;  // valid texels whose surface point lies on a fill face
 
   // Quality (DESIGN.md §3)
