@@ -59,7 +59,9 @@ void checkGolden(const GoldenScene& scene) {
   ASSERT_TRUE(reference.read(0, 0, true, TypeDesc::UINT8)) << reference.geterror();
   ASSERT_EQ(reference.spec().width, frame.width);
   ASSERT_EQ(reference.spec().height, frame.height);
-  const ImageBuf result = toImageBuf(frame);
+  // Frames on an opaque background are written as RGB: compare the channels the golden has.
+  ImageBuf result = toImageBuf(frame);
+  if (reference.nchannels() == 3) result = ImageBufAlgo::channels(result, 3, {0, 1, 2});
   const ImageBufAlgo::CompareResults cmp =
       ImageBufAlgo::compare(result, reference, scene.fail_threshold, scene.fail_threshold / 4);
   // OIIO 2.4 also sets `error` when any pixel is over fail_threshold; the sizes were checked
@@ -73,8 +75,8 @@ void checkGolden(const GoldenScene& scene) {
     const fs::path out = testing::outputDir();
     testing::dumpFrame(frame, std::string("golden_") + scene.name);
     ImageBuf diff = ImageBufAlgo::absdiff(result, reference);
-    diff = ImageBufAlgo::mul(diff, {8.0f, 8.0f, 8.0f, 1.0f});
     diff = ImageBufAlgo::channels(diff, 4, {0, 1, 2, -1}, {0.0f, 0.0f, 0.0f, 1.0f});
+    diff = ImageBufAlgo::mul(diff, {8.0f, 8.0f, 8.0f, 1.0f});
     diff.write((out / (std::string("golden_") + scene.name + "_diff.png")).string());
   }
   EXPECT_LE(fail_fraction, scene.max_fail_fraction)

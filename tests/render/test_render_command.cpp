@@ -85,7 +85,7 @@ TEST_F(RenderCommand, ModelFramesTurntableAndContactSheet) {
   auto in = OIIO::ImageInput::open((o.output / "turntable.0002.png").string());
   ASSERT_TRUE(in);
   EXPECT_EQ(in->spec().width, 96);
-  EXPECT_EQ(in->spec().nchannels, 4);
+  EXPECT_EQ(in->spec().nchannels, 3);  // an opaque background: RGB
   in.reset();
   auto sheet = OIIO::ImageInput::open((o.output / "contact_sheet.png").string());
   ASSERT_TRUE(sheet);
@@ -206,6 +206,49 @@ TEST_F(RenderCommand, NoPartialFilesUnderFinalNames) {
   frame.rgba.assign(64, 255);
   EXPECT_THROW(writeFrame(dir / "no_dir" / "step.0001.png", frame, FrameFormat::kPng), InputError);
   EXPECT_FALSE(fs::exists(dir / "no_dir" / "step.0001.png"));
+}
+
+// PNG frames: RGB when every pixel is opaque, RGBA (coverage kept, straight alpha) otherwise;
+// the pixels survive the round trip either way (a partly covered pixel keeps its colour).
+TEST_F(RenderCommand, PngChannelsFollowTheAlpha) {
+  RenderResult frame;
+  frame.width = 5;
+  frame.height = 3;
+  for (int i = 0; i < 15; ++i)
+    for (int c = 0; c < 4; ++c) frame.rgba.push_back(uint8_t(c == 3 ? 255 : 17 * i + 40 * c));
+  for (const bool transparent : {false, true}) {
+    if (transparent) frame.rgba[4 * 7 + 3] = 90;
+    const fs::path file = dir / (transparent ? "rgba.png" : "rgb.png");
+    writeFrame(file, frame, FrameFormat::kPng);
+    OIIO::ImageSpec config;
+    config.attribute("oiio:UnassociatedAlpha", 1);  // straight alpha, as written
+    auto in = OIIO::ImageInput::open(file.string(), &config);
+    ASSERT_TRUE(in);
+    const int channels = in->spec().nchannels;
+    EXPECT_EQ(channels, transparent ? 4 : 3);
+    std::vector<uint8_t> px(size_t(15) * channels);
+    ASSERT_TRUE(in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, px.data()));
+    for (int i = 0; i < 15; ++i)
+      for (int c = 0; c < channels; ++c)
+        EXPECT_EQ(px[size_t(i * channels + c)], frame.rgba[size_t(4 * i + c)]) << i << " " << c;
+  }
+}
+
+// EXR frames store premultiplied colours (the OpenEXR convention); frames hold straight alpha.
+TEST_F(RenderCommand, ExrColoursArePremultiplied) {
+  RenderResult frame;
+  frame.width = 2;
+  frame.height = 1;
+  frame.rgba_linear = {0.8f, 0.4f, 0.2f, 1.0f, 0.8f, 0.4f, 0.2f, 0.5f};
+  const fs::path file = dir / "premultiplied.exr";
+  writeFrame(file, frame, FrameFormat::kExr);
+  auto in = OIIO::ImageInput::open(file.string());
+  ASSERT_TRUE(in);
+  ASSERT_EQ(in->spec().nchannels, 4);
+  float px[8];
+  ASSERT_TRUE(in->read_image(0, 0, 0, 4, OIIO::TypeDesc::FLOAT, px));
+  const float expected[8] = {0.8f, 0.4f, 0.2f, 1.0f, 0.4f, 0.2f, 0.1f, 0.5f};
+  for (int i = 0; i < 8; ++i) EXPECT_NEAR(px[i], expected[i], 1e-3f) << i;
 }
 
 TEST(FrameNames, FourDigitsOneBased) {
