@@ -45,6 +45,10 @@ layout(binding = 5) uniform usamplerBuffer uTris;
 // face travels at least before it can leave that ring; w = a bound on the slope of the height
 // field (|dH| per unit of lateral distance) over two rings of triangles around the face.
 layout(binding = 7) uniform samplerBuffer uRanges;
+// Per triangle: xyz = the bend k_e of each edge (opposite vertex e): where the face is
+// extrapolated across edge e (barycentric b_e < 0), the texels belong to the neighbour, whose
+// heights are over its own plane; the face's plane lies k_e * b_e above it there.
+layout(binding = 8) uniform samplerBuffer uBend;
 
 layout(binding = 0) uniform sampler2D uH;  // height of P above its owner face; no data: -1e10
 
@@ -67,6 +71,7 @@ struct Frame {
   float t0, t1;
   ivec3 nb;
   vec3 margin;    // per edge: how far below 0 its barycentric may go
+  vec3 bend;      // per edge: uBend
 };
 
 Frame enter(int t, vec3 o, vec3 dir) {
@@ -83,6 +88,7 @@ Frame enter(int t, vec3 o, vec3 dir) {
   f.nb = ivec3(mix(ivec3(nb), ivec3(-1), equal(nb, uvec3(0xfffffu))));
   uvec3 seam = (uvec3(hi) >> uvec3(28u, 29u, 30u)) & 1u;
   f.margin = mix(vec3(uv.w), vec3(1e-5), equal(seam, uvec3(1u)));
+  f.bend = texelFetch(uBend, t).xyz;
   f.s0 = dot(n, o) + uv.x;
   f.ds = dot(n, dir);
   f.b0 = vec2(dot(q1.xyz, o) + q1.w, dot(q2.xyz, o) + q2.w);
@@ -139,7 +145,9 @@ bool onFace(Frame f, float t) {
 // Height of the ray point above the displaced surface: > 0 in the shell layer, <= 0 inside the
 // object; where the atlas has no data the surface is infinitely deep.
 float field(Frame f, float t) {
-  return f.s0 + t * f.ds - textureLod(uH, f.uv0 + t * f.duv, 0.0).r;
+  vec2 b2 = f.b0 + t * f.db;
+  vec3 beyond = min(vec3(1.0 - b2.x - b2.y, b2), vec3(0.0));  // < 0 past an edge
+  return f.s0 + t * f.ds - textureLod(uH, f.uv0 + t * f.duv, 0.0).r - dot(f.bend, beyond);
 }
 
 // Bisection of [t_out (outside, f_out), t_in (inside, f_in)] in frame f (the bracket is one step

@@ -83,7 +83,8 @@ constexpr float kNoSurface = -1e10f;
 
 /// How far a face may be extrapolated across its edges inside a chart before the march moves on
 /// to the neighbour (saves crossings, which cost a triangle record each). The error is the
-/// height gap between the face plane and the neighbouring faces: the overhang keeps it below
+/// height gap between the face plane and the neighbouring faces (the edge bends correct its
+/// first-order part over the first ring, see setModel): the overhang keeps it below
 /// kOverhangError * bbox diagonal (a quarter pixel at the default view), is at most
 /// kMaxOverhang triangles, and ends half a triangle short of the nearest uv seam.
 constexpr double kOverhangError = 3e-4;
@@ -232,6 +233,7 @@ struct Renderer::Impl {
   bool shading_dirty = true;           // albedo depends on options (tint, heat map)
   IndexedMesh base_gl;                 // the base mesh (entry-face pass)
   gl::Object tri_buffer, tri_tex;      // triangle records (RGBA32UI texel buffer, 4 texels each)
+  gl::Object bend_buffer, bend_tex;    // per-triangle edge bends (RGBA32F texel buffer)
   std::vector<float> base_positions;   // CPU copies for the march's screen tiles
   std::vector<uint32_t> base_indices;
   gl::Object tile_vbo, tile_vao;  // the march's screen rectangles (NDC xy, 6 per run)
@@ -548,6 +550,22 @@ void Renderer::Impl::setModel(const ModelBundle& m) {
     tris[t].misc[3] = uint32_t(bits >> 32);
   }
 
+  // Per-triangle edge bends (the shader's `bend`): where the march extrapolates face A across
+  // its edge e (opposite vertex e) into neighbour B, the texels there hold heights above B's
+  // plane. Both planes contain the edge, so on A's plane height_A - height_B is affine and zero
+  // on the edge: k_e * b_e, with b_e A's barycentric of e and k_e = -height_B(V_e). Adding it
+  // turns the first ring's height error (distance beyond the edge times the dihedral angle)
+  // into a second-order one. Zero across seams and borders (no overhang there).
+  std::vector<float> bends(4 * nt, 0.0f);
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t o = nb[t][size_t(k)];
+      if (o == kNoNeighbour || seam[t][size_t(k)]) continue;
+      const auto& q = mesh.positions[mesh.position_indices[t][size_t(k)]];
+      const glm::dvec3 v(q[0], q[1], q[2]);
+      bends[4 * t + size_t(k)] = float(-glm::dot(tri_n[o], v - tri_p0[o]));
+    }
+
   // Per-triangle overhang (uv.w, barycentric units): from the largest dihedral angle in the
   // triangle's vertex ring and the distance (in triangles, across non-seam edges) to a seam.
   {
@@ -638,6 +656,11 @@ void Renderer::Impl::setModel(const ModelBundle& m) {
                         tris.data(), 0);
   tri_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
   gl.TextureBuffer(tri_tex.id(), GL_RGBA32UI, tri_buffer.id());
+  bend_buffer = gl::createBuffer(gl);
+  gl.NamedBufferStorage(bend_buffer.id(), GLsizeiptr(bends.size() * sizeof(float)), bends.data(),
+                        0);
+  bend_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
+  gl.TextureBuffer(bend_tex.id(), GL_RGBA32F, bend_buffer.id());
   range_buffer = gl::createBuffer(gl);
   gl.NamedBufferStorage(range_buffer.id(), GLsizeiptr(nt * 4 * sizeof(float)), nullptr,
                         GL_DYNAMIC_STORAGE_BIT);
@@ -1438,6 +1461,7 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     } tiles_joiner{tiles_thread};
     gl.BindTextureUnit(5, tri_tex.id());
     gl.BindTextureUnit(7, range_tex.id());
+    gl.BindTextureUnit(8, bend_tex.id());
     gl.BindTextureUnit(0, tex_h.id());
     // Entry faces: MAX-blended packed codes (no depth test), stencil = 1 where covered.
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_id.id());
