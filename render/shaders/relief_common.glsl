@@ -58,6 +58,12 @@ uniform float uExitEps;    // height above the face plane that counts as outside
 uniform int uLinearSteps;
 uniform int uBinarySteps;
 const float kMaxSafeSteps = 8.0;  // longest safe step of the linear search, in linear steps
+// Most rays need 1-4 rounds (a round: the steps inside one face, then an edge crossing), but a
+// ray running along a concave edge (the torus's inner equator seen from the side) crosses it
+// back and forth, often without advancing (a gap under the edge: the face is stretched a
+// little); at 64 rounds such rays gave up and left holes inside the silhouette. Only the SIMD
+// groups with such a ray pay for the extra rounds.
+const int kMaxRounds = 192;
 
 // The base triangle the ray is in: the ray's height above the face plane and its atlas uv as
 // linear functions of the ray parameter t (ray o + t dir), and the interval [t0, t1] over which
@@ -251,7 +257,7 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
   int i = 0;
   int extensions = 0;
   bool strict = false;
-  for (int round = 0; round < 64 && !done; ++round) {
+  for (int round = 0; round < kMaxRounds && !done; ++round) {
     // Safe step: moving dt' along the ray closes the gap v above the surface by at most
     // (descent + slope * lateral) dt'; at least dt, at most kMaxSafeSteps dt, and dt where
     // texels without data reach into the sample (v huge).
