@@ -91,10 +91,11 @@ int holesInsideSilhouette(const Comparison& c) {
 TEST(ReliefVsMesh, NoHolesAlongTheInnerRim) {
   const ModelBundle& model = builtinModel("torus", 512);
   const PlanarImage d = syntheticErosion(model, kWindFromLeft);
-  for (const char* view : {"azimuth=240", "azimuth=260", "azimuth=280", "azimuth=300", "azimuth=70"}) {
+  for (const char* view :
+       {"azimuth=240", "azimuth=260", "azimuth=280", "azimuth=300", "azimuth=70"}) {
     SCOPED_TRACE(view);
-    const Comparison c = compareModes(model, d, parseCamera(view, "test"),
-                                      std::string("torus_rim_") + (view + 8));
+    const Comparison c =
+        compareModes(model, d, parseCamera(view, "test"), std::string("torus_rim_") + (view + 8));
     EXPECT_LE(holesInsideSilhouette(c), 3);
     EXPECT_GE(c.iou, 0.97);
   }
