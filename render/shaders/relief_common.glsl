@@ -235,7 +235,11 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
 #else
   float t_start = max(min(range.x / c, range.z / sine), 0.0);
 #endif
-  float dt = max(min(uDepthStep / c, uMaxSpan / float(uLinearSteps)), 1e-4 * uMaxSpan);
+  // The shortest step: the depth resolution of the entry face's ring (its deepest P / linear
+  // steps), between an eighth of and the model's depth scale (uDepthStep), so a shallow ring is
+  // searched finely and a few deep spikes elsewhere do not coarsen every ray.
+  float ring_step = clamp(range.y / float(uLinearSteps), 0.125 * uDepthStep, uDepthStep);
+  float dt = max(min(ring_step / c, uMaxSpan / float(uLinearSteps)), 1e-5 * uMaxSpan);
   t_limit = min(t_limit, t_start + 4.0 * uMaxSpan);
   int iterations = 2 * uLinearSteps;
 #if BACK_PASS

@@ -217,6 +217,7 @@ struct Renderer::Impl {
   std::vector<float> ring_margin;                 // lateral distance to leave the ring
   std::vector<float> height;                      // H of the current displacement
   float max_face_depth = 0;                       // max -H over texels with an owner
+  float march_depth = 0;  // the march's depth scale: max_face_depth without the deepest faces
   // The model's maps and the current displacement (CPU copies: the per-texel normals and albedo
   // are derived on the CPU, two threads, once per displacement).
   std::vector<float> base_pos, base_nrm;  // interleaved xyz
@@ -795,6 +796,26 @@ void Renderer::Impl::updateHeights(const std::vector<float>& d) {
   }
   max_face_depth = 0;
   for (size_t t = 0; t < nt; ++t) max_face_depth = std::max(max_face_depth, hi[t]);
+  // The march's depth scale (its shortest linear step, its span) must not follow a handful of
+  // texels far below the shell (a bake that ran through a thin part leaves spikes of up to the
+  // whole model's depth: 17 texels of the corpus armadillo reach 2-75% of its diagonal, against
+  // 0.27% for the 99th percentile), or every ray takes steps as long as the spikes are deep and
+  // jumps over the surface everywhere. So: the deepest face after dropping the deepest 0.5% of
+  // the faces; the march takes its shortest step from the entry face's own ring (relief_common),
+  // capped by this scale.
+  {
+    std::vector<float> deepest;
+    deepest.reserve(nt);
+    for (size_t t = 0; t < nt; ++t)
+      if (hi[t] > -std::numeric_limits<float>::max()) deepest.push_back(std::max(hi[t], 0.0f));
+    march_depth = max_face_depth;
+    if (!deepest.empty()) {
+      const size_t k =
+          std::min(deepest.size() - 1, size_t(std::ceil(0.995 * double(deepest.size()))));
+      std::nth_element(deepest.begin(), deepest.begin() + long(k), deepest.end());
+      march_depth = std::min(max_face_depth, deepest[k]);
+    }
+  }
   // Steepest slope of the height field per triangle (|dH| over the world distance between
   // linked texels, along u and v; a texel pair counts for both owners), then its maximum over
   // the ring and over the ring's rings: the march's safe step (relief_common.glsl) uses it.
@@ -1410,7 +1431,7 @@ RenderResult Renderer::Impl::render(const Camera& camera,
   gl.BindTextureUnit(2, tex_albedo.id());
 
   if (options.mode == RenderMode::kRelief) {
-    const double max_depth = double(max_face_depth) * 1.02 + 1e-6 * diagonal;
+    const double max_depth = double(march_depth) * 1.02 + 1e-6 * diagonal;
     const float span =
         float(std::max(4.0 * max_depth, 2.0 * std::sqrt(2.0 * 0.25 * diagonal * max_depth)));
     const bool back_pass = backPassNeeded(eye);

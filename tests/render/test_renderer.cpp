@@ -110,6 +110,43 @@ TEST(ReliefVsMesh, ErodedTorusFineAtlas) {
   EXPECT_GE(c.iou, 0.97);
 }
 
+// A handful of texels far below the shell (a bake that ran through a thin part of a mesh leaves
+// such spikes: the corpus armadillo had 17 texels 2-75% of its diagonal deep) must stay local:
+// the march's depth scale ignores the deepest faces and its shortest step follows the entry
+// face's ring, so the rest of the frame is as without them. It was not: every ray stepped as
+// if the whole model were that deep (the armadillo's relief frame fell to 25 dB against mesh
+// mode, IoU 0.78).
+TEST(ReliefVsMesh, DeepSpikesStayLocal) {
+  const ModelBundle& model = builtinModel("torus", 512);
+  const PlanarImage d = syntheticErosion(model, kWindFromLeft);
+  PlanarImage spiky = d;
+  const auto& b = model.manifest.at("bbox");
+  const double diagonal = std::hypot(b["max"][0].get<double>() - b["min"][0].get<double>(),
+                                     b["max"][1].get<double>() - b["min"][1].get<double>(),
+                                     b["max"][2].get<double>() - b["min"][2].get<double>());
+  int spikes = 0;
+  for (size_t i = 0; i < spiky.data.size() && spikes < 12; i += spiky.data.size() / 97)
+    if (model.valid[i]) {
+      spiky.data[i] += float(0.5 * diagonal);
+      ++spikes;
+    }
+  ASSERT_EQ(spikes, 12);
+  RenderOptions o;
+  o.width = o.height = 400;
+  Renderer r(o);
+  r.setModel(model);
+  r.setDisplacement(d);
+  const RenderResult clean = r.render(Camera{}, kWindFromLeft);
+  r.setDisplacement(spiky);
+  const RenderResult with_spikes = r.render(Camera{}, kWindFromLeft);
+  dumpFrame(with_spikes, "torus_spikes");
+  const double psnr = psnrRgb(clean.rgba, with_spikes.rgba);
+  const double iou = maskIoU(clean.coverage, with_spikes.coverage);
+  std::printf("spikes: PSNR %.2f dB, IoU %.4f against the frame without them\n", psnr, iou);
+  EXPECT_GE(psnr, 45.0);  // before the fix: 35.2 dB, IoU 0.986
+  EXPECT_GE(iou, 0.995);
+}
+
 // Fraction of object pixels and the standard deviation of the luminance over them.
 void frameStats(const RenderResult& f, double& coverage, double& luma_sd) {
   double sum = 0, sum2 = 0;
