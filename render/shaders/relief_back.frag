@@ -13,7 +13,9 @@ void main() {
   vec3 dir = normalize(uEye - vWorld);
   Frame f;
   float t;
-  if (!march(enter(gl_PrimitiveID, vWorld, dir), vWorld, dir, distance(vWorld, uEye) - uNear, f, t))
+  float t_end;
+  if (!march(enter(gl_PrimitiveID, vWorld, dir), vWorld, dir, distance(vWorld, uEye) - uNear, f, t,
+             t_end))
     discard;
   vec3 X = vWorld + t * dir;
   vec3 N;

@@ -49,6 +49,13 @@ layout(binding = 7) uniform samplerBuffer uRanges;
 // extrapolated across edge e (barycentric b_e < 0), the texels belong to the neighbour, whose
 // heights are over its own plane; the face's plane lies k_e * b_e above it there.
 layout(binding = 8) uniform samplerBuffer uBend;
+// The base triangles in a uniform grid (Renderer::Impl::buildEntryGrid): per cell (x fastest)
+// the start of its list in uGridTris, one more entry at the end.
+layout(binding = 9) uniform usamplerBuffer uGridCells;
+layout(binding = 10) uniform usamplerBuffer uGridTris;
+uniform vec3 uGridMin;   // corner of cell (0, 0, 0)
+uniform vec3 uGridDims;  // cells along x, y, z
+uniform float uGridCell; // cell size
 
 layout(binding = 0) uniform sampler2D uH;  // height of P above its owner face; no data: -1e10
 
@@ -220,7 +227,8 @@ float keyVisibility(int tri, vec3 X, vec3 N) {
 // shell's exit point back towards the eye, and the last crossing out of the object on that way
 // is the first one seen from the eye. Returns true on a hit; f_hit is the face frame there and
 // t_hit the ray parameter.
-bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float t_hit) {
+bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float t_hit,
+           out float t_end) {
   int tri = f.tri;
   // Start where the ray reaches the shallowest surface around this face (unless it could leave
   // the ring of faces before); the shortest step is the standard relief-mapping depth resolution
@@ -337,8 +345,66 @@ bool march(Frame f, vec3 o, vec3 dir, float t_limit, out Frame f_hit, out float 
   f_hit = f;
 #endif
   t_hit = found ? refine(f_hit, t_out, f_out, t_in, f_in) : 0.0;
+  t_end = t;
   return found;
 }
+
+#if !BACK_PASS
+// Where the ray p + s dir (0 < s < s_max) next enters the shell: the nearest base triangle it
+// crosses against its normal, by a walk through the grid's cells (3D DDA), a bounded number of
+// cells and of triangles per cell. For a ray that left the shell between the nearest and the
+// farthest entry face of its pixel, which the entry-face pass does not record.
+bool nextEntry(vec3 p, vec3 dir, float s_max, out int tri_hit, out float s_hit) {
+  const int kMaxCells = 96, kMaxPerCell = 48;
+  ivec3 dims = ivec3(uGridDims + 0.5);
+  vec3 g = (p - uGridMin) / uGridCell;
+  ivec3 cell = clamp(ivec3(floor(g)), ivec3(0), dims - 1);
+  ivec3 stepv = ivec3(greaterThanEqual(dir, vec3(0.0))) * 2 - 1;
+  vec3 inv = 1.0 / mix(vec3(1e-30), dir, greaterThan(abs(dir), vec3(1e-30)));
+  vec3 boundary = uGridMin + (vec3(cell) + vec3(greaterThan(stepv, ivec3(0)))) * uGridCell;
+  vec3 t_max = (boundary - p) * inv;
+  vec3 t_delta = abs(inv) * uGridCell;
+  float eps = 1e-6 * uMaxSpan;
+  s_hit = s_max;
+  tri_hit = -1;
+  for (int i = 0; i < kMaxCells; ++i) {
+    int c = (cell.z * dims.y + cell.y) * dims.x + cell.x;
+    uint a = texelFetch(uGridCells, c).r, b = texelFetch(uGridCells, c + 1).r;
+    b = min(b, a + uint(kMaxPerCell));
+    for (uint k = a; k < b; ++k) {
+      int t = int(texelFetch(uGridTris, int(k)).r);
+      vec4 q1 = uintBitsToFloat(texelFetch(uTris, 4 * t));
+      vec4 q2 = uintBitsToFloat(texelFetch(uTris, 4 * t + 1));
+      float w = uintBitsToFloat(texelFetch(uTris, 4 * t + 2).x);
+      vec3 n = normalize(cross(q1.xyz, q2.xyz));
+      float ds = dot(n, dir);
+      if (ds >= -1e-6) continue;  // parallel or leaving: not an entry
+      float s = -(dot(n, p) + w) / ds;
+      if (s <= eps || s >= s_hit) continue;
+      vec3 x = p + s * dir;
+      float b1 = dot(q1.xyz, x) + q1.w, b2 = dot(q2.xyz, x) + q2.w;
+      if (min(1.0 - b1 - b2, min(b1, b2)) < -1e-5) continue;
+      s_hit = s;
+      tri_hit = t;
+    }
+    float cell_exit = min(t_max.x, min(t_max.y, t_max.z));
+    if (tri_hit >= 0 && s_hit <= cell_exit) break;  // nothing nearer in later cells
+    if (cell_exit >= s_max) break;
+    if (t_max.x <= t_max.y && t_max.x <= t_max.z) {
+      cell.x += stepv.x;
+      t_max.x += t_delta.x;
+    } else if (t_max.y <= t_max.z) {
+      cell.y += stepv.y;
+      t_max.y += t_delta.y;
+    } else {
+      cell.z += stepv.z;
+      t_max.z += t_delta.z;
+    }
+    if (any(lessThan(cell, ivec3(0))) || any(greaterThanEqual(cell, dims))) break;
+  }
+  return tri_hit >= 0;
+}
+#endif
 
 // Colour (linear), world normal of a hit.
 vec3 shadeHit(Frame f, vec3 X, float t, out vec3 N) {

@@ -1,9 +1,14 @@
 // Relief mode, pass 2 (screen tiles the shell covers): the ray march for every pixel the stencil
 // marks as covered by the shell, from the nearest entry face and, where that ray leaves the shell
-// without a hit, from the farthest one. Running per pixel rather than per base-triangle fragment
+// without a hit, from the farthest one; where the ray enters the shell more than twice, pass 3
+// (MORE_LAYERS, the same tiles) walks on to the entries in between. Running per pixel rather than per base-triangle fragment
 // keeps llvmpipe's SIMD lanes full (base triangles cover ~10 pixels each, so a forward pass runs
 // half-empty 8-lane groups); the early stencil test skips the background inside the tiles.
 layout(early_fragment_tests) in;
+#if MORE_LAYERS
+layout(binding = 6) uniform sampler2D uHitDepth;  // the march's depth: < 0 marks this pass's pixels
+#endif
+layout(binding = 11) uniform sampler2D uCount;    // entry faces per pixel (relief_id.frag)
 layout(binding = 3) uniform sampler2D uFaces;  // packed nearest / farthest entry faces
                                                // (relief_id.frag: always normal floats)
 uniform mat4 uInvViewProj;
@@ -14,7 +19,12 @@ layout(location = 2) out float oDepth;  // window-space depth of the hit
 
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
+#if MORE_LAYERS
+  float mark = texelFetch(uHitDepth, p, 0).r;  // stencil 2: the march marked this pixel
+#endif
   uvec2 faces = floatBitsToUint(texelFetch(uFaces, p, 0).rg) & 0xfffffu;
+  // Entry faces besides the nearest and the farthest?
+  bool more_layers = texelFetch(uCount, p, 0).r * 255.0 > 2.5;
   uint near_id = faces.x, far_id = faces.y;
   vec2 ndc = gl_FragCoord.xy / uViewport * 2.0 - 1.0;
   vec4 a = uInvViewProj * vec4(ndc, -1.0, 1.0), b = uInvViewProj * vec4(ndc, 1.0, 1.0);
@@ -23,15 +33,57 @@ void main() {
   Frame f;
   float t = 0.0;
   vec3 o = uEye;
+#if !MORE_LAYERS
+  // The nearest entry face, then (a ray that left the shell without a hit) the farthest, where
+  // the pixel has only these two; with more, the rest is the layers pass's (below).
+  float pos = 0.0;  // eye distance where the first march ended
   for (int layer = 0; layer < 2 && !hit; ++layer) {
     uint id = layer == 0 ? near_id : far_id;
-    if (id == 0u || (layer == 1 && far_id == near_id)) break;
+    if (id == 0u || (layer == 1 && (far_id == near_id || more_layers))) break;
     // Entry point: the view ray meets the entry face's plane.
     Frame fe = enter(int(id) - 1, uEye, dir);
     float te = -fe.s0 / min(fe.ds, -1e-6);
     o = uEye + te * dir;
-    hit = march(rebase(fe, te), o, dir, 1e30, f, t);
+    float t_end;
+    hit = march(rebase(fe, te), o, dir, 1e30, f, t, t_end);
+    pos = te + t_end;
   }
+  if (!hit && more_layers) {  // for the layers pass: where to go on from
+    oColor = vec4(0.0);
+    oNormal = vec4(0.0);
+    oDepth = -1.0 - pos;
+    return;
+  }
+#else
+  // The layers pass: only pixels the march marked (negative depth). From where that march ended,
+  // the grid walk finds the next entry face up to the farthest one, twice; then the farthest.
+  float pos = -1.0 - mark;
+  Frame ff = enter(int(far_id) - 1, uEye, dir);
+  float far_s = -ff.s0 / min(ff.ds, -1e-6);
+  bool far_done = false;
+  for (int layer = 0; layer < 3 && !hit && !far_done; ++layer) {
+    int tri;
+    float s;
+    if (layer == 2 || far_s - pos <= 0.0 ||
+        !nextEntry(uEye + pos * dir, dir, far_s - pos + 1e-4 * uMaxSpan, tri, s) ||
+        tri == int(far_id) - 1) {
+      tri = int(far_id) - 1;
+      far_done = true;
+    }
+    Frame fe = enter(tri, uEye, dir);
+    float te = -fe.s0 / min(fe.ds, -1e-6);
+    o = uEye + te * dir;
+    float t_end;
+    hit = march(rebase(fe, te), o, dir, 1e30, f, t, t_end);
+    pos = max(pos, te + t_end);
+  }
+  if (!hit) {  // background after all
+    oColor = vec4(0.0);
+    oNormal = vec4(0.0);
+    oDepth = 1.0;
+    return;
+  }
+#endif
   if (!hit) discard;
   vec3 X = o + t * dir;
   vec3 N;

@@ -235,7 +235,12 @@ struct Renderer::Impl {
   IndexedMesh base_gl;                 // the base mesh (entry-face pass)
   gl::Object tri_buffer, tri_tex;      // triangle records (RGBA32UI texel buffer, 4 texels each)
   gl::Object bend_buffer, bend_tex;    // per-triangle edge bends (RGBA32F texel buffer)
-  std::vector<float> base_positions;   // CPU copies for the march's screen tiles
+  // Uniform grid over the base triangles (where a ray that left the shell enters it again):
+  // per cell the start of its list (R32UI, cells + 1), and the lists (R32UI triangle indices).
+  gl::Object grid_cell_buffer, grid_cell_tex, grid_tri_buffer, grid_tri_tex;
+  glm::vec3 grid_min{0.0f}, grid_dims{1.0f};
+  float grid_cell = 1.0f;
+  std::vector<float> base_positions;  // CPU copies for the march's screen tiles
   std::vector<uint32_t> base_indices;
   gl::Object tile_vbo, tile_vao;  // the march's screen rectangles (NDC xy, 6 per run)
   size_t tile_vbo_floats = 0;
@@ -253,6 +258,8 @@ struct Renderer::Impl {
   bool f_linear = false;
   gl::Object tex_color, tex_normal, tex_hit_depth, tex_mask;  // frame targets
   gl::Object tex_ds, tex_faces;  // depth-stencil; packed nearest / farthest entry faces
+  gl::Object tex_count;          // entry faces per pixel (R8, 1/255 each)
+  gl::Object more_layers_query;  // any pixel left to the layers pass?
   gl::Object fbo_id, fbo_frame;
 
   void buildMarker() {
@@ -282,8 +289,10 @@ struct Renderer::Impl {
   /// Relief programs: "id" (entry faces), "march" (full screen), "back" (back faces).
   const gl::Object& reliefProgram(const std::string& which) {
     if (which == "id") return program("relief.vert", "relief_id.frag", "", true);
-    const std::string defines = fmt::format("#define BACK_PASS {}\n#define SELF_SHADOWS {}\n",
-                                            which == "back" ? 1 : 0, options.self_shadows ? 1 : 0);
+    // "layers": the march shader again, for the pixels the march left to later shell layers.
+    const std::string defines = fmt::format(
+        "#define BACK_PASS {}\n#define SELF_SHADOWS {}\n#define MORE_LAYERS {}\n",
+        which == "back" ? 1 : 0, options.self_shadows ? 1 : 0, which == "layers" ? 1 : 0);
     const std::string common =
         shaderSource("common.glsl") + "\n" + shaderSource("relief_common.glsl");
     const std::string key = which + "|" + defines;
@@ -294,8 +303,9 @@ struct Renderer::Impl {
         which == "back" ? shaderSource("relief.vert") : shaderSource("fullscreen.vert");
     const std::string vs_prefix =
         "#version 450 core\n" + defines + shaderSource("common.glsl") + "\n#line 1\n";
+    const std::string fs = which == "layers" ? "march" : which;
     gl::Object p = gl::buildProgram(gl, "relief_" + which, vs_prefix + vs,
-                                    prefix + shaderSource("relief_" + which + ".frag"));
+                                    prefix + shaderSource("relief_" + fs + ".frag"));
     return programs.emplace(key, std::move(p)).first->second;
   }
 
@@ -364,6 +374,7 @@ struct Renderer::Impl {
                         const std::vector<glm::dvec3>& tri_n);
   void updateHeights(const std::vector<float>& d);
   void buildTexelMesh();
+  void buildEntryGrid(const BaseMesh& mesh);
   void buildLinks(const ModelBundle& m);
   void setDisplacement(const PlanarImage& d, const PlanarImage* eroded,
                        const PlanarImage* deposited);
@@ -662,6 +673,7 @@ void Renderer::Impl::setModel(const ModelBundle& m) {
                         0);
   bend_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
   gl.TextureBuffer(bend_tex.id(), GL_RGBA32F, bend_buffer.id());
+  buildEntryGrid(mesh);
   range_buffer = gl::createBuffer(gl);
   gl.NamedBufferStorage(range_buffer.id(), GLsizeiptr(nt * 4 * sizeof(float)), nullptr,
                         GL_DYNAMIC_STORAGE_BIT);
@@ -921,6 +933,70 @@ void Renderer::Impl::buildLinks(const ModelBundle& m) {
         links[a + size_t(W)] |= 8;
       }
     }
+}
+
+/// The base triangles in a uniform grid (cells about twice the mean edge, at most 160 along an
+/// axis and 4M in all; each triangle listed in the cells its bounding box touches): the march
+/// looks up where a ray that left the shell enters it again, which the entry-face pass cannot
+/// say beyond its nearest and farthest face.
+void Renderer::Impl::buildEntryGrid(const BaseMesh& mesh) {
+  const size_t nt = mesh.position_indices.size();
+  glm::dvec3 lo(1e300), hi(-1e300);
+  double edges = 0;
+  for (const auto& p : mesh.positions) {
+    lo = glm::min(lo, glm::dvec3(p[0], p[1], p[2]));
+    hi = glm::max(hi, glm::dvec3(p[0], p[1], p[2]));
+  }
+  auto vertex = [&](size_t t, int k) {
+    const auto& q = mesh.positions[mesh.position_indices[t][size_t(k)]];
+    return glm::dvec3(q[0], q[1], q[2]);
+  };
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k) edges += glm::length(vertex(t, (k + 1) % 3) - vertex(t, k));
+  const glm::dvec3 extent = glm::max(hi - lo, glm::dvec3(1e-9 * diagonal));
+  double cell = std::max(2.0 * edges / std::max<double>(3.0 * double(nt), 1.0), 1e-9 * diagonal);
+  const double longest = std::max({extent.x, extent.y, extent.z});
+  cell = std::max(cell, longest / 160.0);
+  while ((std::ceil(extent.x / cell) + 1) * (std::ceil(extent.y / cell) + 1) *
+             (std::ceil(extent.z / cell) + 1) >
+         4e6)
+    cell *= 1.25;
+  const glm::ivec3 dims(int(std::ceil(extent.x / cell)) + 1, int(std::ceil(extent.y / cell)) + 1,
+                        int(std::ceil(extent.z / cell)) + 1);
+  const glm::dvec3 origin = lo - 0.5 * cell;
+  const size_t cells = size_t(dims.x) * size_t(dims.y) * size_t(dims.z);
+  auto cellOf = [&](const glm::dvec3& p) {
+    return glm::clamp(glm::ivec3(glm::floor((p - origin) / cell)), glm::ivec3(0), dims - 1);
+  };
+  std::vector<uint32_t> count(cells + 1, 0);
+  auto forCells = [&](size_t t, const auto& body) {
+    const glm::dvec3 a = vertex(t, 0), b = vertex(t, 1), c = vertex(t, 2);
+    const glm::ivec3 c0 = cellOf(glm::min(a, glm::min(b, c))),
+                     c1 = cellOf(glm::max(a, glm::max(b, c)));
+    for (int z = c0.z; z <= c1.z; ++z)
+      for (int y = c0.y; y <= c1.y; ++y)
+        for (int x = c0.x; x <= c1.x; ++x)
+          body((size_t(z) * size_t(dims.y) + size_t(y)) * size_t(dims.x) + size_t(x));
+  };
+  for (size_t t = 0; t < nt; ++t) forCells(t, [&](size_t i) { ++count[i + 1]; });
+  for (size_t i = 0; i < cells; ++i) count[i + 1] += count[i];
+  std::vector<uint32_t> list(count[cells]);
+  std::vector<uint32_t> fill(count.begin(), count.end() - 1);
+  for (size_t t = 0; t < nt; ++t) forCells(t, [&](size_t i) { list[fill[i]++] = uint32_t(t); });
+  if (list.empty()) list.push_back(0);
+  grid_cell_buffer = gl::createBuffer(gl);
+  gl.NamedBufferStorage(grid_cell_buffer.id(), GLsizeiptr(count.size() * sizeof(uint32_t)),
+                        count.data(), 0);
+  grid_cell_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
+  gl.TextureBuffer(grid_cell_tex.id(), GL_R32UI, grid_cell_buffer.id());
+  grid_tri_buffer = gl::createBuffer(gl);
+  gl.NamedBufferStorage(grid_tri_buffer.id(), GLsizeiptr(list.size() * sizeof(uint32_t)),
+                        list.data(), 0);
+  grid_tri_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
+  gl.TextureBuffer(grid_tri_tex.id(), GL_R32UI, grid_tri_buffer.id());
+  grid_min = glm::vec3(origin);
+  grid_dims = glm::vec3(dims);
+  grid_cell = float(cell);
 }
 
 void Renderer::Impl::buildTexelMesh() {
@@ -1222,11 +1298,13 @@ void Renderer::Impl::ensureFrame(int w, int h, bool linear) {
   tex_hit_depth = makeTexture(GL_R32F, w, h, GL_NEAREST);
   tex_ds = makeTexture(GL_DEPTH32F_STENCIL8, w, h, GL_NEAREST);
   tex_faces = makeTexture(GL_RG32F, w, h, GL_NEAREST);
+  tex_count = makeTexture(GL_R8, w, h, GL_NEAREST);
   fbo_id = gl::createFramebuffer(gl);
   gl.NamedFramebufferTexture(fbo_id.id(), GL_COLOR_ATTACHMENT0, tex_faces.id(), 0);
+  gl.NamedFramebufferTexture(fbo_id.id(), GL_COLOR_ATTACHMENT1, tex_count.id(), 0);
   gl.NamedFramebufferTexture(fbo_id.id(), GL_DEPTH_STENCIL_ATTACHMENT, tex_ds.id(), 0);
-  const GLenum id_bufs[] = {GL_COLOR_ATTACHMENT0};
-  gl.NamedFramebufferDrawBuffers(fbo_id.id(), 1, id_bufs);
+  const GLenum id_bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+  gl.NamedFramebufferDrawBuffers(fbo_id.id(), 2, id_bufs);
   fbo_frame = gl::createFramebuffer(gl);
   gl.NamedFramebufferTexture(fbo_frame.id(), GL_COLOR_ATTACHMENT0, tex_color.id(), 0);
   gl.NamedFramebufferTexture(fbo_frame.id(), GL_COLOR_ATTACHMENT1, tex_normal.id(), 0);
@@ -1437,8 +1515,9 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     const bool back_pass = backPassNeeded(eye);
     const gl::Object& id_prog = reliefProgram("id");
     const gl::Object& march_prog = reliefProgram("march");
+    const gl::Object& layers_prog = reliefProgram("layers");
     const gl::Object* back_prog = back_pass ? &reliefProgram("back") : nullptr;
-    for (const gl::Object* pp : {&id_prog, &march_prog, back_prog}) {
+    for (const gl::Object* pp : {&id_prog, &march_prog, &layers_prog, back_prog}) {
       if (!pp) continue;
       const gl::Object& p = *pp;
       common(p);
@@ -1450,6 +1529,9 @@ RenderResult Renderer::Impl::render(const Camera& camera,
       set1f(p, "uNear", float(near));
       setMat4(p, "uInvViewProj", glm::mat4(glm::inverse(proj * view)));
       set2f(p, "uViewport", float(W), float(H));
+      set3f(p, "uGridMin", grid_min);
+      set3f(p, "uGridDims", grid_dims);
+      set1f(p, "uGridCell", grid_cell);
     }
     // Eye depth range of the model (bbox corners) for the entry-face depth codes.
     double zlo = 1e300, zhi = -1e300;
@@ -1483,23 +1565,30 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.BindTextureUnit(5, tri_tex.id());
     gl.BindTextureUnit(7, range_tex.id());
     gl.BindTextureUnit(8, bend_tex.id());
+    gl.BindTextureUnit(9, grid_cell_tex.id());
+    gl.BindTextureUnit(10, grid_tri_tex.id());
     gl.BindTextureUnit(0, tex_h.id());
     // Entry faces: MAX-blended packed codes (no depth test), stencil = 1 where covered.
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_id.id());
     gl.ClearNamedFramebufferfv(fbo_id.id(), GL_COLOR, 0, clear0);
+    gl.ClearNamedFramebufferfv(fbo_id.id(), GL_COLOR, 1, clear0);
     gl.Disable(GL_FRAMEBUFFER_SRGB);
     gl.Disable(GL_DEPTH_TEST);
     gl.Enable(GL_STENCIL_TEST);
     gl.StencilFunc(GL_ALWAYS, 1, 0xff);
     gl.StencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
     gl.Enablei(GL_BLEND, 0);
-    gl.BlendEquation(GL_MAX);
+    gl.Enablei(GL_BLEND, 1);
+    gl.BlendEquationi(0, GL_MAX);
+    gl.BlendEquationi(1, GL_FUNC_ADD);  // the number of entry faces
+    gl.BlendFunci(1, GL_ONE, GL_ONE);
     gl.Enable(GL_CULL_FACE);
     gl.CullFace(GL_BACK);
     gl.UseProgram(id_prog.id());
     gl.BindVertexArray(base_gl.vao.id());
     gl.DrawElements(GL_TRIANGLES, base_gl.index_count, GL_UNSIGNED_INT, nullptr);
     gl.Disablei(GL_BLEND, 0);
+    gl.Disablei(GL_BLEND, 1);
     gl.Disable(GL_CULL_FACE);
     phase(gl, "id pass");
     // The march, full screen, where the stencil says the shell is.
@@ -1508,14 +1597,39 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.StencilFunc(GL_EQUAL, 1, 0xff);
     gl.StencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
     gl.BindTextureUnit(3, tex_faces.id());
+    gl.BindTextureUnit(11, tex_count.id());
     tiles_thread.join();
     if (tiles_error) std::rethrow_exception(tiles_error);
     const GLsizei tile_vertices = uploadMarchTiles(tile_quads, W, H);
     gl.UseProgram(march_prog.id());
     gl.BindVertexArray(tile_vao.id());
     if (tile_vertices > 0) gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
-    gl.Disable(GL_STENCIL_TEST);
     phase(gl, "march");
+    // Pixels whose ray enters the shell more than twice and found nothing at the nearest entry:
+    // the march wrote -(where it ended) - 1 as their depth. A trivial pass moves them to
+    // stencil 2 (a shader's outcome cannot set the stencil under early tests), counting them;
+    // only if there are any, the layers pass walks on to the entries in between, early-tested
+    // on stencil 2 (a discard in its own shader would not spare the rest of the shader).
+    if (tile_vertices > 0) {
+      gl.TextureBarrier();
+      gl.BindTextureUnit(6, tex_hit_depth.id());
+      if (!more_layers_query) more_layers_query = gl::createQuery(gl, GL_ANY_SAMPLES_PASSED);
+      gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+      gl.StencilOp(GL_KEEP, GL_KEEP, GL_INCR);
+      gl.UseProgram(program("fullscreen.vert", "relief_mark.frag", "", false).id());
+      gl.BeginQuery(GL_ANY_SAMPLES_PASSED, more_layers_query.id());
+      gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
+      gl.EndQuery(GL_ANY_SAMPLES_PASSED);
+      gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+      gl.StencilFunc(GL_EQUAL, 2, 0xff);
+      gl.StencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+      gl.UseProgram(layers_prog.id());
+      gl.BeginConditionalRender(more_layers_query.id(), GL_QUERY_WAIT);
+      gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
+      gl.EndConditionalRender();
+    }
+    gl.Disable(GL_STENCIL_TEST);
+    phase(gl, "layers");
     if (back_prog) {
       gl.CopyImageSubData(tex_color.id(), GL_TEXTURE_2D, 0, 0, 0, 0, tex_mask.id(), GL_TEXTURE_2D,
                           0, 0, 0, 0, W, H, 1);
@@ -1728,6 +1842,8 @@ Renderer::Renderer(const RenderOptions& options) : impl_(std::make_unique<Impl>(
   // Compile the default programs now, so that a shader problem shows at construction.
   impl_->reliefProgram("id");
   impl_->reliefProgram("march");
+  impl_->reliefProgram("layers");
+  impl_->program("fullscreen.vert", "relief_mark.frag", "", false);
   impl_->program("mesh.vert", "mesh.frag", "", true);
   impl_->program("marker.vert", "marker.frag", "", true);
 }

@@ -268,5 +268,65 @@ TEST(CorpusRun, SceneNamingAMeshRunsEndToEnd) {
   fs::remove_all(dir);
 }
 
+#ifdef WINDWORN_TEST_HAVE_RENDER
+// Relief against mesh mode on a mesh whose rays enter the shell three or four times (the knot's
+// tubes pass behind each other): a ray that misses the nearest tube near its silhouette must go
+// on to the tube behind it, not only to the farthest one. Before the grid walk, these views had
+// 13 and 26 pixels of background inside the mesh frame's silhouette.
+TEST(CorpusRun, ReliefFindsTheMiddleLayers) {
+  const fs::path mesh = corpusFile("knot1.off");
+  if (!fs::exists(mesh)) GTEST_SKIP() << "corpus mesh " << mesh << " not found";
+  const fs::path dir =
+      fs::temp_directory_path() / ("windworn-corpus-layers-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  auto run = [&](const std::string& args) {
+    const std::string cmd =
+        std::string(WINDWORN_EXE) + " " + args + " > " + (dir / "log.txt").string() + " 2>&1";
+    const int status = std::system(cmd.c_str());
+    return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  };
+  ASSERT_TRUE(run("preprocess " + mesh.string() + " -o " + (dir / "model").string() +
+                  " --resolution 512 --base-faces 3000"));
+  for (const char* azimuth : {"110", "270"}) {
+    SCOPED_TRACE(azimuth);
+    std::vector<uint8_t> alpha[2];
+    for (int mode = 0; mode < 2; ++mode) {
+      const fs::path out = dir / (std::string(mode ? "mesh_" : "relief_") + azimuth);
+      ASSERT_TRUE(run("render " + (dir / "model").string() + " -o " + out.string() +
+                      " --background transparent --camera azimuth=" + azimuth +
+                      (mode ? " --mode mesh" : "")));
+      OIIO::ImageBuf img((out / "step.0000.png").string());
+      ASSERT_TRUE(img.read(0, 0, true, OIIO::TypeDesc::UINT8));
+      ASSERT_EQ(img.nchannels(), 4);
+      const int w = img.spec().width, h = img.spec().height;
+      std::vector<uint8_t> px(size_t(w) * h * 4);
+      ASSERT_TRUE(
+          img.get_pixels(OIIO::ROI(0, w, 0, h, 0, 1, 0, 4), OIIO::TypeDesc::UINT8, px.data()));
+      for (size_t i = 0; i < size_t(w) * h; ++i) alpha[mode].push_back(px[4 * i + 3]);
+    }
+    const int w = 800, h = 800;
+    ASSERT_EQ(alpha[0].size(), size_t(w) * h);
+    int holes = 0, both = 0, either = 0;
+    for (int y = 1; y + 1 < h; ++y)
+      for (int x = 1; x + 1 < w; ++x) {
+        bool inside = true;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            inside = inside && alpha[1][size_t(y + dy) * w + size_t(x + dx)] > 0;
+        const bool r = alpha[0][size_t(y) * w + x] > 0, m = alpha[1][size_t(y) * w + x] > 0;
+        if (inside && !r) ++holes;
+        both += r && m;
+        either += r || m;
+      }
+    std::printf("knot, azimuth %s: %d holes, IoU %.4f\n", azimuth, holes,
+                double(both) / std::max(either, 1));
+    EXPECT_LE(holes, 3);
+    EXPECT_GE(double(both) / std::max(either, 1), 0.99);
+  }
+  fs::remove_all(dir);
+}
+#endif
+
 }  // namespace
 }  // namespace windworn
