@@ -15,7 +15,6 @@ set(WINDWORN_SHADER_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/relief.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/relief_common.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/relief_id.frag
-  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/relief_mark.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/relief_march.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/relief_back.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/mesh.vert

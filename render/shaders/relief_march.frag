@@ -1,14 +1,14 @@
 // Relief mode, pass 2 (screen tiles the shell covers): the ray march for every pixel the stencil
 // marks as covered by the shell, from the nearest entry face and, where that ray leaves the shell
-// without a hit, from the farthest one; where the ray enters the shell more than twice, pass 3
-// (MORE_LAYERS, the same tiles) walks on to the entries in between. Running per pixel rather than per base-triangle fragment
+// without a hit, from the farthest one (LAYERS 0: pixels with one or two entry faces); with
+// three or more (LAYERS 1) a miss at the nearest is marked, and LAYERS 2 (the same pixels) walks
+// on to the entries in between. Running per pixel rather than per base-triangle fragment
 // keeps llvmpipe's SIMD lanes full (base triangles cover ~10 pixels each, so a forward pass runs
 // half-empty 8-lane groups); the early stencil test skips the background inside the tiles.
 layout(early_fragment_tests) in;
-#if MORE_LAYERS
+#if LAYERS == 2
 layout(binding = 6) uniform sampler2D uHitDepth;  // the march's depth: < 0 marks this pass's pixels
 #endif
-layout(binding = 11) uniform sampler2D uCount;    // entry faces per pixel (relief_id.frag)
 layout(binding = 3) uniform sampler2D uFaces;  // packed nearest / farthest entry faces
                                                // (relief_id.frag: always normal floats)
 uniform mat4 uInvViewProj;
@@ -19,12 +19,12 @@ layout(location = 2) out float oDepth;  // window-space depth of the hit
 
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
-#if MORE_LAYERS
-  float mark = texelFetch(uHitDepth, p, 0).r;  // stencil 2: the march marked this pixel
+#if LAYERS == 2
+  float mark = texelFetch(uHitDepth, p, 0).r;
+  if (mark >= 0.0) discard;  // settled by the march
 #endif
   uvec2 faces = floatBitsToUint(texelFetch(uFaces, p, 0).rg) & 0xfffffu;
-  // Entry faces besides the nearest and the farthest?
-  bool more_layers = texelFetch(uCount, p, 0).r * 255.0 > 2.5;
+  const bool more_layers = LAYERS == 1;  // entry faces besides the nearest and the farthest
   uint near_id = faces.x, far_id = faces.y;
   vec2 ndc = gl_FragCoord.xy / uViewport * 2.0 - 1.0;
   vec4 a = uInvViewProj * vec4(ndc, -1.0, 1.0), b = uInvViewProj * vec4(ndc, 1.0, 1.0);
@@ -33,7 +33,7 @@ void main() {
   Frame f;
   float t = 0.0;
   vec3 o = uEye;
-#if !MORE_LAYERS
+#if LAYERS < 2
   // The nearest entry face, then (a ray that left the shell without a hit) the farthest, where
   // the pixel has only these two; with more, the rest is the layers pass's (below).
   float pos = 0.0;  // eye distance where the first march ended

@@ -258,8 +258,6 @@ struct Renderer::Impl {
   bool f_linear = false;
   gl::Object tex_color, tex_normal, tex_hit_depth, tex_mask;  // frame targets
   gl::Object tex_ds, tex_faces;  // depth-stencil; packed nearest / farthest entry faces
-  gl::Object tex_count;          // entry faces per pixel (R8, 1/255 each)
-  gl::Object more_layers_query;  // any pixel left to the layers pass?
   gl::Object fbo_id, fbo_frame;
 
   void buildMarker() {
@@ -289,10 +287,12 @@ struct Renderer::Impl {
   /// Relief programs: "id" (entry faces), "march" (full screen), "back" (back faces).
   const gl::Object& reliefProgram(const std::string& which) {
     if (which == "id") return program("relief.vert", "relief_id.frag", "", true);
-    // "layers": the march shader again, for the pixels the march left to later shell layers.
-    const std::string defines = fmt::format(
-        "#define BACK_PASS {}\n#define SELF_SHADOWS {}\n#define MORE_LAYERS {}\n",
-        which == "back" ? 1 : 0, options.self_shadows ? 1 : 0, which == "layers" ? 1 : 0);
+    // The march shader in three forms (relief_march.frag): "march" for pixels with one or two
+    // entry faces, "march3" for pixels with more, "layers" for those "march3" left unresolved.
+    const int layers = which == "march3" ? 1 : which == "layers" ? 2 : 0;
+    const std::string defines =
+        fmt::format("#define BACK_PASS {}\n#define SELF_SHADOWS {}\n#define LAYERS {}\n",
+                    which == "back" ? 1 : 0, options.self_shadows ? 1 : 0, layers);
     const std::string common =
         shaderSource("common.glsl") + "\n" + shaderSource("relief_common.glsl");
     const std::string key = which + "|" + defines;
@@ -303,7 +303,7 @@ struct Renderer::Impl {
         which == "back" ? shaderSource("relief.vert") : shaderSource("fullscreen.vert");
     const std::string vs_prefix =
         "#version 450 core\n" + defines + shaderSource("common.glsl") + "\n#line 1\n";
-    const std::string fs = which == "layers" ? "march" : which;
+    const std::string fs = layers > 0 ? "march" : which;
     gl::Object p = gl::buildProgram(gl, "relief_" + which, vs_prefix + vs,
                                     prefix + shaderSource("relief_" + fs + ".frag"));
     return programs.emplace(key, std::move(p)).first->second;
@@ -1298,13 +1298,11 @@ void Renderer::Impl::ensureFrame(int w, int h, bool linear) {
   tex_hit_depth = makeTexture(GL_R32F, w, h, GL_NEAREST);
   tex_ds = makeTexture(GL_DEPTH32F_STENCIL8, w, h, GL_NEAREST);
   tex_faces = makeTexture(GL_RG32F, w, h, GL_NEAREST);
-  tex_count = makeTexture(GL_R8, w, h, GL_NEAREST);
   fbo_id = gl::createFramebuffer(gl);
   gl.NamedFramebufferTexture(fbo_id.id(), GL_COLOR_ATTACHMENT0, tex_faces.id(), 0);
-  gl.NamedFramebufferTexture(fbo_id.id(), GL_COLOR_ATTACHMENT1, tex_count.id(), 0);
   gl.NamedFramebufferTexture(fbo_id.id(), GL_DEPTH_STENCIL_ATTACHMENT, tex_ds.id(), 0);
-  const GLenum id_bufs[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-  gl.NamedFramebufferDrawBuffers(fbo_id.id(), 2, id_bufs);
+  const GLenum id_bufs[] = {GL_COLOR_ATTACHMENT0};
+  gl.NamedFramebufferDrawBuffers(fbo_id.id(), 1, id_bufs);
   fbo_frame = gl::createFramebuffer(gl);
   gl.NamedFramebufferTexture(fbo_frame.id(), GL_COLOR_ATTACHMENT0, tex_color.id(), 0);
   gl.NamedFramebufferTexture(fbo_frame.id(), GL_COLOR_ATTACHMENT1, tex_normal.id(), 0);
@@ -1515,9 +1513,10 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     const bool back_pass = backPassNeeded(eye);
     const gl::Object& id_prog = reliefProgram("id");
     const gl::Object& march_prog = reliefProgram("march");
+    const gl::Object& march3_prog = reliefProgram("march3");
     const gl::Object& layers_prog = reliefProgram("layers");
     const gl::Object* back_prog = back_pass ? &reliefProgram("back") : nullptr;
-    for (const gl::Object* pp : {&id_prog, &march_prog, &layers_prog, back_prog}) {
+    for (const gl::Object* pp : {&id_prog, &march_prog, &march3_prog, &layers_prog, back_prog}) {
       if (!pp) continue;
       const gl::Object& p = *pp;
       common(p);
@@ -1568,65 +1567,52 @@ RenderResult Renderer::Impl::render(const Camera& camera,
     gl.BindTextureUnit(9, grid_cell_tex.id());
     gl.BindTextureUnit(10, grid_tri_tex.id());
     gl.BindTextureUnit(0, tex_h.id());
-    // Entry faces: MAX-blended packed codes (no depth test), stencil = 1 where covered.
+    // Entry faces: MAX-blended packed codes (no depth test); the stencil counts them per pixel.
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_id.id());
     gl.ClearNamedFramebufferfv(fbo_id.id(), GL_COLOR, 0, clear0);
-    gl.ClearNamedFramebufferfv(fbo_id.id(), GL_COLOR, 1, clear0);
     gl.Disable(GL_FRAMEBUFFER_SRGB);
     gl.Disable(GL_DEPTH_TEST);
     gl.Enable(GL_STENCIL_TEST);
-    gl.StencilFunc(GL_ALWAYS, 1, 0xff);
-    gl.StencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
+    gl.StencilFunc(GL_ALWAYS, 0, 0xff);
+    gl.StencilOp(GL_KEEP, GL_KEEP, GL_INCR);
     gl.Enablei(GL_BLEND, 0);
-    gl.Enablei(GL_BLEND, 1);
-    gl.BlendEquationi(0, GL_MAX);
-    gl.BlendEquationi(1, GL_FUNC_ADD);  // the number of entry faces
-    gl.BlendFunci(1, GL_ONE, GL_ONE);
+    gl.BlendEquation(GL_MAX);
     gl.Enable(GL_CULL_FACE);
     gl.CullFace(GL_BACK);
     gl.UseProgram(id_prog.id());
     gl.BindVertexArray(base_gl.vao.id());
     gl.DrawElements(GL_TRIANGLES, base_gl.index_count, GL_UNSIGNED_INT, nullptr);
     gl.Disablei(GL_BLEND, 0);
-    gl.Disablei(GL_BLEND, 1);
     gl.Disable(GL_CULL_FACE);
     phase(gl, "id pass");
-    // The march, full screen, where the stencil says the shell is.
+    // The march, over the tiles, where the stencil says the shell is.
     if (!outputs.linear) gl.Enable(GL_FRAMEBUFFER_SRGB);
     gl.BindFramebuffer(GL_FRAMEBUFFER, fbo_frame.id());
-    gl.StencilFunc(GL_EQUAL, 1, 0xff);
     gl.StencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
     gl.BindTextureUnit(3, tex_faces.id());
-    gl.BindTextureUnit(11, tex_count.id());
     tiles_thread.join();
     if (tiles_error) std::rethrow_exception(tiles_error);
     const GLsizei tile_vertices = uploadMarchTiles(tile_quads, W, H);
-    gl.UseProgram(march_prog.id());
     gl.BindVertexArray(tile_vao.id());
-    if (tile_vertices > 0) gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
-    phase(gl, "march");
-    // Pixels whose ray enters the shell more than twice and found nothing at the nearest entry:
-    // the march wrote -(where it ended) - 1 as their depth. A trivial pass moves them to
-    // stencil 2 (a shader's outcome cannot set the stencil under early tests), counting them;
-    // only if there are any, the layers pass walks on to the entries in between, early-tested
-    // on stencil 2 (a discard in its own shader would not spare the rest of the shader).
     if (tile_vertices > 0) {
+      // Pixels with one entry face, with two (the nearest, then the farthest), then with three
+      // or more: those mark a ray that misses at the nearest face with -(where it ended) - 1
+      // as its depth, and the layers pass (the same pixels; the rest discard at once, and only
+      // SIMD groups holding such a pixel run it) walks on to the entries in between. Separate
+      // draws by the stencil count, as an llvmpipe shader runs both sides of its branches.
+      gl.UseProgram(march_prog.id());
+      gl.StencilFunc(GL_EQUAL, 1, 0xff);
+      gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
+      gl.StencilFunc(GL_EQUAL, 2, 0xff);
+      gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
+      gl.StencilFunc(GL_LEQUAL, 3, 0xff);  // 3 <= count
+      gl.UseProgram(march3_prog.id());
+      gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
+      phase(gl, "march");
       gl.TextureBarrier();
       gl.BindTextureUnit(6, tex_hit_depth.id());
-      if (!more_layers_query) more_layers_query = gl::createQuery(gl, GL_ANY_SAMPLES_PASSED);
-      gl.ColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-      gl.StencilOp(GL_KEEP, GL_KEEP, GL_INCR);
-      gl.UseProgram(program("fullscreen.vert", "relief_mark.frag", "", false).id());
-      gl.BeginQuery(GL_ANY_SAMPLES_PASSED, more_layers_query.id());
-      gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
-      gl.EndQuery(GL_ANY_SAMPLES_PASSED);
-      gl.ColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-      gl.StencilFunc(GL_EQUAL, 2, 0xff);
-      gl.StencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
       gl.UseProgram(layers_prog.id());
-      gl.BeginConditionalRender(more_layers_query.id(), GL_QUERY_WAIT);
       gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
-      gl.EndConditionalRender();
     }
     gl.Disable(GL_STENCIL_TEST);
     phase(gl, "layers");
@@ -1842,8 +1828,8 @@ Renderer::Renderer(const RenderOptions& options) : impl_(std::make_unique<Impl>(
   // Compile the default programs now, so that a shader problem shows at construction.
   impl_->reliefProgram("id");
   impl_->reliefProgram("march");
+  impl_->reliefProgram("march3");
   impl_->reliefProgram("layers");
-  impl_->program("fullscreen.vert", "relief_mark.frag", "", false);
   impl_->program("mesh.vert", "mesh.frag", "", true);
   impl_->program("marker.vert", "marker.frag", "", true);
 }
