@@ -54,6 +54,12 @@ Object createVertexArray(const Api& gl) {
   return Object(&gl, id, [](const Api& a, GLuint i) { a.DeleteVertexArrays(1, &i); });
 }
 
+Object createQuery(const Api& gl, GLenum target) {
+  GLuint id = 0;
+  gl.CreateQueries(target, 1, &id);
+  return Object(&gl, id, [](const Api& a, GLuint i) { a.DeleteQueries(1, &i); });
+}
+
 namespace {
 
 Object compile(const Api& gl, GLenum stage, const std::string& name, const std::string& source) {

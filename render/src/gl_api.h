@@ -55,6 +55,12 @@ namespace windworn::gl {
   X(PFNGLENABLEIPROC, Enablei)                                         \
   X(PFNGLDISABLEIPROC, Disablei)                                       \
   X(PFNGLBLENDEQUATIONPROC, BlendEquation)                             \
+  X(PFNGLCREATEQUERIESPROC, CreateQueries)                             \
+  X(PFNGLDELETEQUERIESPROC, DeleteQueries)                             \
+  X(PFNGLBEGINQUERYPROC, BeginQuery)                                   \
+  X(PFNGLENDQUERYPROC, EndQuery)                                       \
+  X(PFNGLBEGINCONDITIONALRENDERPROC, BeginConditionalRender)           \
+  X(PFNGLENDCONDITIONALRENDERPROC, EndConditionalRender)               \
   X(PFNGLBINDFRAMEBUFFERPROC, BindFramebuffer)                         \
   X(PFNGLREADPIXELSPROC, ReadPixels)                                   \
   X(PFNGLCREATEVERTEXARRAYSPROC, CreateVertexArrays)                   \
@@ -139,6 +145,7 @@ Object createTexture(const Api& gl, GLenum target);
 Object createBuffer(const Api& gl);
 Object createFramebuffer(const Api& gl);
 Object createVertexArray(const Api& gl);
+Object createQuery(const Api& gl, GLenum target);
 
 /// Compiles and links a program from vertex and fragment sources; windworn::Error with the
 /// info log (and `name`) on failure.

@@ -258,6 +258,7 @@ struct Renderer::Impl {
   bool f_linear = false;
   gl::Object tex_color, tex_normal, tex_hit_depth, tex_mask;  // frame targets
   gl::Object tex_ds, tex_faces;  // depth-stencil; packed nearest / farthest entry faces
+  gl::Object layers_query;       // did any pixel with three or more entry faces get marched?
   gl::Object fbo_id, fbo_frame;
 
   void buildMarker() {
@@ -1607,12 +1608,19 @@ RenderResult Renderer::Impl::render(const Camera& camera,
       gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
       gl.StencilFunc(GL_LEQUAL, 3, 0xff);  // 3 <= count
       gl.UseProgram(march3_prog.id());
+      if (!layers_query) layers_query = gl::createQuery(gl, GL_ANY_SAMPLES_PASSED);
+      gl.BeginQuery(GL_ANY_SAMPLES_PASSED, layers_query.id());
       gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
+      gl.EndQuery(GL_ANY_SAMPLES_PASSED);
       phase(gl, "march");
+      // Only where some pixel has three or more entry faces (most views of most models have
+      // none): the barrier would end the frame's scene early for nothing.
+      gl.BeginConditionalRender(layers_query.id(), GL_QUERY_WAIT);
       gl.TextureBarrier();
       gl.BindTextureUnit(6, tex_hit_depth.id());
       gl.UseProgram(layers_prog.id());
       gl.DrawArrays(GL_TRIANGLES, 0, tile_vertices);
+      gl.EndConditionalRender();
     }
     gl.Disable(GL_STENCIL_TEST);
     phase(gl, "layers");
