@@ -339,6 +339,15 @@ struct Renderer::Impl {
     gl.ProgramUniformMatrix4fv(p.id(), loc(p, n), 1, GL_FALSE, glm::value_ptr(m));
   }
 
+  /// A texel buffer over `bytes` of `data` (immutable storage): the buffer and its texture.
+  void makeTexelBuffer(gl::Object& buffer, gl::Object& texture, GLenum format, const void* data,
+                       size_t bytes) {
+    buffer = gl::createBuffer(gl);
+    gl.NamedBufferStorage(buffer.id(), GLsizeiptr(bytes), data, 0);
+    texture = gl::createTexture(gl, GL_TEXTURE_BUFFER);
+    gl.TextureBuffer(texture.id(), format, buffer.id());
+  }
+
   gl::Object makeTexture(GLenum internal_format, int w, int h, GLenum filter) {
     gl::Object t = gl::createTexture(gl, GL_TEXTURE_2D);
     gl.TextureStorage2D(t.id(), 1, internal_format, w, h);
@@ -664,16 +673,9 @@ void Renderer::Impl::setModel(const ModelBundle& m) {
   base_indices = indices;
   // Texel buffers rather than storage buffers: llvmpipe fetches texels with vector gathers, but
   // loads a storage buffer lane by lane (a loop with a branch per lane and component).
-  tri_buffer = gl::createBuffer(gl);
-  gl.NamedBufferStorage(tri_buffer.id(), GLsizeiptr(tris.size() * sizeof(TriangleRecord)),
-                        tris.data(), 0);
-  tri_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
-  gl.TextureBuffer(tri_tex.id(), GL_RGBA32UI, tri_buffer.id());
-  bend_buffer = gl::createBuffer(gl);
-  gl.NamedBufferStorage(bend_buffer.id(), GLsizeiptr(bends.size() * sizeof(float)), bends.data(),
-                        0);
-  bend_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
-  gl.TextureBuffer(bend_tex.id(), GL_RGBA32F, bend_buffer.id());
+  makeTexelBuffer(tri_buffer, tri_tex, GL_RGBA32UI, tris.data(),
+                  tris.size() * sizeof(TriangleRecord));
+  makeTexelBuffer(bend_buffer, bend_tex, GL_RGBA32F, bends.data(), bends.size() * sizeof(float));
   buildEntryGrid(mesh);
   range_buffer = gl::createBuffer(gl);
   gl.NamedBufferStorage(range_buffer.id(), GLsizeiptr(nt * 4 * sizeof(float)), nullptr,
@@ -985,16 +987,10 @@ void Renderer::Impl::buildEntryGrid(const BaseMesh& mesh) {
   std::vector<uint32_t> fill(count.begin(), count.end() - 1);
   for (size_t t = 0; t < nt; ++t) forCells(t, [&](size_t i) { list[fill[i]++] = uint32_t(t); });
   if (list.empty()) list.push_back(0);
-  grid_cell_buffer = gl::createBuffer(gl);
-  gl.NamedBufferStorage(grid_cell_buffer.id(), GLsizeiptr(count.size() * sizeof(uint32_t)),
-                        count.data(), 0);
-  grid_cell_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
-  gl.TextureBuffer(grid_cell_tex.id(), GL_R32UI, grid_cell_buffer.id());
-  grid_tri_buffer = gl::createBuffer(gl);
-  gl.NamedBufferStorage(grid_tri_buffer.id(), GLsizeiptr(list.size() * sizeof(uint32_t)),
-                        list.data(), 0);
-  grid_tri_tex = gl::createTexture(gl, GL_TEXTURE_BUFFER);
-  gl.TextureBuffer(grid_tri_tex.id(), GL_R32UI, grid_tri_buffer.id());
+  makeTexelBuffer(grid_cell_buffer, grid_cell_tex, GL_R32UI, count.data(),
+                  count.size() * sizeof(uint32_t));
+  makeTexelBuffer(grid_tri_buffer, grid_tri_tex, GL_R32UI, list.data(),
+                  list.size() * sizeof(uint32_t));
   grid_min = glm::vec3(origin);
   grid_dims = glm::vec3(dims);
   grid_cell = float(cell);
