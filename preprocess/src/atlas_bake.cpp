@@ -117,7 +117,14 @@ OriginalMesh::Query OriginalMesh::castInward(V3 origin, V3 dir, double outward_l
     q.point = out->point;
     return q;
   }
-  // No usable hit: the point of the inward ray closest to the mesh. Samples over twice the
+  Query closest = closestOnRay(origin, dir);
+  closest.back_face = q.back_face;
+  return closest;
+}
+
+OriginalMesh::Query OriginalMesh::closestOnRay(V3 origin, V3 dir) const {
+  Query q;
+  // The point of the inward ray closest to the mesh. Samples over twice the
   // origin's distance find the best stretch of the ray; alternating projections from there
   // (closest mesh point of the ray point, then the ray point closest to that; each step lowers
   // the distance) settle on the local minimum. Queries start from the last closest point.

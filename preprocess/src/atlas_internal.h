@@ -226,6 +226,8 @@ class OriginalMesh {
   /// otherwise (no hit, or a back-face hit) an outward hit within `outward_limit` (t = 0), else
   /// the point of the inward ray closest to the mesh (t >= 0; `point` = the closest mesh point).
   Query castInward(V3 origin, V3 dir, double outward_limit) const;
+  /// castInward's last resort alone: the point of the inward ray closest to the mesh.
+  Query closestOnRay(V3 origin, V3 dir) const;
   /// Distance from p to the mesh, and the closest point.
   double distance(V3 p, V3* closest = nullptr) const;
 

@@ -344,7 +344,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     bool back = false, grazing = false, fill = false;
   };
   std::vector<Sample> sample(texels);
-  auto bake = [&](size_t idx, const BasePoint& bp) {
+  auto bake = [&](size_t idx, const BasePoint& bp, bool closest_only = false) {
     const auto& F = topo.face[size_t(bp.face)];
     V3 b, nb;
     for (int k = 0; k < 3; ++k) {
@@ -353,7 +353,8 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     }
     nb = normalize(nb);
     Sample& s = sample[idx];
-    const OriginalMesh::Query q = mesh.castInward(b, nb, outward_limit);
+    const OriginalMesh::Query q =
+        closest_only ? mesh.closestOnRay(b, nb) : mesh.castInward(b, nb, outward_limit);
     s.kind = q.kind;
     s.back = q.back_face;
     s.fill = !original.face_fill.empty() && original.face_fill[q.face];
@@ -384,6 +385,42 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
         m.displacement.plane(0)[idx] = float(s.d);
       }
   });
+  // Spikes: a ray that ran through a gap to a far part of the model (the corpus armadillo had
+  // 17 texels 2-75% of the diagonal deep, where the 99th percentile is 0.27%) leaves a needle
+  // in the displaced surface and sets max_displacement. A valid texel deeper than the median of
+  // its valid same-chart neighbours (at least three of the eight) by more than kSpike of the
+  // diagonal takes the last resort of the bake instead: the point of its ray closest to the
+  // mesh, which lies near the gap's entrance rather than across it.
+  constexpr double kSpike = 0.02;
+  constexpr int kSpikePasses = 3;  // a cluster of such texels goes from its rim inwards
+  std::vector<size_t> spikes;
+  for (int pass = 0; pass < kSpikePasses; ++pass) {
+    std::vector<size_t> found;
+    for (int y = 1; y + 1 < H; ++y)
+      for (int x = 1; x + 1 < W; ++x) {
+        const size_t idx = size_t(y) * W + x;
+        if (!layout.valid[idx] || sample[idx].kind != OriginalMesh::Kind::kHit) continue;
+        double around[8];
+        int count = 0;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const size_t j = size_t(y + dy) * W + size_t(x + dx);
+            if (j != idx && layout.valid[j] && layout.chart_of[j] == layout.chart_of[idx])
+              around[count++] = sample[j].d;
+          }
+        if (count < 3) continue;
+        std::nth_element(around, around + count / 2, around + count);
+        if (sample[idx].d > around[count / 2] + kSpike * diagonal) found.push_back(idx);
+      }
+    if (found.empty()) break;
+    for (const size_t idx : found) {
+      const auto [b, nb] = bake(idx, layout.valid_point[idx], true);
+      Sample& s = sample[idx];
+      s.s = b - s.d * nb;
+      m.displacement.plane(0)[idx] = float(s.d);
+    }
+    spikes.insert(spikes.end(), found.begin(), found.end());
+  }
   parallelFor(int(layout.gutters.size()), workers, [&](int k) {
     const GutterTexel& gt = layout.gutters[size_t(k)];
     const auto [b, nb] = bake(gt.texel, gt.point);
@@ -415,8 +452,8 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   m.max_displacement = float(max_d + options.displacement_margin * diagonal);
   const double hit_fraction = valid_count ? double(hits) / double(valid_count) : 0.0;
   const double fill_fraction = valid_count ? double(fill) / double(valid_count) : 0.0;
-  endStage("bake", fmt::format("{} valid texels, hit fraction {:.5f}, {} violations", valid_count,
-                               hit_fraction, violations));
+  endStage("bake", fmt::format("{} valid texels, hit fraction {:.5f}, {} violations, {} spikes",
+                               valid_count, hit_fraction, violations, spikes.size()));
 
   // Surface derivatives: central differences of S in double at valid texels; every neighbour
   // is a valid or gutter texel of the same chart.
@@ -562,6 +599,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
       {"ray_hit_fraction", hit_fraction},
       {"atlas_coverage", coverage},
       {"heightfield_violations", violations},
+      {"despiked_texels", spikes.size()},
       {"base_faces", topo.face.size()},
       {"charts", charts.size()},
       {"texel_density", layout.density},

@@ -177,6 +177,26 @@ TEST_P(Corpus, EndToEndAt1024) {
   EXPECT_EQ(std::min(positive, negative), 0u);
   EXPECT_EQ(positive + negative, bm.uv_indices.size());
 
+  // No needles: no valid texel far deeper than the median of its valid neighbours (a ray that
+  // ran through a gap to a far part of the model; the armadillo had 10 such texels 5-75% of
+  // the diagonal deep before the bake replaced them with the closest point of their ray).
+  size_t needles = 0;
+  for (int y = 1; y + 1 < m.height; ++y)
+    for (int x = 1; x + 1 < m.width; ++x) {
+      const size_t i = size_t(y) * m.width + x;
+      if (!m.valid[i]) continue;
+      std::vector<float> around;
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const size_t j = size_t(y + dy) * m.width + size_t(x + dx);
+          if (j != i && m.valid[j]) around.push_back(m.displacement.data[j]);
+        }
+      if (around.size() < 3) continue;
+      std::nth_element(around.begin(), around.begin() + long(around.size() / 2), around.end());
+      needles += m.displacement.data[i] > around[around.size() / 2] + 0.05 * r.diagonal;
+    }
+  EXPECT_LE(needles, 2u);
+
   // Export of the un-eroded model against the input, both ways: every input point is on the
   // export, and every exported point is on the input or on one of its hole fills (the same
   // fillHoles preprocessMesh applies).
@@ -207,11 +227,11 @@ TEST_P(Corpus, EndToEndAt1024) {
       "%-24s 1024^2: base %zu faces, %zu charts | hausdorff_rel %.2e, ray_hit_fraction "
       "%.5f, heightfield_violations %zu, coverage %.3f | holes %zu filled (%.1f%% of the area, "
       "%.1f%% of the texels), %zu open | export %zu vertices, Hausdorff %.2e / %.2e | "
-      "seconds%s (measured %.2f)\n",
+      "needles %zu (despiked %d) | seconds%s (measured %.2f)\n",
       GetParam().file, r.base_faces, r.charts, r.hausdorff_rel, r.ray_hit_fraction,
       r.heightfield_violations, r.atlas_coverage, r.holes.filled, 100 * r.holes.area_fraction,
-      100 * r.fill_texel_fraction, r.holes.open, s.positions.size(), forward, backward,
-      seconds.c_str(), total);
+      100 * r.fill_texel_fraction, r.holes.open, s.positions.size(), forward, backward, needles,
+      m.manifest["quality"].value("despiked_texels", -1), seconds.c_str(), total);
 }
 
 INSTANTIATE_TEST_SUITE_P(Meshes, Corpus, ::testing::ValuesIn(kCorpus), caseName);
