@@ -87,14 +87,21 @@ struct Frame {
   vec3 bend;      // per edge: uBend
 };
 
+// Texels 0 and 1 of triangle t's record (its barycentric planes) and its unit face normal.
+void facePlanes(int t, out vec4 q1, out vec4 q2, out vec3 n) {
+  q1 = uintBitsToFloat(texelFetch(uTris, 4 * t));
+  q2 = uintBitsToFloat(texelFetch(uTris, 4 * t + 1));
+  n = normalize(cross(q1.xyz, q2.xyz));
+}
+
 Frame enter(int t, vec3 o, vec3 dir) {
   Frame f;
   f.tri = t;
-  vec4 q1 = uintBitsToFloat(texelFetch(uTris, 4 * t));
-  vec4 q2 = uintBitsToFloat(texelFetch(uTris, 4 * t + 1));
+  vec4 q1, q2;
+  vec3 n;
+  facePlanes(t, q1, q2, n);
   vec4 uv = uintBitsToFloat(texelFetch(uTris, 4 * t + 2));
   uvec4 misc = texelFetch(uTris, 4 * t + 3);
-  vec3 n = normalize(cross(q1.xyz, q2.xyz));
   vec2 e1 = unpackHalf2x16(misc.x), e2 = unpackHalf2x16(misc.y);
   uint lo = misc.z, hi = misc.w;
   uvec3 nb = uvec3(lo & 0xfffffu, (lo >> 20) | ((hi & 0xffu) << 12), (hi >> 8) & 0xfffffu);
@@ -373,10 +380,10 @@ bool nextEntry(vec3 p, vec3 dir, float s_max, out int tri_hit, out float s_hit) 
     b = min(b, a + uint(kMaxPerCell));
     for (uint k = a; k < b; ++k) {
       int t = int(texelFetch(uGridTris, int(k)).r);
-      vec4 q1 = uintBitsToFloat(texelFetch(uTris, 4 * t));
-      vec4 q2 = uintBitsToFloat(texelFetch(uTris, 4 * t + 1));
+      vec4 q1, q2;
+      vec3 n;
+      facePlanes(t, q1, q2, n);
       float w = uintBitsToFloat(texelFetch(uTris, 4 * t + 2).x);
-      vec3 n = normalize(cross(q1.xyz, q2.xyz));
       float ds = dot(n, dir);
       if (ds >= -1e-6) continue;  // parallel or leaving: not an entry
       float s = -(dot(n, p) + w) / ds;

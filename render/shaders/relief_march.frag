@@ -17,6 +17,18 @@ layout(location = 0) out vec4 oColor;
 layout(location = 1) out vec4 oNormal;
 layout(location = 2) out float oDepth;  // window-space depth of the hit
 
+// The march from where the view ray meets the plane of entry face `tri`; `o` that point,
+// `end` the eye distance where the march stopped.
+bool marchFromFace(int tri, vec3 dir, out vec3 o, out Frame f, out float t, out float end) {
+  Frame fe = enter(tri, uEye, dir);
+  float te = -fe.s0 / min(fe.ds, -1e-6);
+  o = uEye + te * dir;
+  float t_end;
+  bool hit = march(rebase(fe, te), o, dir, 1e30, f, t, t_end);
+  end = te + t_end;
+  return hit;
+}
+
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
 #if LAYERS == 2
@@ -40,13 +52,7 @@ void main() {
   for (int layer = 0; layer < 2 && !hit; ++layer) {
     uint id = layer == 0 ? near_id : far_id;
     if (id == 0u || (layer == 1 && (far_id == near_id || more_layers))) break;
-    // Entry point: the view ray meets the entry face's plane.
-    Frame fe = enter(int(id) - 1, uEye, dir);
-    float te = -fe.s0 / min(fe.ds, -1e-6);
-    o = uEye + te * dir;
-    float t_end;
-    hit = march(rebase(fe, te), o, dir, 1e30, f, t, t_end);
-    pos = te + t_end;
+    hit = marchFromFace(int(id) - 1, dir, o, f, t, pos);
   }
   if (!hit && more_layers) {  // for the layers pass: where to go on from
     oColor = vec4(0.0);
@@ -70,12 +76,9 @@ void main() {
       tri = int(far_id) - 1;
       far_done = true;
     }
-    Frame fe = enter(tri, uEye, dir);
-    float te = -fe.s0 / min(fe.ds, -1e-6);
-    o = uEye + te * dir;
-    float t_end;
-    hit = march(rebase(fe, te), o, dir, 1e30, f, t, t_end);
-    pos = max(pos, te + t_end);
+    float end;
+    hit = marchFromFace(tri, dir, o, f, t, end);
+    pos = max(pos, end);
   }
   if (!hit) {  // background after all
     oColor = vec4(0.0);
