@@ -31,7 +31,9 @@ endif()
 # pipeline at 1024^2 per mesh, and `windworn run` on a scene naming a corpus mesh.
 add_executable(test_mesh_corpus test_mesh_pipeline.cpp)
 target_link_libraries(test_mesh_corpus PRIVATE windworn::preprocess OpenImageIO::OpenImageIO
-  GTest::gtest GTest::gtest_main windworn::warnings)
+  GTest::gtest GTest::gtest_main windworn::warnings
+  $<$<BOOL:${WINDWORN_BUILD_RENDER}>:windworn::render>)
+target_include_directories(test_mesh_corpus PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
 target_compile_definitions(test_mesh_corpus PRIVATE ${WINDWORN_TEST_DEFINITIONS}
   WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}"
   $<$<BOOL:${WINDWORN_BUILD_RENDER}>:WINDWORN_TEST_HAVE_RENDER=1>)

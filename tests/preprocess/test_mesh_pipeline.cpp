@@ -32,6 +32,10 @@
 #include "windworn/bundle.h"
 #include "windworn/export.h"
 #include "windworn/mesh_preprocess.h"
+#ifdef WINDWORN_TEST_HAVE_RENDER
+#include "silhouette.h"
+#include "windworn/renderer.h"
+#endif
 
 #ifndef WINDWORN_CORPUS_DIR
 #define WINDWORN_CORPUS_DIR ""
@@ -60,6 +64,21 @@ const CorpusMesh kCorpus[] = {
 
 fs::path corpusFile(const char* name) {
   return fs::path(WINDWORN_CORPUS_DIR) / "data" / "meshes" / name;
+}
+
+/// An empty temporary directory named after `name` and this process.
+fs::path freshTempDir(const std::string& name) {
+  const fs::path dir = fs::temp_directory_path() / (name + "-" + std::to_string(getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  return dir;
+}
+
+/// Runs `windworn ARGS` with its output in `log`; true when it exits with status 0.
+bool runWindworn(const std::string& args, const fs::path& log) {
+  const std::string cmd = std::string(WINDWORN_EXE) + " " + args + " > " + log.string() + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
 }
 
 std::string fmt(double seconds) {
@@ -239,19 +258,14 @@ INSTANTIATE_TEST_SUITE_P(Meshes, Corpus, ::testing::ValuesIn(kCorpus), caseName)
 TEST(CorpusRun, SceneNamingAMeshRunsEndToEnd) {
   const fs::path mesh = corpusFile("knot1.off");
   if (!fs::exists(mesh)) GTEST_SKIP() << "corpus mesh " << mesh << " not found";
-  const fs::path dir =
-      fs::temp_directory_path() / ("windworn-corpus-run-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
+  const fs::path dir = freshTempDir("windworn-corpus-run");
   const fs::path scene = dir / "knot.toml";
   std::ofstream(scene) << "model = \"" << mesh.string() << "\"\nresolution = 512\n"
                        << "[wind]\nfrom = [-1.0, 0.5, 0.0]\n[simulation]\nsteps = 3\n"
                        << "[mesh]\nbase_faces = 3000\n";
   const fs::path out = dir / "out";
-  const std::string cmd = std::string(WINDWORN_EXE) + " run " + scene.string() + " -o " +
-                          out.string() + " > " + (dir / "log.txt").string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << cmd;
+  const std::string args = "run " + scene.string() + " -o " + out.string();
+  ASSERT_TRUE(runWindworn(args, dir / "log.txt")) << args;
 
   // The model was preprocessed from the mesh, and the state holds the 3 steps.
   const ModelBundle model = readModelBundle(out / "model");
@@ -296,16 +310,8 @@ TEST(CorpusRun, SceneNamingAMeshRunsEndToEnd) {
 TEST(CorpusRun, ReliefFindsTheMiddleLayers) {
   const fs::path mesh = corpusFile("knot1.off");
   if (!fs::exists(mesh)) GTEST_SKIP() << "corpus mesh " << mesh << " not found";
-  const fs::path dir =
-      fs::temp_directory_path() / ("windworn-corpus-layers-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  auto run = [&](const std::string& args) {
-    const std::string cmd =
-        std::string(WINDWORN_EXE) + " " + args + " > " + (dir / "log.txt").string() + " 2>&1";
-    const int status = std::system(cmd.c_str());
-    return WIFEXITED(status) && WEXITSTATUS(status) == 0;
-  };
+  const fs::path dir = freshTempDir("windworn-corpus-layers");
+  auto run = [&](const std::string& args) { return runWindworn(args, dir / "log.txt"); };
   ASSERT_TRUE(run("preprocess " + mesh.string() + " -o " + (dir / "model").string() +
                   " --resolution 512 --base-faces 3000"));
   for (const char* azimuth : {"110", "270"}) {
@@ -327,22 +333,11 @@ TEST(CorpusRun, ReliefFindsTheMiddleLayers) {
     }
     const int w = 800, h = 800;
     ASSERT_EQ(alpha[0].size(), size_t(w) * h);
-    int holes = 0, both = 0, either = 0;
-    for (int y = 1; y + 1 < h; ++y)
-      for (int x = 1; x + 1 < w; ++x) {
-        bool inside = true;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx)
-            inside = inside && alpha[1][size_t(y + dy) * w + size_t(x + dx)] > 0;
-        const bool r = alpha[0][size_t(y) * w + x] > 0, m = alpha[1][size_t(y) * w + x] > 0;
-        if (inside && !r) ++holes;
-        both += r && m;
-        either += r || m;
-      }
-    std::printf("knot, azimuth %s: %d holes, IoU %.4f\n", azimuth, holes,
-                double(both) / std::max(either, 1));
+    const int holes = testing::holesInsideSilhouette(alpha[1], alpha[0], w, h);
+    const double iou = maskIoU(alpha[0], alpha[1]);
+    std::printf("knot, azimuth %s: %d holes, IoU %.4f\n", azimuth, holes, iou);
     EXPECT_LE(holes, 3);
-    EXPECT_GE(double(both) / std::max(either, 1), 0.99);
+    EXPECT_GE(iou, 0.99);
   }
   fs::remove_all(dir);
 }

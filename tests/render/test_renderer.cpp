@@ -8,6 +8,7 @@
 #include <cstdlib>
 
 #include "render_test_util.h"
+#include "silhouette.h"
 #include "windworn/error.h"
 
 namespace windworn {
@@ -69,22 +70,6 @@ TEST(ReliefVsMesh, ErodedTorusGrazingView) {
   }
 }
 
-// Pixels the relief frame leaves empty where the mesh frame covers the whole 3x3 neighbourhood:
-// holes inside the silhouette (not the silhouette's own edge pixels).
-int holesInsideSilhouette(const Comparison& c) {
-  const int w = c.mesh.width, h = c.mesh.height;
-  int holes = 0;
-  for (int y = 1; y + 1 < h; ++y)
-    for (int x = 1; x + 1 < w; ++x) {
-      bool inside = true;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx)
-          inside = inside && c.mesh.coverage[size_t(y + dy) * w + size_t(x + dx)] > 0;
-      if (inside && c.relief.coverage[size_t(y) * w + size_t(x)] == 0) ++holes;
-    }
-  return holes;
-}
-
 // Turntable views that look along the inside of the ring: rays near the inner silhouette run
 // along the concave inner equator, crossing edges back and forth for many rounds of the march;
 // a march that gives up early leaves a hole there (it did: 70-85 pixels at 800x800).
@@ -96,7 +81,9 @@ TEST(ReliefVsMesh, NoHolesAlongTheInnerRim) {
     SCOPED_TRACE(view);
     const Comparison c =
         compareModes(model, d, parseCamera(view, "test"), std::string("torus_rim_") + (view + 8));
-    EXPECT_LE(holesInsideSilhouette(c), 3);
+    EXPECT_LE(testing::holesInsideSilhouette(c.mesh.coverage, c.relief.coverage, c.mesh.width,
+                                             c.mesh.height),
+              3);
     EXPECT_GE(c.iou, 0.97);
   }
 }
