@@ -8,14 +8,31 @@ set(WINDWORN_TEST_DEFINITIONS
   WINDWORN_BINARY_DIR="${PROJECT_BINARY_DIR}"
   WINDWORN_EXE="$<TARGET_FILE:windworn>")
 
-# windworn_add_test(NAME SOURCES... LIBS ...)
+# The support library every test links: temporary directories, CLI runs, test meshes and models,
+# vector helpers, silhouette checks (tests/support/).
+add_library(windworn_test_support INTERFACE)
+add_library(windworn::test_support ALIAS windworn_test_support)
+target_include_directories(windworn_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
+
+# windworn_add_test(NAME LABEL unit|opencl|gl|corpus SOURCES... LIBS ... [TIMEOUT s])
+# Labels: `unit` needs no device and runs in seconds (`ctest -L unit` is the fast loop);
+# `opencl` runs kernels on PoCL; `gl` renders through OSMesa/llvmpipe; `corpus` runs the mesh
+# pipeline on the libcgal-demo corpus (minutes).
 function(windworn_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS;DEFINITIONS" ${ARGN})
+  if(NOT ARG_LABEL MATCHES "^(unit|opencl|gl|corpus)$")
+    message(FATAL_ERROR "windworn_add_test(${name}): LABEL must be unit, opencl, gl or corpus")
+  endif()
+  if(NOT ARG_TIMEOUT)
+    set(ARG_TIMEOUT 600)
+  endif()
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main windworn::warnings)
-  target_compile_definitions(${name} PRIVATE ${WINDWORN_TEST_DEFINITIONS})
+  target_link_libraries(${name} PRIVATE ${ARG_LIBS} windworn::test_support GTest::gtest
+                                        GTest::gtest_main windworn::warnings)
+  target_compile_definitions(${name} PRIVATE ${WINDWORN_TEST_DEFINITIONS} ${ARG_DEFINITIONS})
   add_dependencies(${name} windworn)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL})
 endfunction()
 
 add_subdirectory(preprocess)

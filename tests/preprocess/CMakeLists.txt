@@ -1,10 +1,9 @@
-windworn_add_test(test_preprocess
+windworn_add_test(test_preprocess LABEL unit
   SOURCES test_bundle.cpp test_parametric.cpp
   LIBS windworn::preprocess OpenImageIO::OpenImageIO)
-target_include_directories(test_preprocess PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
 
 # Mesh pipeline (issue 4). Fast: loading/cleaning and the export of built-in shapes.
-windworn_add_test(test_mesh
+windworn_add_test(test_mesh LABEL unit
   SOURCES test_mesh_io.cpp test_export.cpp test_fill_holes.cpp
   LIBS windworn::preprocess)
 
@@ -29,25 +28,19 @@ if(EXISTS ${WINDWORN_CORPUS_ARCHIVE})
 endif()
 # The corpus acceptance tests of issue 4 (~3 min on 2 cores): shell and base stages, the whole
 # pipeline at 1024^2 per mesh, and `windworn run` on a scene naming a corpus mesh.
-add_executable(test_mesh_corpus test_mesh_pipeline.cpp)
-target_link_libraries(test_mesh_corpus PRIVATE windworn::preprocess OpenImageIO::OpenImageIO
-  GTest::gtest GTest::gtest_main windworn::warnings
-  $<$<BOOL:${WINDWORN_BUILD_RENDER}>:windworn::render>)
-target_include_directories(test_mesh_corpus PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
-target_compile_definitions(test_mesh_corpus PRIVATE ${WINDWORN_TEST_DEFINITIONS}
-  WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}"
-  $<$<BOOL:${WINDWORN_BUILD_RENDER}>:WINDWORN_TEST_HAVE_RENDER=1>)
-add_dependencies(test_mesh_corpus windworn)
-gtest_discover_tests(test_mesh_corpus DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+windworn_add_test(test_mesh_corpus LABEL corpus TIMEOUT 900
+  SOURCES test_mesh_pipeline.cpp
+  LIBS windworn::preprocess OpenImageIO::OpenImageIO
+       $<$<BOOL:${WINDWORN_BUILD_RENDER}>:windworn::render>
+  DEFINITIONS WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}"
+              $<$<BOOL:${WINDWORN_BUILD_RENDER}>:WINDWORN_TEST_HAVE_RENDER=1>)
 
 # Atlas and bake stages (issue 4): charts, parameterization, packing, seams and bake on
 # generated spheres and tori (no corpus needed).
-windworn_add_test(test_atlas
+windworn_add_test(test_atlas LABEL unit
   SOURCES test_atlas.cpp
   LIBS windworn::preprocess)
 # ... and end to end through the simulation (OpenCL host): erosion steps across atlas seams.
-windworn_add_test(test_atlas_erosion
+windworn_add_test(test_atlas_erosion LABEL opencl
   SOURCES test_atlas_erosion.cpp
   LIBS windworn::preprocess windworn::host)
-target_include_directories(test_atlas PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
-target_include_directories(test_atlas_erosion PRIVATE ${PROJECT_SOURCE_DIR}/tests/common)
