@@ -1,6 +1,6 @@
 /* Host <-> kernel layouts, written in the common subset of C++ and OpenCL C (after embree's
- * *_device.h headers). The host static_asserts sizes and offsets (kernels/include/windworn/
- * kernel_layout.h); the kernels read SimParams from a __constant buffer.
+ * *_device.h headers). The simulation driver static_asserts their sizes and offsets where it
+ * uploads them; the kernels read SimParams from a __constant buffer.
  *
  * Map layout: every map is planar (channel c of texel i at c * texel_count + i), row-major,
  * texel i = y * width + x. Flags: bit 0 = valid (a simulated chart texel), bit 1 = gutter (a

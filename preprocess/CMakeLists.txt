@@ -1,7 +1,9 @@
-# windworn::preprocess — model bundles: their format (bundle.cpp), the parametric producer for
-# the built-in shapes, and (later) the general mesh pipeline. CGAL stays in few TUs in here.
+# The data contract (bundles) first: everything else builds on it.
+add_subdirectory(contract)
+
+# windworn::preprocess — the producers of model bundles: the parametric producer for the
+# built-in shapes and the mesh pipeline. CGAL stays in few TUs in here.
 add_library(windworn_preprocess
-  src/bundle.cpp
   src/parametric.cpp
   # Atlas and bake (issue 4): charts, parameterization, packing/seams, bake (CGAL AABB tree).
   src/atlas_charts.cpp
@@ -13,7 +15,7 @@ add_library(windworn_preprocess
 add_library(windworn::preprocess ALIAS windworn_preprocess)
 target_include_directories(windworn_preprocess PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(windworn_preprocess
-  PUBLIC nlohmann_json::nlohmann_json
+  PUBLIC windworn::contract nlohmann_json::nlohmann_json
   PRIVATE OpenImageIO::OpenImageIO fmt::fmt windworn::warnings)
 
 # Atlas stages: Eigen (sparse solvers) for the parameterization, CGAL for the bake, threads.

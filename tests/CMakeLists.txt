@@ -35,6 +35,7 @@ function(windworn_add_test name)
     PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL})
 endfunction()
 
+add_subdirectory(contract)
 add_subdirectory(preprocess)
 add_subdirectory(kernels)
 add_subdirectory(host)

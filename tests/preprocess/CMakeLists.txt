@@ -1,5 +1,5 @@
 windworn_add_test(test_preprocess LABEL unit
-  SOURCES test_bundle.cpp test_parametric.cpp
+  SOURCES test_parametric.cpp
   LIBS windworn::preprocess OpenImageIO::OpenImageIO)
 
 # Mesh pipeline (issue 4). Fast: loading/cleaning and the export of built-in shapes.

@@ -45,6 +45,7 @@ inline ModelBundle flatPatch(int size, double texel = 0.01, double d0 = 0.02) {
       }
     }
   const double extent = size * texel;
+  m.bbox = {{0.0, 0.0, 0.0}, {extent, extent, 0.0}};
   m.manifest = {{"format", "windworn-model"},
                 {"source", "test:flat"},
                 {"bbox", {{"min", {0.0, 0.0, 0.0}}, {"max", {extent, extent, 0.0}}}}};

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "temp_dir.h"
 #include "test_models.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
@@ -16,12 +17,8 @@ namespace fs = std::filesystem;
 
 class Bundle : public ::testing::Test {
  protected:
-  fs::path dir = fs::temp_directory_path() / ("windworn-bundle-" + std::to_string(getpid()));
-  void SetUp() override {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
+  test::TempDir tmp{"bundle"};
+  const fs::path& dir = tmp.path();
 };
 
 bool sameFloats(const PlanarImage& a, const PlanarImage& b) {
@@ -122,6 +119,17 @@ TEST_F(Bundle, ChecksumIsStableAndSensitive) {
   EXPECT_EQ(fileChecksum(dir / "a"), fileChecksum(dir / "a"));
   EXPECT_NE(fileChecksum(dir / "a"), fileChecksum(dir / "b"));
   EXPECT_EQ(fileChecksum(dir / "a").rfind("fnv1a64:", 0), 0u);
+}
+
+TEST_F(Bundle, ChecksumIsStandardFnv1a64) {
+  // Reference values of the FNV-1a 64 specification's test suite.
+  std::ofstream(dir / "empty");
+  std::ofstream(dir / "a") << "a";
+  std::ofstream(dir / "foobar") << "foobar";
+  EXPECT_EQ(fileChecksum(dir / "empty"), "fnv1a64:cbf29ce484222325");
+  EXPECT_EQ(fileChecksum(dir / "a"), "fnv1a64:af63dc4c8601ec8c");
+  EXPECT_EQ(fileChecksum(dir / "foobar"), "fnv1a64:85944171f73967e8");
+  EXPECT_EQ(textChecksum("foobar"), "fnv1a64:85944171f73967e8");
 }
 
 }  // namespace

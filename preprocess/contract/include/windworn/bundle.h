@@ -1,6 +1,6 @@
 // Model and state bundles: the data contract between preprocess, simulation and rendering
-// (DESIGN.md §3). A bundle is a directory; this header is its in-memory form and its reader and
-// writer. Maps are stored on disk as float EXR (interleaved channels) and held in memory as
+// (docs/bundles.md). A bundle is a directory; this header is its in-memory form and its reader
+// and writer. Maps are stored on disk as float EXR (interleaved channels) and held in memory as
 // planar float images (one plane per channel, row-major, row 0 = v texel row 0), the layout the
 // OpenCL kernels use.
 //
@@ -16,24 +16,12 @@
 
 #include <nlohmann/json.hpp>
 
+#include "windworn/atomic_file.h"
+#include "windworn/checksum.h"
+#include "windworn/map_io.h"
+#include "windworn/planar_image.h"
+
 namespace windworn {
-
-/// A planar float image: `channels` planes of width*height floats.
-struct PlanarImage {
-  int width = 0;
-  int height = 0;
-  int channels = 0;
-  std::vector<float> data;  // size channels*width*height, plane c at offset c*width*height
-
-  PlanarImage() = default;
-  PlanarImage(int w, int h, int c, float fill = 0.0f)
-      : width(w), height(h), channels(c), data(size_t(w) * size_t(h) * size_t(c), fill) {}
-  size_t pixels() const { return size_t(width) * size_t(height); }
-  float& at(int c, int x, int y) { return data[size_t(c) * pixels() + size_t(y) * width + x]; }
-  float at(int c, int x, int y) const { return data[size_t(c) * pixels() + size_t(y) * width + x]; }
-  float* plane(int c) { return data.data() + size_t(c) * pixels(); }
-  const float* plane(int c) const { return data.data() + size_t(c) * pixels(); }
-};
 
 /// One gutter texel and where its value comes from: map[dst] = sum_k weight[k] * map[src[k]].
 /// Indices are linear texel indices (y * width + x). The taps are the bilinear neighbours of the
@@ -56,10 +44,20 @@ struct BaseMesh {
   std::vector<std::array<uint32_t, 3>> uv_indices;        // per triangle
 };
 
+/// The model's axis-aligned bounding box in model units (manifest field `bbox`). Every bundle
+/// has one: the simulation's and the renderer's length scales derive from its diagonal.
+struct Bounds {
+  std::array<double, 3> min{0, 0, 0};
+  std::array<double, 3> max{0, 0, 0};
+  bool empty() const { return !(max[0] > min[0] || max[1] > min[1] || max[2] > min[2]); }
+  double diagonal() const;
+};
+
 /// Everything a model bundle holds. The maps all have the atlas size.
 struct ModelBundle {
   nlohmann::json manifest;  // see docs/bundles.md; typed copies below
 
+  Bounds bbox;                 // manifest `bbox`; required by readers (see diagonal())
   int width = 0, height = 0;   // atlas size in texels
   int gutter = 0;              // gutter width in texels (>= stencil radius + 1)
   float max_displacement = 0;  // shell depth: d is clamped to [0, max_displacement] (model units)
@@ -77,6 +75,10 @@ struct ModelBundle {
   BaseMesh base_mesh;
   std::filesystem::path source_dir;  // set by readModelBundle: state writes copy the model's
                                      //   files from here instead of encoding them again
+
+  /// The bbox diagonal, the model's length scale. Throws InputError when the model has no bbox
+  /// (an in-memory model must set `bbox`; a bundle on disk must carry it in its manifest).
+  double diagonal() const;
 };
 
 /// The simulation's state on top of a model: written by `windworn simulate`.
@@ -96,7 +98,15 @@ struct NamedMap {
   PlanarImage image;
 };
 
-inline constexpr int kBundleFormatVersion = 1;
+/// The format version written. Version 2: standard FNV-1a 64 file checksums (version 1 used a
+/// wrong offset basis) and a `checksum` of the manifest's (and state.json's) own canonical form.
+/// Readers accept versions 1 and 2.
+inline constexpr int kBundleFormatVersion = 2;
+inline constexpr int kOldestReadableBundleVersion = 1;
+
+/// Parses and validates a manifest's `bbox` {min: [x,y,z], max: [x,y,z]}; InputError naming
+/// `file` when it is missing, malformed or empty.
+Bounds parseBounds(const nlohmann::json& manifest, const std::string& file);
 
 /// True when `dir` holds a state bundle (state.json present), false for a model bundle.
 bool isStateBundle(const std::filesystem::path& dir);
@@ -115,24 +125,5 @@ void writeModelBundle(const std::filesystem::path& dir, const ModelBundle& model
 /// Writes a state bundle (model files + state.json + state/*.exr + maps/*.exr) atomically.
 void writeStateBundle(const std::filesystem::path& dir, const ModelBundle& model,
                       const StateData& state, const std::vector<NamedMap>& extra_maps);
-
-// Low-level helpers shared by the stages (also used by tests).
-void writeExr(const std::filesystem::path& file, const PlanarImage& image,
-              const std::vector<std::string>& channel_names);
-PlanarImage readExr(const std::filesystem::path& file, int expected_channels);
-void writeMask(const std::filesystem::path& file, const std::vector<uint8_t>& mask, int width,
-               int height, bool scale_to_255);
-std::vector<uint8_t> readMask(const std::filesystem::path& file, int width, int height,
-                              bool scaled_from_255);
-std::string fileChecksum(const std::filesystem::path& file);  // "fnv1a64:<16 hex>"
-
-/// Writes a text file atomically (temporary sibling, then rename). InputError when the
-/// directory is missing or not writable.
-void writeFileAtomic(const std::filesystem::path& file, const std::string& text);
-
-/// Removes `dir` if it exists and renames `tmp` onto it; the final step of every atomic write.
-void commitDirectory(const std::filesystem::path& tmp, const std::filesystem::path& dir);
-/// A fresh temporary sibling path for `final_path` (same directory, so rename is atomic).
-std::filesystem::path temporarySibling(const std::filesystem::path& final_path);
 
 }  // namespace windworn
