@@ -1,4 +1,3 @@
-# The data contract: bundle round trips, checksums, atomic commits, format versions, errors.
-windworn_add_test(test_contract LABEL unit
-  SOURCES test_bundle.cpp test_bundle_integrity.cpp
-  LIBS windworn::contract OpenImageIO::OpenImageIO)
+#The data contract : bundle round trips, checksums, atomic commits, format versions, errors.
+windworn_add_test(test_contract LABEL unit SOURCES test_bundle.cpp test_bundle_integrity.cpp LIBS
+                      windworn::contract OpenImageIO::OpenImageIO)

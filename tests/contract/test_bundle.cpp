@@ -6,20 +6,12 @@
 #include <filesystem>
 #include <fstream>
 
-#include "temp_dir.h"
-#include "test_models.h"
-#include "windworn/bundle.h"
-#include "windworn/error.h"
+#include "bundle_fixture.h"
 
 namespace windworn {
 namespace {
-namespace fs = std::filesystem;
 
-class Bundle : public ::testing::Test {
- protected:
-  test::TempDir tmp{"bundle"};
-  const fs::path& dir = tmp.path();
-};
+using Bundle = BundleTest;
 
 bool sameFloats(const PlanarImage& a, const PlanarImage& b) {
   return a.width == b.width && a.height == b.height && a.channels == b.channels &&

@@ -68,6 +68,16 @@ void verifySelfChecksum(const nlohmann::json& j, int version, const fs::path& fi
     throw InputError(file.string(), "checksum mismatch (corrupted or modified bundle)");
 }
 
+/// Checks a manifest's or state.json's `format`, reads its version and verifies its seal.
+int openDocument(const nlohmann::json& j, const std::string& format, const fs::path& file) {
+  const auto it = j.is_object() ? j.find("format") : j.end();
+  if (it == j.end() || !it->is_string() || it->get<std::string>() != format)
+    throw InputError(file.string(), "not a " + format + " document (format field)");
+  const int version = readFormatVersion(j, file);
+  verifySelfChecksum(j, version, file);
+  return version;
+}
+
 uint64_t checksumBasis(int version) {
   return version < 2 ? kLegacyFnvOffsetBasis : kFnv1a64OffsetBasis;
 }
@@ -229,12 +239,7 @@ ModelBundle readModelBundle(const fs::path& dir) {
   ModelBundle model;
   model.manifest = readJson(manifest_file);
   const nlohmann::json& m = model.manifest;
-  const auto format = m.is_object() ? m.find("format") : m.end();
-  if (!m.is_object() || format == m.end() || !format->is_string() ||
-      format->get<std::string>() != "windworn-model")
-    throw InputError(manifest_file.string(), "not a windworn model manifest (format field)");
-  const int version = readFormatVersion(m, manifest_file);
-  verifySelfChecksum(m, version, manifest_file);
+  const int version = openDocument(m, "windworn-model", manifest_file);
   model.bbox = parseBounds(m, manifest_file.string());
   model.width = requireInt(m, "atlas", "width", manifest_file);
   model.height = requireInt(m, "atlas", "height", manifest_file);
@@ -273,12 +278,7 @@ StateData readState(const fs::path& dir, const ModelBundle& model) {
   StateData state;
   state.info = readJson(file);
   const nlohmann::json& j = state.info;
-  const auto format = j.is_object() ? j.find("format") : j.end();
-  if (!j.is_object() || format == j.end() || !format->is_string() ||
-      format->get<std::string>() != "windworn-state")
-    throw InputError(file.string(), "not a windworn state (format field)");
-  const int version = readFormatVersion(j, file);
-  verifySelfChecksum(j, version, file);
+  const int version = openDocument(j, "windworn-state", file);
   if (!j.contains("step") || !j["step"].is_number_integer() || j["step"].get<int>() < 0)
     throw InputError(file.string(), "missing or negative step");
   state.step = j["step"].get<int>();
