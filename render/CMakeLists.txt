@@ -1,6 +1,6 @@
 # windworn::render — offscreen OpenGL 4.5 core (OSMesa or EGL surfaceless, opened at run time),
 # GLSL relief mapping of the displacement atlas and the tessellated reference mode, frames and
-# turntables through OpenImageIO, and the render benchmark (issue 3, DESIGN.md §5).
+# turntables through OpenImageIO, and the render benchmark (DESIGN.md §5).
 find_path(WINDWORN_OSMESA_INCLUDE_DIR GL/osmesa.h)
 find_path(WINDWORN_EGL_INCLUDE_DIR EGL/egl.h)
 find_path(WINDWORN_GLCOREARB_INCLUDE_DIR GL/glcorearb.h)
@@ -22,14 +22,16 @@ set(WINDWORN_SHADER_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/marker.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/marker.frag
 )
+include(${PROJECT_SOURCE_DIR}/cmake/embed_sources.cmake)
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_shaders.cpp)
-add_custom_command(
+windworn_embed_sources(
   OUTPUT ${embedded}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded} "-DINPUTS=${WINDWORN_SHADER_FILES}"
-          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_shaders.cmake
-  DEPENDS ${WINDWORN_SHADER_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed_shaders.cmake
+  HEADER shader_sources.h
+  NAMESPACE windworn::render_detail
+  FUNCTION embeddedShaders
+  TYPE "std::pair<std::string_view, std::string_view>"
   COMMENT "Embedding GLSL shaders"
-  VERBATIM)
+  FILES ${WINDWORN_SHADER_FILES})
 
 add_library(windworn_render
   ${embedded}

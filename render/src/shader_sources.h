@@ -1,4 +1,4 @@
-// GLSL sources of render/shaders/, embedded at build time (render/cmake/embed_shaders.cmake).
+// GLSL sources of render/shaders/, embedded at build time (cmake/embed_sources.cmake).
 // Development switch: WINDWORN_SHADER_DIR=<dir> loads them from that directory instead.
 #pragma once
 
