@@ -1,5 +1,5 @@
 // Shared by the relief, mesh and marker programs: camera and light uniforms, the atlas's
-// appearance textures (normal, albedo: Renderer::Impl::shadeAtlas) and the lighting model. Lights
+// appearance textures (normal, albedo: atlas_shading.cpp) and the lighting model. Lights
 // are fixed relative to the camera (a studio rig: key upper left, fill right, rim behind), so a
 // turntable shows the object turning under constant lighting. Colours are linear; the frame
 // buffer (sRGB8 for PNG frames, float for EXR) does the encoding.
@@ -11,8 +11,9 @@ uniform vec3 uFillDir;  // unit, towards the fill light
 uniform vec3 uRimDir;   // unit, towards the rim light (behind the object)
 uniform vec3 uUp;       // world up (sky direction of the ambient term)
 
-layout(binding = 1) uniform sampler2D uN;       // xyz: unit normal of P
-layout(binding = 2) uniform sampler2D uAlbedo;  // rgb: linear albedo (material, tints)
+// xyz: unit normal of P; rgb: linear albedo (material, tints).
+layout(binding = WINDWORN_UNIT_NORMAL) uniform sampler2D uN;
+layout(binding = WINDWORN_UNIT_ALBEDO) uniform sampler2D uAlbedo;
 
 // Hemisphere ambient + Lambert key (times its visibility) and fill + a rim term + a soft
 // Blinn-Phong lobe (powers by repeated squaring: llvmpipe's pow is costly).

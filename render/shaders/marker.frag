@@ -1,11 +1,11 @@
 // The wind-source ball, lit like the model, a glossy blue; depth-tested by hand against the
 // frame's hit depth (the relief passes write depth to a colour target).
-layout(binding = 6) uniform sampler2D uHitDepth;
+layout(binding = WINDWORN_UNIT_HIT_DEPTH) uniform sampler2D uHitDepth;
 in vec3 vWorld;
 in vec3 vNormal;
-layout(location = 0) out vec4 oColor;
-layout(location = 1) out vec4 oNormal;
-layout(location = 2) out float oDepth;
+layout(location = WINDWORN_OUT_COLOR) out vec4 oColor;
+layout(location = WINDWORN_OUT_NORMAL) out vec4 oNormal;
+layout(location = WINDWORN_OUT_DEPTH) out float oDepth;
 
 void main() {
   if (gl_FragCoord.z >= texelFetch(uHitDepth, ivec2(gl_FragCoord.xy), 0).r) discard;

@@ -1,5 +1,5 @@
 // The wind-source ball: a unit icosphere scaled and moved into place.
-layout(location = 0) in vec3 aPosition;
+layout(location = WINDWORN_ATTRIB_POSITION) in vec3 aPosition;
 uniform vec3 uCenter;
 uniform float uRadius;
 out vec3 vWorld;

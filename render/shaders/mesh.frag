@@ -2,9 +2,9 @@
 in vec3 vWorld;
 in vec3 vNormal;
 in vec2 vUv;
-layout(location = 0) out vec4 oColor;
-layout(location = 1) out vec4 oNormal;
-layout(location = 2) out float oDepth;
+layout(location = WINDWORN_OUT_COLOR) out vec4 oColor;
+layout(location = WINDWORN_OUT_NORMAL) out vec4 oNormal;
+layout(location = WINDWORN_OUT_DEPTH) out float oDepth;
 
 void main() {
   vec3 N = normalize(vNormal);

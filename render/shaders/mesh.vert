@@ -1,6 +1,6 @@
 // Mesh mode (the reference): one vertex per atlas texel, gl_VertexID = texel index y * W + x;
 // position and normal straight from the per-texel maps.
-layout(binding = 0) uniform sampler2D uP;
+layout(binding = WINDWORN_UNIT_SURFACE) uniform sampler2D uP;
 uniform int uAtlasWidth;
 uniform vec2 uAtlasSize;
 out vec3 vWorld;

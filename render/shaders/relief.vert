@@ -1,5 +1,5 @@
 // Relief mode: the base mesh (outer shell) as it is; the fragment shaders do the rest.
-layout(location = 0) in vec3 aPosition;
+layout(location = WINDWORN_ATTRIB_POSITION) in vec3 aPosition;
 out vec3 vWorld;
 
 void main() {

@@ -1,12 +1,13 @@
 // Relief mode, back-face pass (BACK_PASS = 1; only when the eye is inside or next to the shell):
 // for pixels the front layers left empty, e.g. where the near plane cuts the shell, the march
 // starts where the view ray leaves the shell and goes back towards the eye.
-layout(binding = 4) uniform sampler2D uFrontMask;  // alpha of the front passes
+// Alpha of the front passes.
+layout(binding = WINDWORN_UNIT_FRONT_MASK) uniform sampler2D uFrontMask;
 uniform float uNear;
 in vec3 vWorld;
-layout(location = 0) out vec4 oColor;
-layout(location = 1) out vec4 oNormal;
-layout(location = 2) out float oDepth;
+layout(location = WINDWORN_OUT_COLOR) out vec4 oColor;
+layout(location = WINDWORN_OUT_NORMAL) out vec4 oNormal;
+layout(location = WINDWORN_OUT_DEPTH) out float oDepth;
 
 void main() {
   if (texelFetch(uFrontMask, ivec2(gl_FragCoord.xy), 0).a > 0.0) discard;

@@ -39,25 +39,26 @@
 // edges that are not seams, 3: x: uv1 - uv0, y: uv2 - uv0 (packHalf2x16), z, w: neighbours and
 // seam bits. Fetched as integers: packed bits read as floats could form NaN patterns, which float
 // moves may canonicalize.
-layout(binding = 5) uniform usamplerBuffer uTris;
+layout(binding = WINDWORN_UNIT_TRIANGLES) uniform usamplerBuffer uTris;
 // Per triangle, updated with the displacement: x, y = shallowest and deepest P below the face
 // plane over the triangles sharing a vertex with it; z = how far (laterally) a ray entering the
 // face travels at least before it can leave that ring; w = a bound on the slope of the height
 // field (|dH| per unit of lateral distance) over two rings of triangles around the face.
-layout(binding = 7) uniform samplerBuffer uRanges;
+layout(binding = WINDWORN_UNIT_RANGES) uniform samplerBuffer uRanges;
 // Per triangle: xyz = the bend k_e of each edge (opposite vertex e): where the face is
 // extrapolated across edge e (barycentric b_e < 0), the texels belong to the neighbour, whose
 // heights are over its own plane; the face's plane lies k_e * b_e above it there.
-layout(binding = 8) uniform samplerBuffer uBend;
-// The base triangles in a uniform grid (Renderer::Impl::buildEntryGrid): per cell (x fastest)
+layout(binding = WINDWORN_UNIT_BENDS) uniform samplerBuffer uBend;
+// The base triangles in a uniform grid (entry_grid.cpp): per cell (x fastest)
 // the start of its list in uGridTris, one more entry at the end.
-layout(binding = 9) uniform usamplerBuffer uGridCells;
-layout(binding = 10) uniform usamplerBuffer uGridTris;
+layout(binding = WINDWORN_UNIT_GRID_CELLS) uniform usamplerBuffer uGridCells;
+layout(binding = WINDWORN_UNIT_GRID_TRIS) uniform usamplerBuffer uGridTris;
 uniform vec3 uGridMin;   // corner of cell (0, 0, 0)
 uniform vec3 uGridDims;  // cells along x, y, z
 uniform float uGridCell; // cell size
 
-layout(binding = 0) uniform sampler2D uH;  // height of P above its owner face; no data: -1e10
+// Height of P above its owner face; no data: -1e10.
+layout(binding = WINDWORN_UNIT_HEIGHT) uniform sampler2D uH;
 
 uniform float uMaxSpan;    // longest march along a ray, model units
 uniform float uDepthStep;  // depth resolution of the linear search: deepest P / linear steps

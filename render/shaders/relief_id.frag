@@ -7,7 +7,7 @@
 in vec3 vWorld;
 uniform vec3 uViewDir;   // unit camera forward
 uniform vec2 uDepthMap;  // eye depth -> [0, 1]: (depth - x) * y
-layout(location = 0) out vec2 oFaces;
+layout(location = WINDWORN_OUT_FACES) out vec2 oFaces;
 
 void main() {
   uint id = (uint(gl_PrimitiveID) + 1u) & 0xfffffu;

@@ -7,15 +7,16 @@
 // half-empty 8-lane groups); the early stencil test skips the background inside the tiles.
 layout(early_fragment_tests) in;
 #if LAYERS == 2
-layout(binding = 6) uniform sampler2D uHitDepth;  // the march's depth: < 0 marks this pass's pixels
+// The march's depth: < 0 marks this pass's pixels.
+layout(binding = WINDWORN_UNIT_HIT_DEPTH) uniform sampler2D uHitDepth;
 #endif
-layout(binding = 3) uniform sampler2D uFaces;  // packed nearest / farthest entry faces
-                                               // (relief_id.frag: always normal floats)
+// Packed nearest / farthest entry faces (relief_id.frag: always normal floats).
+layout(binding = WINDWORN_UNIT_FACES) uniform sampler2D uFaces;
 uniform mat4 uInvViewProj;
 uniform vec2 uViewport;
-layout(location = 0) out vec4 oColor;
-layout(location = 1) out vec4 oNormal;
-layout(location = 2) out float oDepth;  // window-space depth of the hit
+layout(location = WINDWORN_OUT_COLOR) out vec4 oColor;
+layout(location = WINDWORN_OUT_NORMAL) out vec4 oNormal;
+layout(location = WINDWORN_OUT_DEPTH) out float oDepth;  // window-space depth of the hit
 
 // The march from where the view ray meets the plane of entry face `tri`; `o` that point,
 // `end` the eye distance where the march stopped.

@@ -1,12 +1,9 @@
 // The GL 4.5 entry points the renderer uses, loaded through the context's GetProcAddress into a
-// plain table (no GLEW/glad: Debian has no glad, and the set is small), plus RAII handles for GL
-// objects. Internal to windworn::render.
+// plain table (no GLEW/glad: Debian has no glad, and the set is small). Internal to
+// windworn::render; the GL objects are in gl_resources.h.
 #pragma once
 
 #include <GL/glcorearb.h>
-
-#include <string>
-#include <utility>
 
 #include "windworn/gl_context.h"
 
@@ -107,49 +104,5 @@ struct Api {
   /// Throws windworn::Error("<what>: GL error 0x...") when glGetError reports one.
   void check(const char* what) const;
 };
-
-/// An owning GL object name with its deleter; movable, not copyable.
-class Object {
- public:
-  using Deleter = void (*)(const Api&, GLuint);
-  Object() = default;
-  Object(const Api* api, GLuint id, Deleter deleter) : api_(api), id_(id), deleter_(deleter) {}
-  Object(Object&& o) noexcept { *this = std::move(o); }
-  Object& operator=(Object&& o) noexcept {
-    if (this != &o) {
-      reset();
-      api_ = std::exchange(o.api_, nullptr);
-      id_ = std::exchange(o.id_, 0u);
-      deleter_ = std::exchange(o.deleter_, nullptr);
-    }
-    return *this;
-  }
-  Object(const Object&) = delete;
-  Object& operator=(const Object&) = delete;
-  ~Object() { reset(); }
-
-  void reset() {
-    if (api_ && id_ && deleter_) deleter_(*api_, id_);
-    id_ = 0;
-  }
-  GLuint id() const { return id_; }
-  explicit operator bool() const { return id_ != 0; }
-
- private:
-  const Api* api_ = nullptr;
-  GLuint id_ = 0;
-  Deleter deleter_ = nullptr;
-};
-
-Object createTexture(const Api& gl, GLenum target);
-Object createBuffer(const Api& gl);
-Object createFramebuffer(const Api& gl);
-Object createVertexArray(const Api& gl);
-Object createQuery(const Api& gl, GLenum target);
-
-/// Compiles and links a program from vertex and fragment sources; windworn::Error with the
-/// info log (and `name`) on failure.
-Object buildProgram(const Api& gl, const std::string& name, const std::string& vertex,
-                    const std::string& fragment);
 
 }  // namespace windworn::gl

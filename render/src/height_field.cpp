@@ -1,0 +1,201 @@
+// Relief mode's height field: texel owners, sag and cosb per model; heights and per-triangle
+// ranges per displacement (see height_field.h).
+#include "height_field.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <utility>
+
+namespace windworn::render_detail {
+
+HeightField buildHeightField(const BaseMesh& mesh, const AtlasMaps& atlas,
+                             const ReliefMesh& relief) {
+  const int W = atlas.width, H = atlas.height;
+  const size_t n = atlas.texels();
+  const size_t nt = mesh.position_indices.size();
+  HeightField f;
+  std::vector<int32_t>& owner = f.owner;
+  owner.assign(n, -1);
+  // Rasterize every uv triangle at texel centres (texel (x, y) at uv ((x + .5)/W, (y + .5)/H)).
+  for (size_t t = 0; t < nt; ++t) {
+    double X[3], Y[3];
+    for (int k = 0; k < 3; ++k) {
+      const auto& uv = mesh.uvs[mesh.uv_indices[t][size_t(k)]];
+      X[k] = double(uv[0]) * W - 0.5;
+      Y[k] = double(uv[1]) * H - 0.5;
+    }
+    const double area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
+    if (std::abs(area) < 1e-12) continue;
+    const int x0 = std::max(0, int(std::floor(std::min({X[0], X[1], X[2]}))));
+    const int x1 = std::min(W - 1, int(std::ceil(std::max({X[0], X[1], X[2]}))));
+    const int y0 = std::max(0, int(std::floor(std::min({Y[0], Y[1], Y[2]}))));
+    const int y1 = std::min(H - 1, int(std::ceil(std::max({Y[0], Y[1], Y[2]}))));
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) {
+        const double w0 = ((X[1] - x) * (Y[2] - y) - (X[2] - x) * (Y[1] - y)) / area;
+        const double w1 = ((X[2] - x) * (Y[0] - y) - (X[0] - x) * (Y[2] - y)) / area;
+        const double w2 = 1.0 - w0 - w1;
+        if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
+        const size_t i = size_t(y) * W + x;
+        if (owner[i] < 0 && atlas.has_data[i]) owner[i] = int32_t(t);
+      }
+  }
+  // Texels with data outside every uv triangle (gutters): the owner of a linked neighbour (same
+  // surface, never across a tile border into another chart), grown ring by ring.
+  std::vector<size_t> frontier;
+  for (size_t i = 0; i < n; ++i)
+    if (owner[i] >= 0) frontier.push_back(i);
+  for (int ring = 0; ring < 64 && !frontier.empty(); ++ring) {
+    std::vector<size_t> next;
+    std::vector<std::pair<size_t, int32_t>> claims;
+    for (const size_t i : frontier) {
+      const uint8_t l = atlas.links[i];
+      const size_t nbrs[4] = {i + 1, i - 1, i + size_t(W), i - size_t(W)};
+      for (int k = 0; k < 4; ++k)
+        if ((l >> k) & 1) {
+          const size_t j = nbrs[k];
+          if (owner[j] < 0) claims.push_back({j, owner[i]});
+        }
+    }
+    for (const auto& [j, t] : claims)
+      if (owner[j] < 0) {
+        owner[j] = t;
+        next.push_back(j);
+      }
+    frontier = std::move(next);
+  }
+  f.sag.assign(n, 0.0f);
+  f.cosb.assign(n, 1.0f);
+  for (size_t i = 0; i < n; ++i) {
+    if (owner[i] < 0) continue;
+    const glm::dvec3 b(atlas.base_position[i]);
+    const glm::dvec3 nb(atlas.base_normal[i]);
+    f.sag[i] = float(glm::dot(b - relief.p0[size_t(owner[i])], relief.normal[size_t(owner[i])]));
+    f.cosb[i] = float(glm::dot(nb, relief.normal[size_t(owner[i])]));
+  }
+  // Vertex rings and the lateral margin: a ray entering the face can travel at least the
+  // smallest altitude of the ring's triangles before it leaves the ring.
+  std::vector<std::vector<uint32_t>> by_vertex(mesh.positions.size());
+  for (size_t t = 0; t < nt; ++t)
+    for (int k = 0; k < 3; ++k)
+      by_vertex[mesh.position_indices[t][size_t(k)]].push_back(uint32_t(t));
+  std::vector<float> altitude(nt, 0.0f);
+  for (size_t t = 0; t < nt; ++t) {
+    glm::dvec3 p[3];
+    for (int k = 0; k < 3; ++k) {
+      const auto& q = mesh.positions[mesh.position_indices[t][size_t(k)]];
+      p[k] = {q[0], q[1], q[2]};
+    }
+    const double area2 = glm::length(glm::cross(p[1] - p[0], p[2] - p[0]));
+    const double longest =
+        std::max({glm::length(p[1] - p[0]), glm::length(p[2] - p[1]), glm::length(p[0] - p[2])});
+    altitude[t] = longest > 0 ? float(area2 / longest) : 0.0f;
+  }
+  f.ring_offsets.assign(nt + 1, 0);
+  f.ring_tris.clear();
+  f.ring_margin.assign(nt, 0.0f);
+  std::vector<uint32_t> list;
+  for (size_t t = 0; t < nt; ++t) {
+    list.clear();
+    for (int k = 0; k < 3; ++k)
+      for (const uint32_t u : by_vertex[mesh.position_indices[t][size_t(k)]]) list.push_back(u);
+    std::sort(list.begin(), list.end());
+    list.erase(std::unique(list.begin(), list.end()), list.end());
+    float margin = std::numeric_limits<float>::max();
+    for (const uint32_t u : list) margin = std::min(margin, altitude[u]);
+    f.ring_margin[t] = 0.9f * margin;
+    f.ring_tris.insert(f.ring_tris.end(), list.begin(), list.end());
+    f.ring_offsets[t + 1] = uint32_t(f.ring_tris.size());
+  }
+  return f;
+}
+
+void updateHeights(const HeightField& field, const AtlasMaps& atlas, const std::vector<float>& d,
+                   double diagonal, Heights& out) {
+  const int W = atlas.width, H = atlas.height;
+  const size_t n = atlas.texels();
+  const size_t nt = field.ring_margin.size();
+  const std::vector<int32_t>& owner = field.owner;
+  std::vector<float>& height = out.height;
+  height.resize(n);
+  std::vector<float> lo(nt, std::numeric_limits<float>::max());
+  std::vector<float> hi(nt, -std::numeric_limits<float>::max());
+  for (size_t i = 0; i < n; ++i) {
+    const int32_t t = owner[i];
+    if (t < 0 || atlas.tile_border[i]) {
+      height[i] = kNoSurface;
+      continue;
+    }
+    const float h = field.sag[i] - d[i] * field.cosb[i];
+    height[i] = h;
+    lo[size_t(t)] = std::min(lo[size_t(t)], -h);
+    hi[size_t(t)] = std::max(hi[size_t(t)], -h);
+  }
+  out.max_face_depth = 0;
+  for (size_t t = 0; t < nt; ++t) out.max_face_depth = std::max(out.max_face_depth, hi[t]);
+  // The march's depth scale (its shortest linear step, its span) must not follow a handful of
+  // texels far below the shell (a bake that ran through a thin part leaves spikes of up to the
+  // whole model's depth: 17 texels of the corpus armadillo reach 2-75% of its diagonal, against
+  // 0.27% for the 99th percentile), or every ray takes steps as long as the spikes are deep and
+  // jumps over the surface everywhere. So: the deepest face after dropping the deepest 0.5% of
+  // the faces; the march takes its shortest step from the entry face's own ring (relief_common),
+  // capped by this scale.
+  {
+    std::vector<float> deepest;
+    deepest.reserve(nt);
+    for (size_t t = 0; t < nt; ++t)
+      if (hi[t] > -std::numeric_limits<float>::max()) deepest.push_back(std::max(hi[t], 0.0f));
+    out.march_depth = out.max_face_depth;
+    if (!deepest.empty()) {
+      const size_t k =
+          std::min(deepest.size() - 1, size_t(std::ceil(0.995 * double(deepest.size()))));
+      std::nth_element(deepest.begin(), deepest.begin() + long(k), deepest.end());
+      out.march_depth = std::min(out.max_face_depth, deepest[k]);
+    }
+  }
+  // Steepest slope of the height field per triangle (|dH| over the world distance between
+  // linked texels, along u and v; a texel pair counts for both owners), then its maximum over
+  // the ring and over the ring's rings: the march's safe step (relief_common.glsl) uses it.
+  std::vector<float> slope(nt, 0.0f);
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y) * W + x;
+      if (height[i] == kNoSurface) continue;
+      for (int a = 0; a < 2; ++a) {
+        if (!(atlas.links[i] & (a == 0 ? kLinkRight : kLinkDown))) continue;
+        const size_t j = i + (a == 0 ? size_t(1) : size_t(W));
+        if (height[j] == kNoSurface) continue;
+        const float g =
+            std::abs(height[i] - height[j]) /
+            std::max(glm::length(atlas.base_position[i] - atlas.base_position[j]), 1e-12f);
+        slope[size_t(owner[i])] = std::max(slope[size_t(owner[i])], g);
+        slope[size_t(owner[j])] = std::max(slope[size_t(owner[j])], g);
+      }
+    }
+  auto ringMax = [&](const std::vector<float>& v) {
+    std::vector<float> r(nt, 0.0f);
+    for (size_t t = 0; t < nt; ++t)
+      for (uint32_t k = field.ring_offsets[t]; k < field.ring_offsets[t + 1]; ++k)
+        r[t] = std::max(r[t], v[field.ring_tris[k]]);
+    return r;
+  };
+  const std::vector<float> slope2 = ringMax(ringMax(slope));
+  std::vector<float>& ranges = out.ranges;
+  ranges.resize(4 * nt);
+  for (size_t t = 0; t < nt; ++t) {
+    float a = std::numeric_limits<float>::max(), b = -std::numeric_limits<float>::max();
+    for (uint32_t k = field.ring_offsets[t]; k < field.ring_offsets[t + 1]; ++k) {
+      a = std::min(a, lo[field.ring_tris[k]]);
+      b = std::max(b, hi[field.ring_tris[k]]);
+    }
+    if (a > b) a = b = 0.0f;  // no texels anywhere near: an empty interval at the shell
+    const float pad = 0.02f * (b - a) + float(1e-6 * diagonal);
+    ranges[4 * t] = a - pad;
+    ranges[4 * t + 1] = b + pad;
+    ranges[4 * t + 2] = field.ring_margin[t];
+    ranges[4 * t + 3] = kSlopeMargin * slope2[t];
+  }
+}
+
+}  // namespace windworn::render_detail

@@ -1,0 +1,49 @@
+// Relief mode's height field (no GL): each texel with data belongs to one base triangle (the
+// one whose uv triangle covers it; gutters: the nearest along linked texels), and its height
+// above that face's plane is H = sag - d * cosb with sag = (B - p0) . n and cosb = N_B . n. Per
+// displacement: the heights, and per triangle the depth interval, ring margin and slope bound
+// the march reads (shaders/relief_common.glsl: uRanges).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "atlas_maps.h"
+#include "relief_mesh.h"
+#include "windworn/bundle.h"
+
+namespace windworn::render_detail {
+
+/// Height of texels without data: no surface (infinitely deep below the shell).
+constexpr float kNoSurface = -1e10f;
+
+/// The march's safe step divides the height above the surface by the rate at which the gap can
+/// close; the surface's slope comes from texel differences, which bilinear filtering exceeds
+/// along diagonals by up to sqrt(2): margin 1.5.
+constexpr float kSlopeMargin = 1.5f;
+
+/// What the height field needs of the model, fixed per model.
+struct HeightField {
+  std::vector<int32_t> owner;                     // owner triangle per texel, -1: none
+  std::vector<float> sag, cosb;                   // per texel (see above)
+  std::vector<uint32_t> ring_offsets, ring_tris;  // triangles sharing a vertex, CSR
+  std::vector<float> ring_margin;                 // lateral distance to leave the ring
+};
+
+HeightField buildHeightField(const BaseMesh& mesh, const AtlasMaps& atlas,
+                             const ReliefMesh& relief);
+
+/// The height field of one displacement.
+struct Heights {
+  std::vector<float> height;  // H per texel; kNoSurface without an owner or on a tile border
+  // Per triangle (RGBA): shallowest and deepest P below the face plane over its ring (padded),
+  // the ring margin, the slope bound (kSlopeMargin times the steepest slope over two rings).
+  std::vector<float> ranges;
+  float max_face_depth = 0;  // max -H over texels with an owner
+  float march_depth = 0;     // the march's depth scale: max_face_depth without the deepest faces
+};
+
+void updateHeights(const HeightField& field, const AtlasMaps& atlas, const std::vector<float>& d,
+                   double diagonal, Heights& out);
+
+}  // namespace windworn::render_detail
