@@ -9,6 +9,7 @@
 #include <ctime>
 
 #include <fmt/format.h>
+#include <glm/glm.hpp>
 
 #include "windworn/error.h"
 #include "windworn/render_command.h"
@@ -40,13 +41,13 @@ PlanarImage syntheticErosion(const ModelBundle& model, const std::array<double, 
   }
   const double len = std::hypot(wind_from[0], wind_from[1], wind_from[2]);
   if (!(len > 0)) throw InputError("wind_from", "must be non-zero");
-  const double w[3] = {wind_from[0] / len, wind_from[1] / len, wind_from[2] / len};
+  const glm::dvec3 w = glm::dvec3(wind_from[0], wind_from[1], wind_from[2]) / len;
   const double depth = depth_fraction * diag;
   PlanarImage d = model.displacement;
   for (size_t i = 0; i < n; ++i) {
-    const double facing = model.original_normal.plane(0)[i] * w[0] +
-                          model.original_normal.plane(1)[i] * w[1] +
-                          model.original_normal.plane(2)[i] * w[2];
+    const double facing = model.original_normal.plane(0)[i] * w.x +
+                          model.original_normal.plane(1)[i] * w.y +
+                          model.original_normal.plane(2)[i] * w.z;
     const double hardness = model.material.size() == n && model.material[i] >= 1 ? 0.3 : 1.0;
     const double e = hardness * depth * (0.25 + 0.75 * std::pow(std::max(facing, 0.0), 1.5));
     d.data[i] = float(
