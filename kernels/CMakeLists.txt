@@ -17,13 +17,15 @@ set(WINDWORN_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/triad.cl
 )
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp)
-add_custom_command(
+include(${PROJECT_SOURCE_DIR}/cmake/embed_sources.cmake)
+windworn_embed_sources(
   OUTPUT ${embedded}
-  COMMAND ${CMAKE_COMMAND} -DOUTPUT=${embedded} "-DINPUTS=${WINDWORN_KERNEL_FILES}"
-          -P ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
-  DEPENDS ${WINDWORN_KERNEL_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_kernels.cmake
+  HEADER windworn/kernel_sources.h
+  NAMESPACE windworn
+  FUNCTION embeddedKernelSources
+  TYPE EmbeddedSource
   COMMENT "Embedding OpenCL kernels"
-  VERBATIM)
+  FILES ${WINDWORN_KERNEL_FILES})
 
 add_library(windworn_kernels ${embedded} src/kernel_sources.cpp src/reference.cpp)
 add_library(windworn::kernels ALIAS windworn_kernels)

@@ -50,7 +50,7 @@ add_library(windworn::render_cpu ALIAS windworn_render_cpu)
 target_include_directories(windworn_render_cpu
   PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(windworn_render_cpu
-  PUBLIC windworn::preprocess glm::glm
+  PUBLIC windworn::contract glm::glm
   PRIVATE fmt::fmt Threads::Threads windworn::warnings)
 
 # The renderer: context, GL resources, programs, passes, the Renderer itself, frames on disk
@@ -85,6 +85,6 @@ target_include_directories(windworn_render
 target_compile_definitions(windworn_render PRIVATE
   WINDWORN_SHADER_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/shaders")
 target_link_libraries(windworn_render
-  PUBLIC windworn::preprocess nlohmann_json::nlohmann_json
+  PUBLIC windworn::contract nlohmann_json::nlohmann_json
   PRIVATE windworn::render_cpu OpenImageIO::OpenImageIO fmt::fmt glm::glm Threads::Threads
           ${CMAKE_DL_LIBS} windworn::warnings)
