@@ -128,32 +128,14 @@ AtlasMaps analyseAtlas(const ModelBundle& m) {
   return a;
 }
 
-Bounds modelBounds(const ModelBundle& m) {
-  Bounds b;
-  bool have_bbox = false;
-  if (m.manifest.is_object() && m.manifest.contains("bbox")) {
-    try {
-      const auto& box = m.manifest["bbox"];
-      for (int k = 0; k < 3; ++k) {
-        b.min[k] = box["min"][size_t(k)].get<double>();
-        b.max[k] = box["max"][size_t(k)].get<double>();
-      }
-      have_bbox = true;
-    } catch (const std::exception&) {
-      have_bbox = false;
-    }
+ModelBox modelBounds(const ModelBundle& m) {
+  const Bounds box = m.bbox.empty() ? parseBounds(m.manifest, "model") : m.bbox;
+  ModelBox b;
+  for (int k = 0; k < 3; ++k) {
+    b.min[k] = box.min[size_t(k)];
+    b.max[k] = box.max[size_t(k)];
   }
-  if (!have_bbox) {
-    b.min = glm::dvec3(1e300);
-    b.max = glm::dvec3(-1e300);
-    for (const auto& p : m.base_mesh.positions)
-      for (int k = 0; k < 3; ++k) {
-        b.min[k] = std::min(b.min[k], double(p[size_t(k)]));
-        b.max[k] = std::max(b.max[k], double(p[size_t(k)]));
-      }
-  }
-  b.diagonal =
-      std::max(std::hypot(b.max[0] - b.min[0], b.max[1] - b.min[1], b.max[2] - b.min[2]), 1e-9);
+  b.diagonal = std::max(box.diagonal(), 1e-9);
   return b;
 }
 

@@ -42,12 +42,12 @@ void validateModel(const ModelBundle& model);
 /// The atlas maps and links of a validated model.
 AtlasMaps analyseAtlas(const ModelBundle& model);
 
-/// The model's bounding box: the manifest's, else the base mesh's.
-struct Bounds {
+/// The model's bounding box (the bundle's `bbox`; InputError when it has none).
+struct ModelBox {
   glm::dvec3 min{0.0}, max{0.0};
   double diagonal = 1.0;  // at least 1e-9
 };
-Bounds modelBounds(const ModelBundle& model);
+ModelBox modelBounds(const ModelBundle& model);
 
 /// Mesh mode's triangles: two per 2x2 block of linked texels (vertex = texel index y * W + x).
 std::vector<uint32_t> texelMeshIndices(const AtlasMaps& atlas);

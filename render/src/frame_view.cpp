@@ -8,7 +8,7 @@
 
 namespace windworn::render_detail {
 
-FrameView frameView(const Camera& camera, const Bounds& bounds,
+FrameView frameView(const Camera& camera, const ModelBox& bounds,
                     const std::optional<std::array<double, 3>>& wind, bool wind_marker, int W,
                     int H) {
   FrameView v;

@@ -28,7 +28,7 @@ struct FrameView {
 /// The view of `camera` on a model with `bounds` at width x height pixels. The ball (when
 /// `wind_from` is given and `wind_marker`): centre + unit(wind_from) * 0.75 diagonal, pulled in
 /// (x0.96 steps, down to 0.45 diagonal) until it is inside 90% of the frame.
-FrameView frameView(const Camera& camera, const Bounds& bounds,
+FrameView frameView(const Camera& camera, const ModelBox& bounds,
                     const std::optional<std::array<double, 3>>& wind_from, bool wind_marker,
                     int width, int height);
 

@@ -7,7 +7,7 @@
 
 namespace windworn::render_detail {
 
-bool backFacesNeeded(const RenderOptions& options, const glm::dvec3& eye, const Bounds& bounds,
+bool backFacesNeeded(const RenderOptions& options, const glm::dvec3& eye, const ModelBox& bounds,
                      float max_face_depth) {
   if (options.backfaces == BackfacePass::kAlways) return true;
   if (options.backfaces == BackfacePass::kNever) return false;

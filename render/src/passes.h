@@ -23,7 +23,7 @@ struct FrameContext {
   const FrameView& view;
   const GpuModel& model;
   const FrameTargets& targets;
-  const Bounds& bounds;  // the model's
+  const ModelBox& bounds;  // the model's
 };
 
 /// The camera and light uniforms of common.glsl.
@@ -54,7 +54,7 @@ class MarchPass {
 
 /// Relief pass 3: with the eye inside or next to the shell, the back faces for the pixels the
 /// front passes left empty.
-bool backFacesNeeded(const RenderOptions& options, const glm::dvec3& eye, const Bounds& bounds,
+bool backFacesNeeded(const RenderOptions& options, const glm::dvec3& eye, const ModelBox& bounds,
                      float max_face_depth);
 void drawBackFaces(const FrameContext& frame, float march_depth);
 

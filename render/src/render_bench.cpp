@@ -31,14 +31,7 @@ PlanarImage syntheticErosion(const ModelBundle& model, const std::array<double, 
   const size_t n = size_t(W) * size_t(H);
   if (model.displacement.data.size() != n || model.original_normal.data.size() != 3 * n)
     throw InputError("model", "displacement or original_normal map missing");
-  double diag = 1;
-  try {
-    const auto& b = model.manifest.at("bbox");
-    diag = std::hypot(b["max"][0].get<double>() - b["min"][0].get<double>(),
-                      b["max"][1].get<double>() - b["min"][1].get<double>(),
-                      b["max"][2].get<double>() - b["min"][2].get<double>());
-  } catch (const std::exception&) {
-  }
+  const double diag = model.diagonal();
   const double len = std::hypot(wind_from[0], wind_from[1], wind_from[2]);
   if (!(len > 0)) throw InputError("wind_from", "must be non-zero");
   const glm::dvec3 w = glm::dvec3(wind_from[0], wind_from[1], wind_from[2]) / len;

@@ -52,7 +52,7 @@ struct Renderer::Impl {
 
   // The model, analysed on the CPU.
   bool has_model = false;
-  Bounds bounds;
+  ModelBox bounds;
   AtlasMaps atlas;
   ReliefMesh relief;
   HeightField field;

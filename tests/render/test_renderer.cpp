@@ -107,10 +107,7 @@ TEST(ReliefVsMesh, DeepSpikesStayLocal) {
   const ModelBundle& model = builtinModel("torus", 512);
   const PlanarImage d = syntheticErosion(model, kWindFromLeft);
   PlanarImage spiky = d;
-  const auto& b = model.manifest.at("bbox");
-  const double diagonal = std::hypot(b["max"][0].get<double>() - b["min"][0].get<double>(),
-                                     b["max"][1].get<double>() - b["min"][1].get<double>(),
-                                     b["max"][2].get<double>() - b["min"][2].get<double>());
+  const double diagonal = model.diagonal();
   int spikes = 0;
   for (size_t i = 0; i < spiky.data.size() && spikes < 12; i += spiky.data.size() / 97)
     if (model.valid[i]) {

@@ -188,8 +188,7 @@ bool samePath(const fs::path& a, const fs::path& b) {
 }  // namespace
 
 double Bounds::diagonal() const {
-  return std::sqrt((max[0] - min[0]) * (max[0] - min[0]) + (max[1] - min[1]) * (max[1] - min[1]) +
-                   (max[2] - min[2]) * (max[2] - min[2]));
+  return std::hypot(max[0] - min[0], max[1] - min[1], max[2] - min[2]);
 }
 
 double ModelBundle::diagonal() const {
