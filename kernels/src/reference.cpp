@@ -2,31 +2,19 @@
 #include "windworn/reference.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
+
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
 
 namespace windworn::reference {
 namespace {
 
-using Vec3 = std::array<double, 3>;
+using glm::dvec3;
 
-Vec3 load(const float* map, size_t n, size_t i) {
+/// Texel i of a planar 3-channel map with n texels per plane.
+dvec3 load(const float* map, size_t n, size_t i) {
   return {double(map[i]), double(map[n + i]), double(map[2 * n + i])};
-}
-Vec3 sub(const Vec3& a, const Vec3& b) {
-  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
-}
-Vec3 add(const Vec3& a, const Vec3& b) {
-  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
-}
-Vec3 scale(const Vec3& a, double s) {
-  return {a[0] * s, a[1] * s, a[2] * s};
-}
-double dot(const Vec3& a, const Vec3& b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
 
 bool isValid(const uint8_t* flags, size_t i) {
@@ -35,22 +23,22 @@ bool isValid(const uint8_t* flags, size_t i) {
 
 /// Displaced-surface derivatives at texel i: P = S - e * N_B, S's derivatives precomputed.
 struct Derivatives {
-  Vec3 pu, pv, puu, puv, pvv;
+  dvec3 pu, pv, puu, puv, pvv;
 };
 
 Derivatives derivatives(const WwSimParams& p, const float* offset, const float* base_normal,
                         const float* sd, size_t i) {
   const size_t n = size_t(p.texel_count);
   const size_t w = size_t(p.width);
-  auto d = [&](size_t j) { return scale(load(base_normal, n, j), double(offset[j])); };
-  const Vec3 c = d(i), e = d(i + 1), west = d(i - 1), north = d(i + w), south = d(i - w);
-  const Vec3 ne = d(i + w + 1), nw = d(i + w - 1), se = d(i - w + 1), sw = d(i - w - 1);
+  auto d = [&](size_t j) { return load(base_normal, n, j) * double(offset[j]); };
+  const dvec3 c = d(i), e = d(i + 1), west = d(i - 1), north = d(i + w), south = d(i - w);
+  const dvec3 ne = d(i + w + 1), nw = d(i + w - 1), se = d(i - w + 1), sw = d(i - w - 1);
   Derivatives r;
-  r.pu = sub(load(sd, n, i), scale(sub(e, west), 0.5));
-  r.pv = sub(load(sd + 3 * n, n, i), scale(sub(north, south), 0.5));
-  r.puu = sub(load(sd + 6 * n, n, i), add(sub(e, scale(c, 2.0)), west));
-  r.puv = sub(load(sd + 9 * n, n, i), scale(sub(sub(ne, se), sub(nw, sw)), 0.25));
-  r.pvv = sub(load(sd + 12 * n, n, i), add(sub(north, scale(c, 2.0)), south));
+  r.pu = load(sd, n, i) - (e - west) * 0.5;
+  r.pv = load(sd + 3 * n, n, i) - (north - south) * 0.5;
+  r.puu = load(sd + 6 * n, n, i) - ((e - c * 2.0) + west);
+  r.puv = load(sd + 9 * n, n, i) - ((ne - se) - (nw - sw)) * 0.25;
+  r.pvv = load(sd + 12 * n, n, i) - ((north - c * 2.0) + south);
   return r;
 }
 
@@ -63,13 +51,13 @@ double erosionResistance(const WwMaterial& m, double kappa) {
 void erosionHeight(const WwSimParams& p, const float* normal, const float* curvature,
                    const uint8_t* material, const uint8_t* flags, float* height) {
   const size_t n = size_t(p.texel_count);
-  const Vec3 wind = {p.wind[0], p.wind[1], p.wind[2]};
+  const dvec3 wind = {p.wind[0], p.wind[1], p.wind[2]};
   for (size_t i = 0; i < n; ++i) {
     if (!isValid(flags, i)) {
       height[i] = 0.0f;
       continue;
     }
-    const double facing = dot(wind, load(normal, n, i));
+    const double facing = glm::dot(wind, load(normal, n, i));
     // Backwind side: only the global wind acts.
     const double wt = facing > 0.0 ? facing + p.basic_wind : double(p.basic_wind);
     const WwMaterial& m = p.materials[std::min<int>(material[i], p.material_count - 1)];
@@ -128,9 +116,9 @@ void updateNormals(const WwSimParams& p, const float* offset, const float* base_
   for (size_t i = 0; i < n; ++i) {
     if (!isValid(flags, i)) continue;
     const Derivatives d = derivatives(p, offset, base_normal, surface_derivatives, i);
-    const Vec3 c = cross(d.pu, d.pv);
-    const double len = std::sqrt(dot(c, c));
-    for (int k = 0; k < 3; ++k) normal[k * n + i] = float(c[size_t(k)] / len);
+    const dvec3 c = glm::cross(d.pu, d.pv);
+    const double len = std::sqrt(glm::dot(c, c));
+    for (int k = 0; k < 3; ++k) normal[k * n + i] = float(c[k] / len);
   }
 }
 
@@ -141,9 +129,9 @@ void updateCurvature(const WwSimParams& p, const float* offset, const float* bas
   for (size_t i = 0; i < n; ++i) {
     if (!isValid(flags, i)) continue;
     const Derivatives d = derivatives(p, offset, base_normal, surface_derivatives, i);
-    const Vec3 nrm = load(normal, n, i);
-    const double e = dot(d.pu, d.pu), f = dot(d.pu, d.pv), g = dot(d.pv, d.pv);
-    const double l = dot(d.puu, nrm), m = dot(d.puv, nrm), nn = dot(d.pvv, nrm);
+    const dvec3 nrm = load(normal, n, i);
+    const double e = glm::dot(d.pu, d.pu), f = glm::dot(d.pu, d.pv), g = glm::dot(d.pv, d.pv);
+    const double l = glm::dot(d.puu, nrm), m = glm::dot(d.puv, nrm), nn = glm::dot(d.pvv, nrm);
     const double h = -(e * nn - 2.0 * f * m + g * l) / (2.0 * (e * g - f * f));
     mean_curvature[i] = float(h);
   }
@@ -200,10 +188,6 @@ void refreshGutters(const WwSeam* seams, size_t seam_count, size_t texel_count, 
     }
   }
 }
-
-}  // namespace windworn::reference
-
-namespace windworn::reference {
 
 void updateGeometry(State& s) {
   updateNormals(s.params, s.offset.data(), s.base_normal.data(), s.surface_derivatives.data(),

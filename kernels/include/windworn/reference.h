@@ -6,6 +6,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 #include "windworn_shared.h"
 
@@ -36,12 +37,6 @@ void refreshGutters(const WwSeam* seams, size_t seam_count, size_t texel_count, 
 /// R(kappa) of a material for kappa in [0, 1].
 double erosionResistance(const WwMaterial& m, double kappa);
 
-}  // namespace windworn::reference
-
-#include <vector>
-
-namespace windworn::reference {
-
 /// Host mirror of the device state, for whole-step references (tests, bench).
 struct State {
   WwSimParams params{};
@@ -49,7 +44,7 @@ struct State {
       curvature, height, erosion, filtered, eroded_total, deposited_total;
   std::vector<uint8_t> material, flags;
   std::vector<WwSeam> seams;
-  // Base-scale curvature (see host/include/windworn/base_projection.h).
+  // Base-scale curvature (see host/sim/include/windworn/base_projection.h).
   uint32_t vertex_count = 0;
   int smoothing_iterations = 0;
   float smoothing_lambda = 0.5f;
