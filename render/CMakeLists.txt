@@ -39,7 +39,6 @@ add_library(windworn_render
   src/camera.cpp
   src/renderer.cpp
   src/image_output.cpp
-  src/render_command.cpp
   src/render_bench.cpp
 )
 add_library(windworn::render ALIAS windworn_render)

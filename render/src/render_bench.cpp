@@ -11,7 +11,7 @@
 #include <fmt/format.h>
 
 #include "windworn/error.h"
-#include "windworn/render_command.h"
+#include "windworn/image_output.h"
 
 namespace windworn {
 namespace fs = std::filesystem;

@@ -6,9 +6,12 @@
 #include <filesystem>
 #include <fstream>
 
+#include "temp_dir.h"
 #include "windworn/error.h"
+#include "windworn/kernel_params.h"
 #include "windworn/reference.h"
 #include "windworn/scene.h"
+#include "windworn/scene_file.h"
 
 namespace windworn {
 namespace {
@@ -108,9 +111,8 @@ TEST(Params, MaterialTableIndexedById) {
 
 class SceneFile : public ::testing::Test {
  protected:
-  fs::path dir = fs::temp_directory_path() / ("windworn-scene-" + std::to_string(::getpid()));
-  void SetUp() override { fs::create_directories(dir); }
-  void TearDown() override { fs::remove_all(dir); }
+  test::TempDir tmp{"scene"};
+  const fs::path& dir = tmp.path();
   fs::path write(const std::string& text) {
     const fs::path f = dir / "scene.toml";
     std::ofstream(f) << text;

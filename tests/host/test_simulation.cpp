@@ -7,6 +7,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "temp_dir.h"
 #include "test_models.h"
 #include "windworn/parametric.h"
 #include "windworn/reference.h"
@@ -253,8 +254,7 @@ TEST(Determinism, TwoRunsGiveIdenticalMaps) {
 }
 
 TEST(Determinism, ResumeFromAStateBundleEqualsUninterrupted) {
-  const fs::path dir = fs::temp_directory_path() / ("windworn-resume-" + std::to_string(getpid()));
-  fs::create_directories(dir);
+  const test::TempDir dir("resume");
   const ModelBundle m = torus(256);
   writeModelBundle(dir / "model", m);
   const ModelBundle model = readModelBundle(dir / "model");
@@ -276,7 +276,6 @@ TEST(Determinism, ResumeFromAStateBundleEqualsUninterrupted) {
     const PlanarImage x = whole.readMap(name), y = second.readMap(name);
     EXPECT_EQ(0, std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(float))) << name;
   }
-  fs::remove_all(dir);
 }
 
 TEST(Simulation, WholeStepMatchesTheScalarReference) {

@@ -1,3 +1,3 @@
 windworn_add_test(test_kernels LABEL opencl
   SOURCES test_kernels.cpp
-  LIBS windworn::host windworn::kernels)
+  LIBS windworn::sim windworn::kernels)

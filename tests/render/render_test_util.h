@@ -7,9 +7,9 @@
 #include <memory>
 #include <string>
 
+#include "windworn/image_output.h"
 #include "windworn/parametric.h"
 #include "windworn/render_bench.h"
-#include "windworn/render_command.h"
 #include "windworn/renderer.h"
 
 namespace windworn::testing {

@@ -2,22 +2,25 @@
 // model, simulate it with a frame per step, write the state bundle, the per-kernel profile and
 // the trace, a turntable of the result and a contact sheet into one output directory.
 #include <chrono>
+#include <iostream>
+#include <memory>
 #include <vector>
 
-#include <iostream>
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include <fmt/format.h>
-
-#include "windworn/bench.h"
-#include "windworn/commands.h"
+#include "subcommands.h"
 #include "windworn/error.h"
-#ifdef WINDWORN_WITH_RENDER
+#include "windworn/image_output.h"
+#include "windworn/model_source.h"
 #include "windworn/render_command.h"
-#endif
+#include "windworn/scene_file.h"
+#include "windworn/simulate_command.h"
 
 namespace windworn {
 namespace fs = std::filesystem;
+
+namespace {
 
 int runDemo(const std::string& scene_file, const std::string& out_dir, bool json) {
   Scene scene;  // the default scene is the seed's torus demo: wind from the left, 10 steps
@@ -47,9 +50,8 @@ int runDemo(const std::string& scene_file, const std::string& out_dir, bool json
     sim.steps = scene.simulation.steps;
   sim.profile = out / "profile.json";
   sim.trace = out / "trace.json";
-  if (haveRenderer()) sim.frames = out;  // step.0001.png ... after every step
+  sim.frames = out;  // step.0001.png ... after every step
   const std::string summary = simulateCommand(sim);
-#ifdef WINDWORN_WITH_RENDER
   // The seed's figure conventions: a frame per step, then a turntable of the result, and a
   // contact sheet of the steps.
   std::vector<fs::path> step_frames;
@@ -64,7 +66,6 @@ int runDemo(const std::string& scene_file, const std::string& out_dir, bool json
   std::cerr << "windworn: rendering a 36-frame turntable\n";
   renderCommand(turntable);
   writeContactSheet(step_frames, out / "contact_sheet.png");
-#endif
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cerr << fmt::format(
@@ -73,6 +74,23 @@ int runDemo(const std::string& scene_file, const std::string& out_dir, bool json
       seconds, out_dir, out_dir, out_dir);
   if (json) std::cout << summary << "\n";
   return 0;
+}
+
+}  // namespace
+
+Subcommand addRunCommand(CLI::App& app) {
+  struct Flags {
+    std::string scene, output = "windworn-out";
+    bool json = false;
+  };
+  auto f = std::make_shared<Flags>();
+  CLI::App* cmd = app.add_subcommand("run",
+                                     "Preprocess, simulate and write the results of a "
+                                     "scene (default: the seed's torus demo)");
+  cmd->add_option("scene", f->scene, "Scene file (TOML); default: built-in torus demo");
+  cmd->add_option("-o,--output", f->output, "Output directory")->capture_default_str();
+  cmd->add_flag("--json", f->json, "Print a JSON summary on stdout");
+  return {cmd, [f] { return runDemo(f->scene, f->output, f->json); }};
 }
 
 }  // namespace windworn

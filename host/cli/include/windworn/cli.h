@@ -1,4 +1,5 @@
-// The windworn command line (DESIGN.md §6): subcommands run, preprocess, simulate, info, bench.
+// The windworn command line (DESIGN.md §6): subcommands run, preprocess, simulate, render,
+// export, info and bench, one source file each in host/cli/src.
 #pragma once
 
 namespace windworn {

@@ -1,28 +1,23 @@
-// The subcommands behind the CLI, as functions a test or another tool can call. Each takes a
-// plain options struct; errors are thrown (InputError for the user's mistakes).
+// `windworn simulate` as a function `windworn run` and tests can call: a plain options struct;
+// errors are thrown (InputError for the user's mistakes).
 #pragma once
 
+#include <array>
 #include <filesystem>
 #include <optional>
 #include <string>
 
-#include "windworn/bundle.h"
-#include "windworn/scene.h"
-
 namespace windworn {
-
-/// A model from a source string: "builtin:NAME" (parametric producer), a model/state bundle
-/// directory, or a mesh file (the mesh pipeline, with `mesh`'s settings over its defaults).
-ModelBundle loadModelSource(const std::string& source, int resolution, const MeshSpec& mesh = {});
 
 struct SimulateOptions {
   std::filesystem::path input;   // model or state bundle
-  std::filesystem::path output;  // state bundle to write
+  std::filesystem::path output;  // state bundle to write; never the input
   std::optional<std::filesystem::path> scene_file;
   std::optional<int> steps;                        // overrides the scene's simulation.steps
   std::optional<std::array<double, 3>> wind_from;  // overrides wind.from
   bool dump_maps = false;
-  bool resume = false;  // continue the run recorded in `output`, if any
+  bool resume = false;  // continue the run recorded in `output`, if it exists (then it must be
+                        //   a state bundle)
   int checkpoint = 0;   // write the state every N steps (0: only at the end)
   std::optional<std::filesystem::path> profile, trace;
   std::optional<std::filesystem::path> frames;  // render step.NNNN.png after every step
@@ -30,10 +25,8 @@ struct SimulateOptions {
   bool quiet = false;                           // no progress on stderr
 };
 
-/// True when this build has the renderer (OSMesa).
-bool haveRenderer();
-
-/// `windworn simulate`. Returns a JSON summary (steps, ms per step, output).
+/// Runs the simulation. Returns a JSON summary (output, step, steps run, seconds, ms per step,
+/// curvature scale, warnings).
 std::string simulateCommand(const SimulateOptions& options);
 
 }  // namespace windworn

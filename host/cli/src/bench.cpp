@@ -1,32 +1,39 @@
-// `windworn bench` (DESIGN.md §7): per atlas size, ms per step of the six kernels and the
-// refreshes from profiling events after warm-up, per-kernel ms, bytes moved per step, the
-// bandwidth of a triad kernel on the same device in the same run, their ratio, and the scalar
-// C++ reference's ms per step; the renderer's lines; the mesh pipeline's seconds per stage and
-// quality metrics on the bunny at 1024^2. One JSON object per line on stdout.
+// `windworn bench` (DESIGN.md §7), after clpeak's run_kernel: per atlas size, ms per step of the
+// six kernels and the refreshes from profiling events after warm-up, per-kernel ms, bytes moved per
+// step, the bandwidth of a triad kernel on the same device in the same run, their ratio, and the
+// scalar C++ reference's ms per step; the renderer's lines; the mesh pipeline's seconds per stage
+// and quality metrics on the bunny at 1024^2. One JSON object per line on stdout.
 #include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <memory>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
-#include "windworn/bench.h"
+#include "subcommands.h"
 #include "windworn/error.h"
-#ifdef WINDWORN_WITH_MESH_PIPELINE
 #include "windworn/mesh_preprocess.h"
-#endif
 #include "windworn/opencl_context.h"
 #include "windworn/parametric.h"
 #include "windworn/reference.h"
-#include "windworn/simulation.h"
-#ifdef WINDWORN_WITH_RENDER
 #include "windworn/render_bench.h"
-#endif
+#include "windworn/simulation.h"
 
 namespace windworn {
 namespace {
+
+struct BenchOptions {
+  bool quick = false;  // fewer steps and repetitions
+  bool json = true;    // output is JSON lines either way
+  // Meshes for the preprocess benchmark (--mesh); empty: the bunny of the libcgal-demo corpus
+  // when it is installed.
+  std::vector<std::string> meshes;
+};
 
 /// Best-of-N triad bandwidth in GB/s (12 bytes per element: two reads and a write).
 double triadBandwidth(OpenClContext& cl, size_t elements, int repetitions) {
@@ -56,14 +63,13 @@ double triadBandwidth(OpenClContext& cl, size_t elements, int repetitions) {
   return 12.0 * double(elements) / best * 1e-9;
 }
 
-#ifdef WINDWORN_WITH_MESH_PIPELINE
 /// The libcgal-demo corpus archive (Debian's libcgal-demo); the preprocess benchmark's default
 /// mesh is its bunny, extracted with tar into a temporary directory.
 constexpr const char* kCorpusArchive = "/usr/share/doc/libcgal-dev/data.tar.gz";
 constexpr const char* kCorpusBunny = "data/meshes/bunny00.off";
 
 /// One line per mesh: preprocess at 1024^2, seconds per stage and the quality metrics against
-/// the targets (<= 30 s in all, hausdorff_rel <= 0.005, hits >= 0.995, 0 violations).
+/// the preprocess targets (<= 30 s in all, hausdorff_rel <= 0.005, hits >= 0.995, 0 violations).
 void preprocessBench(const BenchOptions& options) {
   namespace fs = std::filesystem;
   std::vector<std::string> meshes = options.meshes;
@@ -121,9 +127,6 @@ void preprocessBench(const BenchOptions& options) {
   }
   if (!extracted.empty()) fs::remove_all(extracted);
 }
-#endif
-
-}  // namespace
 
 int runBench(const BenchOptions& options) {
   OpenClContext cl;
@@ -180,7 +183,6 @@ int runBench(const BenchOptions& options) {
     line["speedup_vs_reference"] = ref_ms / step_ms;
     std::cout << line.dump() << std::endl;
   }
-#ifdef WINDWORN_WITH_RENDER
   // Rendering: relief vs the tessellated reference on the torus after 10 real erosion steps,
   // at two atlas resolutions, and a 36-frame turntable with PNG encoding.
   for (int size : {512, 1024}) {
@@ -196,11 +198,20 @@ int runBench(const BenchOptions& options) {
     for (const nlohmann::json& line : renderBenchmark(model, sim.state().displacement, ro))
       std::cout << line.dump() << std::endl;
   }
-#endif
-#ifdef WINDWORN_WITH_MESH_PIPELINE
   preprocessBench(options);
-#endif
   return 0;
+}
+
+}  // namespace
+
+Subcommand addBenchCommand(CLI::App& app) {
+  auto options = std::make_shared<BenchOptions>();
+  CLI::App* cmd = app.add_subcommand("bench", "Benchmarks: one JSON object per line");
+  cmd->add_flag("--quick", options->quick, "Fewer repetitions, smaller sizes");
+  cmd->add_flag("--json", options->json, "JSON lines only (the default output is JSON too)");
+  cmd->add_option("--mesh", options->meshes,
+                  "Mesh to preprocess at 1024^2 (repeatable; default: the libcgal-demo bunny)");
+  return {cmd, [options] { return runBench(*options); }};
 }
 
 }  // namespace windworn

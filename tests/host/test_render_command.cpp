@@ -3,30 +3,47 @@
 // partial files under final names.
 #include <gtest/gtest.h>
 
-#include <unistd.h>
-
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <memory>
 
 #include <OpenImageIO/imageio.h>
 
-#include "render_test_util.h"
+#include "temp_dir.h"
 #include "windworn/error.h"
+#include "windworn/image_output.h"
+#include "windworn/parametric.h"
+#include "windworn/render_bench.h"
+#include "windworn/render_command.h"
+#include "windworn/step_frames.h"
+#include "windworn/turntable_video.h"
 
 namespace windworn {
 namespace {
 
 namespace fs = std::filesystem;
 
+/// The built-in torus at 128^2, built once per process.
+const ModelBundle& torus128() {
+  static const ModelBundle model = [] {
+    ParametricOptions o;
+    o.shape = "torus";
+    o.resolution = 128;
+    return makeParametricModel(o);
+  }();
+  return model;
+}
+
 class RenderCommand : public ::testing::Test {
  protected:
+  static std::unique_ptr<test::TempDir> tmp;
   static fs::path dir;
   static void SetUpTestSuite() {
-    dir = fs::temp_directory_path() / ("windworn-render-" + std::to_string(getpid()));
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-    const ModelBundle& model = testing::builtinModel("torus", 128);
+    tmp = std::make_unique<test::TempDir>("render-command");
+    dir = tmp->path();
+    const ModelBundle& model = torus128();
     writeModelBundle(dir / "model", model);
     StateData state;
     state.step = 3;
@@ -39,7 +56,7 @@ class RenderCommand : public ::testing::Test {
     state.info = {{"resolved", {{"wind_from_unit", {-1.0, 0.0, 0.0}}}}};
     writeStateBundle(dir / "state", model, state, {});
   }
-  static void TearDownTestSuite() { fs::remove_all(dir); }
+  static void TearDownTestSuite() { tmp.reset(); }
 
   static RenderCommandOptions options(const std::string& input, const std::string& out) {
     RenderCommandOptions o;
@@ -70,6 +87,7 @@ class RenderCommand : public ::testing::Test {
     return names;
   }
 };
+std::unique_ptr<test::TempDir> RenderCommand::tmp;
 fs::path RenderCommand::dir;
 
 TEST_F(RenderCommand, ModelFramesTurntableAndContactSheet) {
@@ -127,7 +145,7 @@ TEST_F(RenderCommand, ExrHasDepthAndNormalChannels) {
 }
 
 TEST_F(RenderCommand, FrameWriterPerStep) {
-  const ModelBundle& model = testing::builtinModel("torus", 128);
+  const ModelBundle& model = torus128();
   RenderOptions ro;
   ro.width = ro.height = 64;
   FrameWriter writer(model, dir / "steps", ro);

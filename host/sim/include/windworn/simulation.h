@@ -1,8 +1,10 @@
 // The erosion simulation on an OpenCL device (seed §3.4, DESIGN.md §4): the model's maps live in
 // device buffers; each step runs the six kernels of kernels/ in order with the gutter refreshes
-// between them, and every enqueue is timed with OpenCL profiling events.
+// between them, and every enqueue is timed with OpenCL profiling events (simulation.cpp drives
+// the kernels, simulation_profile.cpp turns the events into profiles and traces).
 #pragma once
 
+#include <map>
 #include <string>
 #include <vector>
 
@@ -14,6 +16,7 @@
 #include "windworn/opencl_context.h"
 #include "windworn/reference.h"
 #include "windworn/scene.h"
+#include "windworn/simulation_inputs.h"
 
 namespace windworn {
 
@@ -24,12 +27,6 @@ struct KernelProfile {
   double total_ms = 0, min_ms = 0, max_ms = 0;
   double mean_ms() const { return count ? total_ms / double(count) : 0.0; }
 };
-
-/// Per-texel flags for the kernels: valid bit from the model, gutter bit from its seam table.
-std::vector<uint8_t> simulationFlags(const ModelBundle& model);
-
-/// The bbox diagonal recorded in a model's manifest (model units); 1 if absent.
-double modelDiagonal(const ModelBundle& model);
 
 class Simulation {
  public:

@@ -1,15 +1,18 @@
-// Texel <-> base-mesh projection (see base_projection.h).
+// Texel <-> base-mesh projection (see base_projection.h): welding, rasterizing the base
+// triangles in texel space, the restriction CSR and the smoother's adjacency.
 #include "windworn/base_projection.h"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <map>
 #include <set>
 #include <tuple>
 
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
 #include "windworn/error.h"
-#include "windworn/simulation.h"
+#include "windworn/simulation_inputs.h"
 
 namespace windworn {
 
@@ -140,7 +143,7 @@ BaseProjection buildBaseProjection(const ModelBundle& model) {
       }
     }
   // Welded positions (first occurrence) for the edge weights.
-  std::vector<std::array<double, 3>> welded(out.vertex_count);
+  std::vector<glm::dvec3> welded(out.vertex_count);
   for (size_t i = mesh.positions.size(); i-- > 0;)
     welded[ids[i]] = {mesh.positions[i][0], mesh.positions[i][1], mesh.positions[i][2]};
   out.adjacency_offsets.assign(out.vertex_count + 1, 0);
@@ -149,10 +152,8 @@ BaseProjection buildBaseProjection(const ModelBundle& model) {
     out.adjacency_offsets[v + 1] = out.adjacency_offsets[v] + uint32_t(neighbours[v].size());
     double sum = 0;
     for (uint32_t u : neighbours[v]) {
-      const auto& a = welded[v];
-      const auto& b = welded[u];
-      const double len2 = (a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
-                          (a[2] - b[2]) * (a[2] - b[2]);
+      const glm::dvec3 d = welded[v] - welded[u];
+      const double len2 = glm::dot(d, d);
       const double weight = 1.0 / std::max(len2, 1e-30);
       out.adjacency.push_back(u);
       out.adjacency_weights.push_back(float(weight));

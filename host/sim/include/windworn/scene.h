@@ -1,6 +1,7 @@
 // Scene description: one plain parameter struct per stage, defaults in the struct, each field
-// with unit, range and default (after pbrt-v4's options.h). The scene TOML file maps onto these
-// structs one to one (docs/scene.md); command-line flags override single fields.
+// with unit, range and default (after pbrt-v4's options.h); their validation and the JSON copy
+// state bundles keep. The scene TOML file (scene_file.h) maps onto these structs one to one
+// (docs/scene.md); command-line flags override single fields.
 #pragma once
 
 #include <array>
@@ -9,10 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "windworn_shared.h"
-#ifdef WINDWORN_WITH_MESH_PIPELINE
 #include "windworn/mesh_preprocess.h"
-#endif
 
 namespace windworn {
 
@@ -71,39 +69,16 @@ struct Scene {
       MaterialSpec{0, "sandstone", 42.0, 100.0, 0.08}};
 };
 
-#ifdef WINDWORN_WITH_MESH_PIPELINE
 /// Sets the fields of `options` that `mesh` sets.
 void applyMeshSpec(const MeshSpec& mesh, MeshPreprocessOptions& options);
-#endif
 
-/// Reads and validates a scene file. Unknown keys, wrong types, non-finite numbers and out-of-
-/// range values throw InputError("FILE: field: problem"). Relative model paths are resolved
-/// against the scene file's directory.
-Scene readScene(const std::filesystem::path& file);
-
-/// Validates a scene built from defaults and flags (same checks as readScene).
+/// Checks every field; the first problem throws InputError("FILE: field: problem"), FILE being
+/// `scene.file` (empty for a scene built from defaults and flags).
 void validateScene(const Scene& scene);
 
-/// The scene as JSON (stored in state bundles and profiles).
+/// The scene as JSON (stored in state bundles and profiles), and back; sceneFromJson validates
+/// and names `origin` in its errors.
 std::string sceneToJson(const Scene& scene);
 Scene sceneFromJson(const std::string& json, const std::filesystem::path& origin);
-
-/// Kernel parameters for a scene: R(kappa) coefficients per material with the bounds
-/// correction of DESIGN.md §4 (each correction appends a one-line warning), auto values
-/// resolved. `diagonal` is the model's bbox diagonal, `curvature_scale` the resolved scale.
-struct ResolvedParams {
-  WwSimParams params{};
-  std::vector<std::string> warnings;
-  double basic_wind = 0, erosion_scale = 0;
-  std::vector<double> e_medium;  // per material entry, after correction
-};
-ResolvedParams resolveParams(const Scene& scene, int width, int height, double diagonal,
-                             double max_displacement, double curvature_scale);
-
-/// The monotonicity interval of Emedium for (Emin, Emax, basicW): R is monotonic on [0, 1] iff
-/// Emedium lies in [(y0 + 3 y2)/4, (3 y0 + y2)/4].
-std::array<double, 2> emediumBounds(double e_min, double e_max, double basic_wind);
-/// basicW must exceed Emin / (Emax - Emin) for R to decrease (y0 > y2).
-double basicWindLowerBound(double e_min, double e_max);
 
 }  // namespace windworn

@@ -1,22 +1,25 @@
-// `windworn render`, per-step frames and the FrameWriter the simulation loop uses.
+// `windworn render MODEL|STATE -o DIR`: its flags and the command (see render_command.h).
+#include "windworn/render_command.h"
+
 #include <cmath>
 #include <iostream>
+#include <memory>
 
 #include <fmt/format.h>
 
+#include "arguments.h"
+#include "subcommands.h"
+#include "windworn/bundle.h"
 #include "windworn/error.h"
-#include "windworn/render_command.h"
+#include "windworn/image_output.h"
+#include "windworn/renderer.h"
+#include "windworn/step_frames.h"
+#include "windworn/turntable_video.h"
 
 namespace windworn {
 namespace fs = std::filesystem;
 
 namespace {
-
-RenderOutputs outputsFor(FrameFormat format) {
-  RenderOutputs o;
-  if (format == FrameFormat::kExr) o.depth = o.normal = o.linear = true;
-  return o;
-}
 
 /// The wind a state was simulated with (unit vector from state.json), if recorded.
 std::optional<std::array<double, 3>> stateWind(const StateData& state) {
@@ -37,33 +40,6 @@ std::optional<std::array<double, 3>> stateWind(const StateData& state) {
 }
 
 }  // namespace
-
-fs::path renderStepFrame(Renderer& renderer, int step, const fs::path& dir, const Camera& camera,
-                         const std::optional<std::array<double, 3>>& wind_from,
-                         FrameFormat format) {
-  if (step < 0 || step > 9999999)
-    throw InputError("step", fmt::format("step {} out of range", step));
-  const RenderResult frame = renderer.render(camera, wind_from, outputsFor(format));
-  const fs::path file = dir / stepFrameName(step, format);
-  writeFrame(file, frame, format);
-  return file;
-}
-
-FrameWriter::FrameWriter(const ModelBundle& model, const fs::path& dir,
-                         const RenderOptions& options, const Camera& camera, FrameFormat format)
-    : dir_(dir),
-      camera_(camera),
-      format_(format),
-      renderer_((prepareOutputDirectory(dir), options)) {
-  renderer_.setModel(model);
-}
-
-fs::path FrameWriter::write(int step, const PlanarImage& displacement,
-                            const std::optional<std::array<double, 3>>& wind_from,
-                            const PlanarImage* eroded_total, const PlanarImage* deposited_total) {
-  renderer_.setDisplacement(displacement, eroded_total, deposited_total);
-  return renderStepFrame(renderer_, step, dir_, camera_, wind_from, format_);
-}
 
 void validateRenderCommand(const RenderCommandOptions& o) {
   if (o.input.empty()) throw InputError("MODEL", "no model or state bundle given");
@@ -139,7 +115,7 @@ nlohmann::json renderCommand(const RenderCommandOptions& o) {
   };
 
   {
-    const RenderResult frame = renderer.render(camera, wind, outputsFor(format));
+    const RenderResult frame = renderer.render(camera, wind, frameOutputs(format));
     const fs::path file = o.output / stepFrameName(step, format);
     writeFrame(file, frame, format);
     files.push_back(file.string());
@@ -152,7 +128,7 @@ nlohmann::json renderCommand(const RenderCommandOptions& o) {
   for (int i = 1; i <= o.turntable; ++i) {
     Camera c = camera;
     c.azimuth = camera.azimuth + 360.0 * double(i - 1) / double(o.turntable);
-    RenderResult frame = renderer.render(c, wind, outputsFor(format));
+    RenderResult frame = renderer.render(c, wind, frameOutputs(format));
     const fs::path file = o.output / turntableFrameName(i, format);
     total_ms += frame.render_ms;
     ++frames;
@@ -182,6 +158,47 @@ nlohmann::json renderCommand(const RenderCommandOptions& o) {
           {"ms_per_frame", frames ? total_ms / frames : 0.0},
           {"renderer", renderer.glDescription()},
           {"files", files}};
+}
+
+Subcommand addRenderCommand(CLI::App& app) {
+  struct Flags {
+    RenderCommandOptions options;
+    std::string size = "800x800", wind;
+    bool no_marker = false, no_sheet = false, json = false;
+  };
+  auto f = std::make_shared<Flags>();
+  RenderCommandOptions& o = f->options;
+  CLI::App* cmd = app.add_subcommand("render", "Render frames of a model or state (OSMesa)");
+  cmd->add_option("input", o.input, "Model or state bundle")->required();
+  cmd->add_option("-o,--output", o.output, "Frame directory")->required();
+  cmd->add_option("--size", f->size, "Frame size WxH")->capture_default_str();
+  cmd->add_option("--turntable", o.turntable, "Turntable frames (0: none)");
+  cmd->add_option("--mode", o.mode, "relief | mesh (tessellated reference)")->capture_default_str();
+  cmd->add_option("--camera", o.camera, "azimuth=..,elevation=..,distance=..,fov=..");
+  cmd->add_option("--format", o.format, "png | exr (EXR adds Z and N channels)")
+      ->capture_default_str();
+  cmd->add_option("--background", o.background, "gradient | transparent | R,G,B | #rrggbb")
+      ->capture_default_str();
+  cmd->add_flag("--heatmap", o.heatmap, "Tint by cumulative erosion / deposition");
+  cmd->add_flag("--shadows", o.self_shadows, "Self-shadowing (relief mode)");
+  cmd->add_flag("--no-marker", f->no_marker, "No wind-source ball");
+  cmd->add_option("--wind-from", f->wind, "Wind-source direction X,Y,Z (default: the state's)");
+  cmd->add_option("--supersample", o.supersample, "Supersampling factor [1, 4]");
+  cmd->add_option("--linear-steps", o.linear_steps, "Relief linear search steps");
+  cmd->add_option("--binary-steps", o.binary_steps, "Relief binary refinement steps");
+  cmd->add_flag("--no-contact-sheet", f->no_sheet, "No contact_sheet.png");
+  cmd->add_flag("--json", f->json, "Print a JSON summary on stdout");
+  cmd->add_flag("-q,--quiet", o.quiet, "No progress on stderr");
+  return {cmd, [f] {
+            RenderCommandOptions& ro = f->options;
+            std::tie(ro.width, ro.height) = parseFrameSize(f->size, "--size");
+            if (!f->wind.empty()) ro.wind_from = parseVector(f->wind, "--wind-from");
+            ro.wind_marker = !f->no_marker;
+            ro.contact_sheet = !f->no_sheet;
+            const nlohmann::json summary = renderCommand(ro);
+            if (f->json) std::cout << summary.dump() << "\n";
+            return 0;
+          }};
 }
 
 }  // namespace windworn

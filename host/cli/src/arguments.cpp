@@ -1,0 +1,27 @@
+// Argument values, flag and path checks, progress lines (see arguments.h).
+#include "arguments.h"
+
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+
+#include "windworn/error.h"
+
+namespace windworn {
+
+std::array<double, 3> parseVector(const std::string& text, const std::string& flag) {
+  std::array<double, 3> v{};
+  char tail = 0;
+  if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &v[0], &v[1], &v[2], &tail) != 3)
+    throw InputError(flag + ": expected X,Y,Z (three comma-separated numbers), got '" + text + "'");
+  for (double c : v)
+    if (!std::isfinite(c)) throw InputError(flag + ": components must be finite");
+  if (std::hypot(v[0], v[1], v[2]) < 1e-12) throw InputError(flag + ": must be a non-zero vector");
+  return v;
+}
+
+void progress(bool quiet, const std::string& line) {
+  if (!quiet) std::cerr << line << std::endl;
+}
+
+}  // namespace windworn

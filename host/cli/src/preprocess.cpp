@@ -1,0 +1,90 @@
+// `windworn preprocess SOURCE -o MODEL`: a built-in shape through the parametric producer or a
+// mesh file through the mesh pipeline into a model bundle.
+#include <chrono>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "subcommands.h"
+#include "windworn/bundle.h"
+#include "windworn/error.h"
+#include "windworn/mesh_preprocess.h"
+#include "windworn/parametric.h"
+
+namespace windworn {
+namespace fs = std::filesystem;
+
+Subcommand addPreprocessCommand(CLI::App& app) {
+  struct Flags {
+    std::string source, output;
+    ParametricOptions parametric;
+    MeshPreprocessOptions mesh;
+    bool quiet = false;
+  };
+  auto f = std::make_shared<Flags>();
+  ParametricOptions& p = f->parametric;
+  MeshPreprocessOptions& m = f->mesh;
+  CLI::App* cmd = app.add_subcommand("preprocess", "Turn a shape into a model bundle");
+  cmd->add_option("source", f->source,
+                  "Mesh file (OBJ, PLY, OFF, STL) or builtin:NAME (torus, sphere, cylinder, "
+                  "cggm-cylinder, relief-cylinder)")
+      ->required();
+  cmd->add_option("-o,--output", f->output, "Model bundle directory to write")->required();
+  cmd->add_option("--resolution", p.resolution, "Atlas size in texels (N x N)")
+      ->capture_default_str();
+  cmd->add_option("--gutter", p.gutter, "Gutter width in texels")->capture_default_str();
+  cmd->add_option("--base-vertices", p.base_vertices, "Built-in: base mesh vertices (approx.)")
+      ->capture_default_str();
+  cmd->add_option("--major-radius", p.major_radius, "Built-in: torus major radius")
+      ->capture_default_str();
+  cmd->add_option("--minor-radius", p.minor_radius, "Built-in: torus tube radius")
+      ->capture_default_str();
+  cmd->add_option("--radius", p.radius, "Built-in: sphere radius (cylinder: 2x its radius)")
+      ->capture_default_str();
+  cmd->add_option("--height", p.height, "Built-in: cylinder height")->capture_default_str();
+  cmd->add_option("--base-faces", m.base_faces, "Mesh: target base faces")->capture_default_str();
+  cmd->add_option("--alpha", m.alpha_rel, "Mesh: alpha_wrap_3 alpha / bbox diagonal")
+      ->capture_default_str();
+  cmd->add_option("--offset", m.offset_rel, "Mesh: shell offset / bbox diagonal")
+      ->capture_default_str();
+  cmd->add_option("--outer-bound", m.outer_rel, "Mesh: max base height / bbox diagonal")
+      ->capture_default_str();
+  cmd->add_option("--heightfield-angle", m.heightfield_angle,
+                  "Mesh: max input-to-base normal angle, degrees")
+      ->capture_default_str();
+  cmd->add_option("--retries", m.retries, "Mesh: stricter re-simplifications")
+      ->capture_default_str();
+  cmd->add_option("--shell-retries", m.shell_retries, "Mesh: finer re-wraps")
+      ->capture_default_str();
+  cmd->add_option("--fill-holes", m.fill_holes_rel,
+                  "Mesh: fill holes up to this size / bbox diagonal (0: none)")
+      ->capture_default_str();
+  cmd->add_option("--threads", m.threads, "Mesh: worker threads (0: all cores)");
+  cmd->add_flag("-q,--quiet", f->quiet, "No progress on stderr");
+  return {cmd, [f, cmd] {
+            const auto t0 = std::chrono::steady_clock::now();
+            ModelBundle model;
+            if (f->source.rfind("builtin:", 0) == 0) {
+              f->parametric.shape = f->source.substr(8);
+              model = makeParametricModel(f->parametric);
+            } else {
+              if (!fs::exists(f->source)) throw InputError(f->source, "no such file");
+              MeshPreprocessOptions& mo = f->mesh;
+              mo.resolution = f->parametric.resolution;
+              if (cmd->count("--gutter")) mo.gutter = f->parametric.gutter;
+              mo.progress = !f->quiet;
+              validateOptions(mo, f->source);
+              model = preprocessMesh(f->source, mo);
+            }
+            writeModelBundle(f->output, model);
+            std::cerr << fmt::format(
+                "windworn: wrote {} ({}x{} atlas, {} charts) in {:.2f} s\n", f->output, model.width,
+                model.height, model.manifest.value("charts", 0),
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            return 0;
+          }};
+}
+
+}  // namespace windworn

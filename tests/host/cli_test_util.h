@@ -1,0 +1,52 @@
+// What the CLI tests share: running the windworn executable (tests/support's runWindworn) with
+// its output captured, and the bad-input contract.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "temp_dir.h"
+
+namespace windworn::test {
+
+struct CliResult {
+  int code;         // exit status; -1 when the process did not exit normally (killed)
+  std::string log;  // stdout and stderr
+};
+
+inline std::string readText(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+/// Runs `windworn ARGS`; the log goes to a file in `dir`.
+inline CliResult runCommand(const std::filesystem::path& dir, const std::string& args) {
+  const std::filesystem::path log = dir / "windworn.log";
+  const int code = runWindworn(args, log);
+  return {code, readText(log)};
+}
+
+/// The bad-input contract: exit 2, exactly one line of output containing `needle`.
+inline void expectInputError(const CliResult& r, const std::string& needle) {
+  EXPECT_EQ(r.code, 2) << r.log;
+  EXPECT_EQ(std::count(r.log.begin(), r.log.end(), '\n'), 1) << r.log;
+  EXPECT_NE(r.log.find(needle), std::string::npos) << r.log;
+}
+
+/// True when `where` holds a temporary file of an atomic write.
+inline bool leftovers(const std::filesystem::path& where) {
+  for (const auto& e : std::filesystem::directory_iterator(where))
+    if (e.path().filename().string().find(".tmp-") != std::string::npos) return true;
+  return false;
+}
+
+inline std::filesystem::path writeText(const std::filesystem::path& file, const std::string& text) {
+  std::ofstream(file) << text;
+  return file;
+}
+
+}  // namespace windworn::test

@@ -1,0 +1,119 @@
+// The windworn executable on bad input, before any device is needed: exit code 2, one line
+// naming the file (or flag) and the problem, nothing half-written; preprocess flags that do not
+// apply to the source; an output that is the input; --resume on something that is not a state.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "cli_test_util.h"
+#include "windworn/bundle.h"
+
+namespace windworn {
+namespace {
+namespace fs = std::filesystem;
+
+class CliInput : public ::testing::Test {
+ protected:
+  static std::unique_ptr<test::TempDir> tmp;
+  static fs::path dir, model;
+  static void SetUpTestSuite() {
+    tmp = std::make_unique<test::TempDir>("cli-input");
+    dir = tmp->path();
+    model = dir / "model";
+    const test::CliResult r =
+        test::runCommand(dir, "preprocess builtin:torus --resolution 128 -o " + model.string());
+    ASSERT_EQ(r.code, 0) << r.log;
+  }
+  static void TearDownTestSuite() { tmp.reset(); }
+
+  static test::CliResult run(const std::string& args) { return test::runCommand(dir, args); }
+  static fs::path scene(const std::string& name, const std::string& text) {
+    return test::writeText(dir / name, text);
+  }
+};
+std::unique_ptr<test::TempDir> CliInput::tmp;
+fs::path CliInput::dir, CliInput::model;
+
+TEST_F(CliInput, BadInputExitsTwoWithOneLineAndWritesNothing) {
+  const fs::path out = dir / "never";
+  auto sim = [&](const std::string& extra) {
+    return run(fmt::format("simulate {} -o {} -q {}", model.string(), out.string(), extra));
+  };
+  const fs::path nan = scene("nan.toml", "[wind]\nfrom = [nan, 0, 0]\n");
+  test::expectInputError(sim("--scene " + nan.string()),
+                         nan.string() + ": wind.from: must be finite");
+  const fs::path order = scene("order.toml", "[[material]]\ne_min = 60\ne_max = 50\n");
+  test::expectInputError(sim("--scene " + order.string()), "material[0].e_min");
+  const fs::path steps = scene("steps.toml", "[simulation]\nsteps = -1\n");
+  test::expectInputError(sim("--scene " + steps.string()), "simulation.steps");
+  const fs::path unknown = scene("unknown.toml", "[simulation]\nspeed = 3\n");
+  test::expectInputError(sim("--scene " + unknown.string()), "simulation.speed: unknown key");
+  test::expectInputError(sim("--steps -4"), "--steps");
+  test::expectInputError(sim("--wind-from 1,2"), "--wind-from");
+  test::expectInputError(sim("--frobnicate"), "frobnicate");
+  test::expectInputError(
+      run(fmt::format("simulate {} -o {} -q", (dir / "nope").string(), out.string())),
+      (dir / "nope").string() + ": no such bundle");
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(test::leftovers(dir));
+}
+
+TEST_F(CliInput, CorruptedOrIncompleteBundlesAreRejected) {
+  const fs::path out = dir / "never2";
+  auto copy = [&](const std::string& name) {
+    const fs::path c = dir / name;
+    fs::remove_all(c);
+    fs::copy(model, c, fs::copy_options::recursive);
+    return c;
+  };
+  // A flipped byte in a map: checksum mismatch, naming the file.
+  const fs::path corrupt = copy("corrupt");
+  {
+    std::fstream f(corrupt / "displacement.exr", std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(400);
+    f.put('\x5a');
+  }
+  test::expectInputError(run(fmt::format("simulate {} -o {} -q", corrupt.string(), out.string())),
+                         (corrupt / "displacement.exr").string() + ": checksum mismatch");
+  // A missing map.
+  const fs::path missing = copy("missing");
+  fs::remove(missing / "seams.bin");
+  test::expectInputError(run(fmt::format("simulate {} -o {} -q", missing.string(), out.string())),
+                         (missing / "seams.bin").string() + ": missing from the bundle");
+  // A truncated manifest.
+  const fs::path truncated = copy("truncated");
+  fs::resize_file(truncated / "manifest.json", 100);
+  test::expectInputError(run(fmt::format("simulate {} -o {} -q", truncated.string(), out.string())),
+                         (truncated / "manifest.json").string() + ": not valid JSON");
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(test::leftovers(dir));
+}
+
+TEST_F(CliInput, PreprocessRejectsBadOptions) {
+  const std::string x = (dir / "x").string();
+  test::expectInputError(run("preprocess builtin:teapot -o " + x), "teapot");
+  test::expectInputError(run("preprocess builtin:torus --resolution 0 -o " + x), "resolution");
+  test::expectInputError(run("preprocess " + (dir / "nothing.obj").string() + " -o " + x),
+                         "nothing.obj");
+  // Bad mesh files and options: exit 2, one line naming the file (or flag) and the problem.
+  const fs::path empty = scene("empty.off", "");
+  test::expectInputError(run("preprocess " + empty.string() + " -o " + x), empty.string());
+  const fs::path garbage = scene("garbage.stl", std::string("\x01\x02\xff\xfe garbage", 12));
+  test::expectInputError(run("preprocess " + garbage.string() + " -o " + x), garbage.string());
+  const fs::path points = scene("points.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\n");
+  test::expectInputError(run("preprocess " + points.string() + " -o " + x), "point cloud");
+  const fs::path tetra = scene("tetra.off",
+                               "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 "
+                               "2\n3 1 2 3\n");
+  test::expectInputError(run("preprocess " + tetra.string() + " --fill-holes 5 -o " + x),
+                         "fill_holes");
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  EXPECT_FALSE(test::leftovers(dir));
+}
+
+}  // namespace
+}  // namespace windworn
