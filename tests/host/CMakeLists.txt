@@ -11,9 +11,15 @@ windworn_add_test(test_simulation LABEL opencl
   SOURCES test_simulation.cpp
   LIBS windworn::sim windworn::preprocess)
 
+# The resume tests kill a run mid-way: a test-only front end of the CLI raises SIGKILL after the
+# step given as its first argument (the shipped `windworn` has no such switch).
+add_executable(windworn_abort_after_step abort_after_step.cpp)
+target_link_libraries(windworn_abort_after_step PRIVATE windworn::cli windworn::warnings)
 windworn_add_test(test_cli LABEL opencl
   SOURCES test_cli.cpp
-  LIBS windworn::preprocess)
+  LIBS windworn::preprocess
+  DEFINITIONS WINDWORN_ABORT_EXE="$<TARGET_FILE:windworn_abort_after_step>")
+add_dependencies(test_cli windworn_abort_after_step)
 
 windworn_add_test(test_render_command LABEL gl
   SOURCES test_render_command.cpp

@@ -90,9 +90,10 @@ TEST_F(Cli, ResumeAfterAKilledRunIsBitIdentical) {
           .code,
       0);
   const fs::path part = dir / "part";
-  const test::CliResult killed = runWith(
-      "WINDWORN_TEST_ABORT_AFTER_STEP=5", WINDWORN_EXE,
-      fmt::format("simulate {} -o {} --steps 6 --checkpoint 2 -q", model.string(), part.string()));
+  const test::CliResult killed =
+      runWith("", WINDWORN_ABORT_EXE,
+              fmt::format("5 simulate {} -o {} --steps 6 --checkpoint 2 -q", model.string(),
+                          part.string()));
   EXPECT_NE(killed.code, 0) << killed.log;
   ASSERT_TRUE(fs::exists(part / "state.json"));
   const ModelBundle m = readModelBundle(part);
@@ -112,6 +113,17 @@ TEST_F(Cli, ResumeAfterAKilledRunIsBitIdentical) {
   test::expectInputError(run(fmt::format("simulate {} -o {} --scene {} --resume -q", model.string(),
                                          part.string(), other.string())),
                          "cannot resume");
+}
+
+TEST_F(Cli, ShippedExecutableHasNoAbortSwitch) {
+  // The fault injection of the resume test lives in a test-only front end; the environment
+  // variable an earlier build read is ignored.
+  const fs::path out = dir / "not-aborted";
+  const test::CliResult r =
+      runWith("WINDWORN_TEST_ABORT_AFTER_STEP=1", WINDWORN_EXE,
+              fmt::format("simulate {} -o {} --steps 2 --json -q", model.string(), out.string()));
+  ASSERT_EQ(r.code, 0) << r.log;
+  EXPECT_EQ(nlohmann::json::parse(r.log)["step"], 2);
 }
 
 TEST_F(Cli, UnwritableOutputIsAnInputError) {

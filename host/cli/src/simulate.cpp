@@ -4,8 +4,6 @@
 #include "windworn/simulate_command.h"
 
 #include <chrono>
-#include <csignal>
-#include <cstdlib>
 #include <iostream>
 #include <memory>
 
@@ -101,8 +99,6 @@ std::string simulateCommand(const SimulateOptions& o) {
     writeStateBundle(o.output, model, s, extra);
   };
 
-  const char* abort_env = std::getenv("WINDWORN_TEST_ABORT_AFTER_STEP");  // fault injection
-  const int abort_after = abort_env ? std::atoi(abort_env) : -1;
   const auto t0 = std::chrono::steady_clock::now();
   const int first = sim.stepIndex();
   while (sim.stepIndex() < target) {
@@ -120,7 +116,7 @@ std::string simulateCommand(const SimulateOptions& o) {
     }
     if (o.checkpoint > 0 && sim.stepIndex() % o.checkpoint == 0 && sim.stepIndex() < target)
       write_state(false);
-    if (sim.stepIndex() == abort_after) std::raise(SIGKILL);
+    if (o.after_step) o.after_step(sim.stepIndex());
   }
   cl.queue().finish();
   const double seconds =
@@ -141,7 +137,7 @@ std::string simulateCommand(const SimulateOptions& o) {
   return summary.dump();
 }
 
-Subcommand addSimulateCommand(CLI::App& app) {
+Subcommand addSimulateCommand(CLI::App& app, const CliHooks& hooks) {
   struct Flags {
     SimulateOptions options;
     std::string scene, wind, profile, trace, frames, frame_size = "800x800";
@@ -150,6 +146,7 @@ Subcommand addSimulateCommand(CLI::App& app) {
   };
   auto f = std::make_shared<Flags>();
   SimulateOptions& o = f->options;
+  o.after_step = hooks.after_step;
   CLI::App* cmd = app.add_subcommand("simulate", "Run erosion steps on a model or state");
   cmd->add_option("input", o.input, "Model or state bundle")->required();
   cmd->add_option("-o,--output", o.output, "State bundle to write")->required();

@@ -7,6 +7,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "windworn/cli.h"
+
 namespace windworn {
 
 struct Subcommand {
@@ -17,7 +19,7 @@ struct Subcommand {
 Subcommand addRunCommand(CLI::App& app);
 Subcommand addPreprocessCommand(CLI::App& app);
 Subcommand addExportCommand(CLI::App& app);
-Subcommand addSimulateCommand(CLI::App& app);
+Subcommand addSimulateCommand(CLI::App& app, const CliHooks& hooks);
 Subcommand addRenderCommand(CLI::App& app);
 Subcommand addInfoCommand(CLI::App& app);
 Subcommand addBenchCommand(CLI::App& app);

@@ -4,6 +4,7 @@
 
 #include <array>
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 
@@ -23,6 +24,7 @@ struct SimulateOptions {
   std::optional<std::filesystem::path> frames;  // render step.NNNN.png after every step
   int frame_width = 800, frame_height = 800;    // frame size, pixels
   bool quiet = false;                           // no progress on stderr
+  std::function<void(int step)> after_step;     // called after every step and its checkpoint
 };
 
 /// Runs the simulation. Returns a JSON summary (output, step, steps run, seconds, ms per step,
