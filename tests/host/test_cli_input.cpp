@@ -115,5 +115,18 @@ TEST_F(CliInput, PreprocessRejectsBadOptions) {
   EXPECT_FALSE(test::leftovers(dir));
 }
 
+TEST_F(CliInput, ResumeRefusesAnOutputThatIsNotAState) {
+  // A regular file and a model bundle: both exist, neither is a state bundle.
+  const fs::path file = test::writeText(dir / "notes.txt", "not a state\n");
+  const fs::path other_model = dir / "other-model";
+  fs::copy(model, other_model, fs::copy_options::recursive);
+  for (const fs::path& out : {file, other_model})
+    test::expectInputError(
+        run(fmt::format("simulate {} -o {} --steps 1 --resume -q", model.string(), out.string())),
+        out.string() + ": cannot resume: not a state bundle");
+  EXPECT_EQ(test::readText(file), "not a state\n");
+  EXPECT_FALSE(isStateBundle(other_model));
+}
+
 }  // namespace
 }  // namespace windworn

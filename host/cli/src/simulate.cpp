@@ -63,7 +63,11 @@ std::string simulateCommand(const SimulateOptions& o) {
              "windworn: note: the scene differs from the one this state was made with; "
              "the result will differ from an uninterrupted run");
 
-  if (o.resume && fs::is_directory(o.output) && isStateBundle(o.output)) {
+  if (o.resume && fs::exists(o.output)) {
+    if (!fs::is_directory(o.output) || !isStateBundle(o.output))
+      throw InputError(o.output.string(),
+                       "cannot resume: not a state bundle (no state.json); remove it or drop "
+                       "--resume");
     StateData previous = readState(o.output, model);
     const nlohmann::json& run = previous.info.value("run", nlohmann::json::object());
     if (run.value("identity", nlohmann::json()) != identity)
