@@ -115,6 +115,19 @@ TEST_F(CliInput, PreprocessRejectsBadOptions) {
   EXPECT_FALSE(test::leftovers(dir));
 }
 
+TEST_F(CliInput, SimulateRefusesToWriteOntoItsInput) {
+  // The same directory under other spellings: as given, with "/.", through "..", a symlink.
+  fs::create_directory_symlink(model, dir / "link");
+  for (const fs::path& out : {model, model / ".", dir / "sub" / ".." / "model", dir / "link"}) {
+    if (out.string().find("sub") != std::string::npos) fs::create_directories(dir / "sub");
+    const test::CliResult r =
+        run(fmt::format("simulate {} -o {} --steps 1 -q", model.string(), out.string()));
+    test::expectInputError(r, out.string() + ": is the input " + model.string());
+  }
+  EXPECT_FALSE(isStateBundle(model));
+  EXPECT_NO_THROW(readModelBundle(model));
+}
+
 TEST_F(CliInput, ResumeRefusesAnOutputThatIsNotAState) {
   // A regular file and a model bundle: both exist, neither is a state bundle.
   const fs::path file = test::writeText(dir / "notes.txt", "not a state\n");

@@ -8,6 +8,7 @@
 #include "windworn/error.h"
 
 namespace windworn {
+namespace fs = std::filesystem;
 
 std::array<double, 3> parseVector(const std::string& text, const std::string& flag) {
   std::array<double, 3> v{};
@@ -18,6 +19,16 @@ std::array<double, 3> parseVector(const std::string& text, const std::string& fl
     if (!std::isfinite(c)) throw InputError(flag + ": components must be finite");
   if (std::hypot(v[0], v[1], v[2]) < 1e-12) throw InputError(flag + ": must be a non-zero vector");
   return v;
+}
+
+bool sameLocation(const fs::path& a, const fs::path& b) {
+  std::error_code ec;
+  if (fs::equivalent(a, b, ec)) return true;
+  const fs::path ca = fs::weakly_canonical(a, ec);
+  if (ec) return false;
+  const fs::path cb = fs::weakly_canonical(b, ec);
+  if (ec) return false;
+  return ca.lexically_normal() == cb.lexically_normal();
 }
 
 void progress(bool quiet, const std::string& line) {

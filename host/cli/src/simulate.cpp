@@ -38,6 +38,10 @@ nlohmann::json runIdentity(const ModelBundle& model, const Scene& scene) {
 }  // namespace
 
 std::string simulateCommand(const SimulateOptions& o) {
+  if (sameLocation(o.input, o.output))
+    throw InputError(o.output.string(), fmt::format("is the input {}; write the state to another "
+                                                    "directory",
+                                                    o.input.string()));
   const bool input_is_state = fs::is_directory(o.input) && isStateBundle(o.input);
   ModelBundle model = readModelBundle(o.input);
   std::optional<StateData> start;
