@@ -115,6 +115,30 @@ TEST_F(CliInput, PreprocessRejectsBadOptions) {
   EXPECT_FALSE(test::leftovers(dir));
 }
 
+TEST_F(CliInput, PreprocessRefusesFlagsThatDoNotApplyToTheSource) {
+  const std::string x = (dir / "x").string();
+  // Mesh-pipeline flags with a built-in shape.
+  for (const char* flag :
+       {"--base-faces 3000", "--fill-holes 0.1", "--alpha 0.01", "--threads 1", "--retries 2"})
+    test::expectInputError(
+        run(fmt::format("preprocess builtin:torus --resolution 64 {} -o {}", flag, x)),
+        std::string(flag).substr(0, std::string(flag).find(' ')) +
+            ": applies to mesh files only, not to builtin:torus");
+  // Parametric flags with a mesh file.
+  const fs::path tetra = scene("tetra2.off",
+                               "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 "
+                               "2\n3 1 2 3\n");
+  for (const char* flag : {"--major-radius 2", "--radius 1", "--base-vertices 500"})
+    test::expectInputError(
+        run(fmt::format("preprocess {} --resolution 64 {} -o {}", tetra.string(), flag, x)),
+        std::string(flag).substr(0, std::string(flag).find(' ')) +
+            ": applies to builtin:NAME only, not to the mesh file " + tetra.string());
+  EXPECT_FALSE(fs::exists(dir / "x"));
+  // The flags both kinds take are still accepted.
+  const test::CliResult ok = run("preprocess builtin:sphere --resolution 64 --gutter 4 -q -o " + x);
+  EXPECT_EQ(ok.code, 0) << ok.log;
+}
+
 TEST_F(CliInput, SimulateRefusesToWriteOntoItsInput) {
   // The same directory under other spellings: as given, with "/.", through "..", a symlink.
   fs::create_directory_symlink(model, dir / "link");

@@ -21,6 +21,12 @@ std::array<double, 3> parseVector(const std::string& text, const std::string& fl
   return v;
 }
 
+void rejectFlags(const CLI::App& command, const std::vector<std::string>& flags,
+                 const std::string& problem) {
+  for (const std::string& flag : flags)
+    if (command.count(flag) > 0) throw InputError(flag, problem);
+}
+
 bool sameLocation(const fs::path& a, const fs::path& b) {
   std::error_code ec;
   if (fs::equivalent(a, b, ec)) return true;

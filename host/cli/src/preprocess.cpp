@@ -1,5 +1,6 @@
 // `windworn preprocess SOURCE -o MODEL`: a built-in shape through the parametric producer or a
-// mesh file through the mesh pipeline into a model bundle.
+// mesh file through the mesh pipeline into a model bundle. Flags of the other kind of source
+// are refused, not ignored.
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -7,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "arguments.h"
 #include "subcommands.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
@@ -15,6 +17,17 @@
 
 namespace windworn {
 namespace fs = std::filesystem;
+
+namespace {
+
+// The flags of each kind of source (--resolution, --gutter and --quiet apply to both).
+const std::vector<std::string> kParametricFlags = {"--base-vertices", "--major-radius",
+                                                   "--minor-radius", "--radius", "--height"};
+const std::vector<std::string> kMeshFlags = {
+    "--base-faces", "--alpha",         "--offset",     "--outer-bound", "--heightfield-angle",
+    "--retries",    "--shell-retries", "--fill-holes", "--threads"};
+
+}  // namespace
 
 Subcommand addPreprocessCommand(CLI::App& app) {
   struct Flags {
@@ -67,10 +80,13 @@ Subcommand addPreprocessCommand(CLI::App& app) {
             const auto t0 = std::chrono::steady_clock::now();
             ModelBundle model;
             if (f->source.rfind("builtin:", 0) == 0) {
+              rejectFlags(*cmd, kMeshFlags, "applies to mesh files only, not to " + f->source);
               f->parametric.shape = f->source.substr(8);
               model = makeParametricModel(f->parametric);
             } else {
               if (!fs::exists(f->source)) throw InputError(f->source, "no such file");
+              rejectFlags(*cmd, kParametricFlags,
+                          "applies to builtin:NAME only, not to the mesh file " + f->source);
               MeshPreprocessOptions& mo = f->mesh;
               mo.resolution = f->parametric.resolution;
               if (cmd->count("--gutter")) mo.gutter = f->parametric.gutter;
