@@ -133,6 +133,16 @@ TEST_F(Cli, UnwritableOutputIsAnInputError) {
   EXPECT_FALSE(test::leftovers(dir));
 }
 
+TEST_F(Cli, BadOpenClDeviceSelectionExitsTwo) {
+  const std::string args =
+      fmt::format("simulate {} -o {} --steps 1 -q", model.string(), (dir / "never").string());
+  for (const char* selection : {"no-such-platform", "Portable:99", "Portable:first"})
+    test::expectInputError(
+        runWith(fmt::format("WINDWORN_CL_DEVICE='{}'", selection), WINDWORN_EXE, args),
+        std::string("WINDWORN_CL_DEVICE: '") + selection + "'");
+  EXPECT_FALSE(fs::exists(dir / "never"));
+}
+
 TEST_F(Cli, InfoListsTheOpenClDevice) {
   const fs::path out = dir / "info.json";
   const int code =

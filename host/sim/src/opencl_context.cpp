@@ -56,6 +56,7 @@ std::string describeClError(const cl::Error& e) {
 
 namespace {
 
+constexpr const char* kDeviceVariable = "WINDWORN_CL_DEVICE";
 constexpr const char* kNoPlatform =
     "no OpenCL platform found: install PoCL (Debian: apt-get install pocl-opencl-icd) or set "
     "OCL_ICD_VENDORS to a directory with an ICD";
@@ -98,22 +99,58 @@ std::vector<DeviceInfo> listOpenClDevices() {
   return out;
 }
 
+namespace {
+
+/// WINDWORN_CL_DEVICE="platform substring[:device index]"; an empty platform matches any.
+struct DeviceSelector {
+  std::string platform;
+  size_t device = 0;
+};
+
+DeviceSelector parseDeviceSelector(const std::string& text) {
+  DeviceSelector sel{text, 0};
+  if (const auto colon = text.rfind(':'); colon != std::string::npos) {
+    const std::string index = text.substr(colon + 1);
+    if (index.empty() || index.find_first_not_of("0123456789") != std::string::npos ||
+        index.size() > 6)
+      throw InputError(kDeviceVariable, fmt::format("'{}': the device index '{}' is not a number "
+                                                    "(expected PLATFORM[:INDEX])",
+                                                    text, index));
+    sel.device = std::stoul(index);
+    sel.platform.resize(colon);
+  }
+  return sel;
+}
+
+/// The platforms and their device counts, for the message of a selector that matches nothing.
+std::string describePlatforms(const std::vector<cl::Platform>& list) {
+  std::string out;
+  for (const cl::Platform& platform : list) {
+    std::vector<cl::Device> devices;
+    try {
+      platform.getDevices(CL_DEVICE_TYPE_ALL, &devices);
+    } catch (const cl::Error&) {
+      devices.clear();
+    }
+    out += fmt::format("{}'{}' ({} device{})", out.empty() ? "" : ", ",
+                       platform.getInfo<CL_PLATFORM_NAME>(), devices.size(),
+                       devices.size() == 1 ? "" : "s");
+  }
+  return out;
+}
+
+}  // namespace
+
 OpenClContext::OpenClContext() {
   const std::vector<cl::Platform> list = platforms();
   if (list.empty()) throw Error(kNoPlatform);
-  std::string want_platform;
-  size_t want_device = 0;
-  if (const char* sel = std::getenv("WINDWORN_CL_DEVICE"); sel && *sel) {
-    want_platform = sel;
-    if (const auto colon = want_platform.rfind(':'); colon != std::string::npos) {
-      want_device = std::stoul(want_platform.substr(colon + 1));
-      want_platform.resize(colon);
-    }
-  }
+  const char* env = std::getenv(kDeviceVariable);
+  const std::string selection = env ? env : "";
+  const DeviceSelector want = parseDeviceSelector(selection);
   bool found = false;
   for (const cl::Platform& platform : list) {
-    if (!want_platform.empty() &&
-        platform.getInfo<CL_PLATFORM_NAME>().find(want_platform) == std::string::npos)
+    if (!want.platform.empty() &&
+        platform.getInfo<CL_PLATFORM_NAME>().find(want.platform) == std::string::npos)
       continue;
     std::vector<cl::Device> devices;
     try {
@@ -121,16 +158,17 @@ OpenClContext::OpenClContext() {
     } catch (const cl::Error&) {
       continue;
     }
-    if (devices.size() <= want_device) continue;
+    if (devices.size() <= want.device) continue;
     platform_ = platform;
-    device_ = devices[want_device];
+    device_ = devices[want.device];
     found = true;
     break;
   }
+  if (!found && selection.empty()) throw Error(kNoPlatform);
   if (!found)
-    throw Error(want_platform.empty() ? std::string(kNoPlatform)
-                                      : "WINDWORN_CL_DEVICE: no device matches '" +
-                                            std::string(std::getenv("WINDWORN_CL_DEVICE")) + "'");
+    throw InputError(kDeviceVariable,
+                     fmt::format("'{}': no such OpenCL platform or device (there are {})",
+                                 selection, describePlatforms(list)));
   try {
     context_ = cl::Context(device_);
     queue_ = cl::CommandQueue(context_, device_, CL_QUEUE_PROFILING_ENABLE);

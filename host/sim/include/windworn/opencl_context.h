@@ -26,7 +26,8 @@ class OpenClContext {
  public:
   /// Picks the device: WINDWORN_CL_DEVICE="platform substring[:device index]" or the first
   /// device of the first platform that has one. Throws windworn::Error with the package to
-  /// install when no platform exists.
+  /// install when no platform exists, InputError naming WINDWORN_CL_DEVICE when the variable is
+  /// malformed or matches no device.
   OpenClContext();
 
   const cl::Context& context() const { return context_; }
