@@ -7,6 +7,9 @@ windworn_add_test(test_scene LABEL unit
 windworn_add_test(test_cli_input LABEL unit
   SOURCES test_cli_input.cpp
   LIBS windworn::preprocess)
+windworn_add_test(test_turntable_video LABEL unit
+  SOURCES test_turntable_video.cpp
+  LIBS windworn::cli)
 windworn_add_test(test_simulation LABEL opencl
   SOURCES test_simulation.cpp
   LIBS windworn::sim windworn::preprocess)

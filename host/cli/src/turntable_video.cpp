@@ -61,6 +61,8 @@ bool encodeTurntableVideo(const fs::path& dir, int frames, double fps) {
   }
   fs::rename(tmp, final_file, ec);
   if (ec) {
+    std::cerr << "windworn: warning: cannot move the encoded video onto " << final_file.string()
+              << ": " << ec.message() << "; frames are kept" << std::endl;
     fs::remove(tmp, ec);
     return false;
   }
