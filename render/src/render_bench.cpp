@@ -12,7 +12,7 @@
 #include <glm/glm.hpp>
 
 #include "windworn/error.h"
-#include "windworn/render_command.h"
+#include "windworn/image_output.h"
 
 namespace windworn {
 namespace fs = std::filesystem;

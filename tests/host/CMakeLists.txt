@@ -1,3 +1,29 @@
-windworn_add_test(test_host LABEL opencl
-  SOURCES test_scene.cpp test_simulation.cpp test_cli.cpp
-  LIBS windworn::host windworn::preprocess fmt::fmt)
+# Host tests, one executable per label: scenes and their kernel parameters, the CLI's refusals
+# of bad input and the turntable video need no device (unit); the simulation and the CLI runs
+# that simulate use PoCL (opencl); `windworn render` as a library call renders (gl).
+windworn_add_test(test_scene LABEL unit
+  SOURCES test_scene.cpp
+  LIBS windworn::sim)
+windworn_add_test(test_cli_input LABEL unit
+  SOURCES test_cli_input.cpp
+  LIBS windworn::preprocess)
+windworn_add_test(test_turntable_video LABEL unit
+  SOURCES test_turntable_video.cpp
+  LIBS windworn::cli)
+windworn_add_test(test_simulation LABEL opencl
+  SOURCES test_simulation.cpp
+  LIBS windworn::sim windworn::preprocess)
+
+# The resume tests kill a run mid-way: a test-only front end of the CLI raises SIGKILL after the
+# step given as its first argument (the shipped `windworn` has no such switch).
+add_executable(windworn_abort_after_step abort_after_step.cpp)
+target_link_libraries(windworn_abort_after_step PRIVATE windworn::cli windworn::warnings)
+windworn_add_test(test_cli LABEL opencl
+  SOURCES test_cli.cpp
+  LIBS windworn::preprocess
+  DEFINITIONS WINDWORN_ABORT_EXE="$<TARGET_FILE:windworn_abort_after_step>")
+add_dependencies(test_cli windworn_abort_after_step)
+
+windworn_add_test(test_render_command LABEL gl
+  SOURCES test_render_command.cpp
+  LIBS windworn::cli windworn::render windworn::preprocess OpenImageIO::OpenImageIO)

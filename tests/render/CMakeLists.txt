@@ -4,7 +4,7 @@
 # under the build tree. `unit` (test_render_cpu): the renderer's CPU side (model analysis,
 # appearance maps, frame resolve) without a GL context.
 windworn_add_test(test_render LABEL gl
-  SOURCES test_renderer.cpp test_golden.cpp test_render_command.cpp
+  SOURCES test_renderer.cpp test_golden.cpp
   LIBS windworn::render windworn::preprocess OpenImageIO::OpenImageIO fmt::fmt)
 target_compile_definitions(test_render PRIVATE
   WINDWORN_RENDER_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}/golden"
