@@ -5,7 +5,6 @@ project(windworn VERSION 0.1.0 LANGUAGES C CXX)
 # on top. See README.md for the set-up and docs/ for the design notes.
 
 option(WINDWORN_BUILD_TESTS "Build the GoogleTest suite" ON)
-option(WINDWORN_BUILD_RENDER "Build the OSMesa renderer" ON)
 option(WINDWORN_USE_CCACHE "Use ccache when it is on the PATH" ON)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -54,9 +53,7 @@ find_package(Threads REQUIRED)
 
 add_subdirectory(kernels)
 add_subdirectory(preprocess)
-if(WINDWORN_BUILD_RENDER)
-  add_subdirectory(render)  # before host: host links it when present
-endif()
+add_subdirectory(render)  # before host: the command line links it
 add_subdirectory(host)
 
 if(WINDWORN_BUILD_TESTS)

@@ -6,7 +6,7 @@ find_path(WINDWORN_EGL_INCLUDE_DIR EGL/egl.h)
 find_path(WINDWORN_GLCOREARB_INCLUDE_DIR GL/glcorearb.h)
 if(NOT WINDWORN_OSMESA_INCLUDE_DIR OR NOT WINDWORN_EGL_INCLUDE_DIR OR NOT WINDWORN_GLCOREARB_INCLUDE_DIR)
   message(FATAL_ERROR "windworn render: GL headers missing (install libosmesa6-dev libegl-dev "
-                      "mesa-common-dev, or configure with -DWINDWORN_BUILD_RENDER=OFF)")
+                      "mesa-common-dev)")
 endif()
 
 set(WINDWORN_SHADER_FILES

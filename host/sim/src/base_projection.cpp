@@ -42,7 +42,7 @@ BaseProjection buildBaseProjection(const ModelBundle& model) {
   const BaseMesh& mesh = model.base_mesh;
   const int w = model.width, h = model.height;
   const size_t texels = size_t(w) * size_t(h);
-  const std::vector<uint32_t> ids = weld(mesh, 1e-6 * modelDiagonal(model), out.vertex_count);
+  const std::vector<uint32_t> ids = weld(mesh, 1e-6 * model.diagonal(), out.vertex_count);
 
   // Rasterize every base triangle in texel space: texel centre (x, y) sits at uv * size - 0.5.
   out.texel_vertices.assign(3 * texels, 0);

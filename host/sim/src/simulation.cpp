@@ -127,7 +127,7 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
 
     // Initial geometry: normals and curvature of the current surface. The curvature scale is
     // fixed once per run (stored in the state, so resumed runs normalize identically).
-    const double diagonal = modelDiagonal(model);
+    const double diagonal = model.diagonal();
     double scale = 1.0;
     if (resume && resume->info.contains("curvature_scale"))
       scale = resume->info["curvature_scale"].get<double>();

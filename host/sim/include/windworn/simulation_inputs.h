@@ -1,5 +1,5 @@
 // What the simulation derives from a model bundle before it uploads anything: the per-texel flags
-// of the kernels and the model's size.
+// of the kernels. (The model's size is ModelBundle::diagonal().)
 #pragma once
 
 #include <cstdint>
@@ -11,8 +11,5 @@ namespace windworn {
 
 /// Per-texel flags for the kernels: valid bit from the model, gutter bit from its seam table.
 std::vector<uint8_t> simulationFlags(const ModelBundle& model);
-
-/// The bbox diagonal recorded in a model's manifest (model units); 1 if absent.
-double modelDiagonal(const ModelBundle& model);
 
 }  // namespace windworn
