@@ -31,8 +31,15 @@ function(windworn_add_test name)
                                         GTest::gtest_main windworn::warnings)
   target_compile_definitions(${name} PRIVATE ${WINDWORN_TEST_DEFINITIONS} ${ARG_DEFINITIONS})
   add_dependencies(${name} windworn)
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL})
+  if(ARG_LABEL STREQUAL "unit")
+    # One CTest test per executable: its tests share their fixtures' models in one process, so
+    # `ctest -L unit` stays a fast loop (the gtest output names every test).
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+      PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL})
+  endif()
 endfunction()
 
 add_subdirectory(contract)

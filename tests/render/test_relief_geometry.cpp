@@ -52,7 +52,7 @@ TEST(AtlasMaps, FlatPatchLinksEverything) {
       }
     }
   EXPECT_EQ(texelMeshIndices(atlas).size(), size_t(6 * (W - 1) * (H - 1)));
-  const Bounds b = modelBounds(model);
+  const ModelBox b = modelBounds(model);
   EXPECT_DOUBLE_EQ(b.diagonal, std::hypot(24 * 0.01, 24 * 0.01));
 }
 
@@ -61,7 +61,7 @@ TEST(AtlasMaps, FlatPatchLinksEverything) {
 TEST(ReliefGeometry, FlatPatchHeightsAndRanges) {
   const ModelBundle model = testing::flatPatch(24);
   const AtlasMaps atlas = analyseAtlas(model);
-  const Bounds bounds = modelBounds(model);
+  const ModelBox bounds = modelBounds(model);
   const ReliefMesh relief = analyseBaseMesh(model.base_mesh, atlas, model.gutter, bounds.diagonal);
   ASSERT_EQ(relief.records.size(), model.base_mesh.position_indices.size());
   for (size_t t = 0; t < relief.records.size(); ++t) {
@@ -100,7 +100,7 @@ TEST(ReliefGeometry, TorusRecordsGridAndOwners) {
   const ModelBundle model = smallTorus();
   validateModel(model);
   const AtlasMaps atlas = analyseAtlas(model);
-  const Bounds bounds = modelBounds(model);
+  const ModelBox bounds = modelBounds(model);
   const BaseMesh& mesh = model.base_mesh;
   const ReliefMesh relief = analyseBaseMesh(mesh, atlas, model.gutter, bounds.diagonal);
   const size_t nt = relief.records.size();
@@ -163,7 +163,7 @@ TEST(ReliefGeometry, TorusRecordsGridAndOwners) {
 TEST(AtlasShading, FlatPatchSurfaceNormalsAlbedo) {
   const ModelBundle model = testing::flatPatch(24);
   const AtlasMaps atlas = analyseAtlas(model);
-  const Bounds bounds = modelBounds(model);
+  const ModelBox bounds = modelBounds(model);
   PlanarImage d = model.displacement;
   d.data[5] = std::nanf("");  // replaced by d0
   DisplacementMaps maps;
