@@ -1,9 +1,10 @@
 /* Helpers shared by the windworn kernels: planar map access and the displaced-surface
- * derivatives of DESIGN.md §4. The displaced position is P = B - d * N_B; with the rest surface
- * S = B - d0 * N_B and the simulation's offset e = d - d0 it is P = S - e * N_B. The base-surface
- * terms (S_u, S_v, S_uu, S_uv, S_vv) are precomputed in double at preprocess; at run time only
- * D = e * N_B is differenced, which is small, so the float32 second differences keep their
- * digits as the resolution grows (differencing absolute positions would lose them as 1/h^2). */
+ * derivatives of docs/design.md §4. The displaced position is P = B - d * N_B; with the rest
+ * surface S = B - d0 * N_B and the simulation's offset e = d - d0 it is P = S - e * N_B. The
+ * base-surface terms (S_u, S_v, S_uu, S_uv, S_vv) are precomputed in double at preprocess; at run
+ * time only D = e * N_B is differenced, which is small, so the float32 second differences keep
+ * their digits as the resolution grows (differencing absolute positions would lose them as 1/h^2).
+ */
 #ifndef WINDWORN_COMMON_CL
 #define WINDWORN_COMMON_CL
 

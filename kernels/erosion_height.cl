@@ -1,6 +1,6 @@
 /* erosion_height: the wind erosion height H(x) = Wt(x) / R(kappa(x)) of seed eq. 3.2-3.4 with the
- * errata of DESIGN.md §4, in soil units per step. Wt = W_d . N_d + basicW on the upwind side and
- * basicW on the backwind side (W_d . N_d < 0: only the global wind acts). R is the per-material
+ * errata of docs/design.md §4, in soil units per step. Wt = W_d . N_d + basicW on the upwind side
+ * and basicW on the backwind side (W_d . N_d < 0: only the global wind acts). R is the per-material
  * quadratic through (0, basicW/Emin), (0.5, Emedium), (1, (1+basicW)/Emax), monotonic after the
  * host's bounds correction. Concave texels (kappa < 0) deposit: H = -rate * |kappa| * Wt / R(0).
  * Invalid texels get H = 0. */

@@ -1,7 +1,7 @@
-/* refresh_gutters: copies data across seams (DESIGN.md §2.5): every gutter texel takes the
- * bilinear sample of its partner location on the other side of the seam, with the taps the seam
- * table holds (valid texels only, so the refresh is order independent). One work-item per seam
- * entry; `map` is one plane of `channels` planes of `texel_count` floats. */
+/* refresh_gutters: copies data across seams (docs/design.md §2, seam table): every gutter texel
+ * takes the bilinear sample of its partner location on the other side of the seam, with the taps
+ * the seam table holds (valid texels only, so the refresh is order independent). One work-item per
+ * seam entry; `map` is one plane of `channels` planes of `texel_count` floats. */
 #include "common.cl"
 
 __kernel void refresh_gutters(__global const WwSeam* seams, ww_uint seam_count, ww_uint texel_count,

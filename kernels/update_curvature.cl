@@ -1,5 +1,5 @@
 /* update_curvature: signed mean curvature of the displaced surface P = S - e * N_B through the
- * fundamental forms (DESIGN.md §4): E, F, G from P_u, P_v and L, M, N from P_uu, P_uv, P_vv
+ * fundamental forms (docs/design.md §4): E, F, G from P_u, P_v and L, M, N from P_uu, P_uv, P_vv
  * against the normal, H = -(E N - 2 F M + G L) / (2 (E G - F^2)), the sign chosen so that convex
  * is positive with outward normals. Exact for non-conformal (area-preserving) maps. This is the
  * texel-scale curvature; the erosion uses it measured at the base-mesh scale (restrict_to_base,

@@ -22,7 +22,7 @@ typedef uint32_t ww_uint;
 #define WW_FLAG_GUTTER 2
 
 /* R(kappa) = r[0] + r[1] * kappa + r[2] * kappa^2 for kappa in [0, 1] (the quadratic through
- * (0, y0), (0.5, Emedium), (1, y2), DESIGN.md §4); r[3] = 1 / R(0). */
+ * (0, y0), (0.5, Emedium), (1, y2), docs/design.md §4); r[3] = 1 / R(0). */
 typedef struct {
   float r[4];
 } WwMaterial;

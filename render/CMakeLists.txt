@@ -1,6 +1,6 @@
 # windworn::render — offscreen OpenGL 4.5 core (OSMesa or EGL surfaceless, opened at run time),
 # GLSL relief mapping of the displacement atlas and the tessellated reference mode, frames and
-# turntables through OpenImageIO, and the render benchmark (DESIGN.md §5).
+# turntables through OpenImageIO, and the render benchmark (docs/design.md §5).
 find_path(WINDWORN_OSMESA_INCLUDE_DIR GL/osmesa.h)
 find_path(WINDWORN_EGL_INCLUDE_DIR EGL/egl.h)
 find_path(WINDWORN_GLCOREARB_INCLUDE_DIR GL/glcorearb.h)

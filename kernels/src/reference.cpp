@@ -1,4 +1,4 @@
-// Scalar references of the simulation kernels (see reference.h and DESIGN.md §4).
+// Scalar references of the simulation kernels (see reference.h and docs/design.md §4).
 #include "windworn/reference.h"
 
 #include <algorithm>

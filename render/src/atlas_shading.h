@@ -1,4 +1,4 @@
-// The per-texel appearance of the current displacement (no GL; DESIGN.md §5): the displacement
+// The per-texel appearance of the current displacement (no GL; docs/design.md §5): the displacement
 // and erosion maps with their gutters refreshed, their statistics and tint ranges, the
 // displaced surface P = B - d N_B, its unit normals, and the albedo (material palette, exposure
 // tint or heat map). Both render modes shade with these maps, so their images differ only by

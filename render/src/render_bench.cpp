@@ -1,4 +1,4 @@
-// Render benchmarks (DESIGN.md §7) and the synthetic erosion used where no simulation runs.
+// Render benchmarks (docs/design.md §7) and the synthetic erosion used where no simulation runs.
 #include "windworn/render_bench.h"
 
 #include <unistd.h>

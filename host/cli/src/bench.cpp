@@ -1,8 +1,8 @@
-// `windworn bench` (DESIGN.md §7), after clpeak's run_kernel: per atlas size, ms per step of the
-// six kernels and the refreshes from profiling events after warm-up, per-kernel ms, bytes moved per
-// step, the bandwidth of a triad kernel on the same device in the same run, their ratio, and the
-// scalar C++ reference's ms per step; the renderer's lines; the mesh pipeline's seconds per stage
-// and quality metrics on the bunny at 1024^2. One JSON object per line on stdout.
+// `windworn bench` (docs/design.md §7), after clpeak's run_kernel: per atlas size, ms per step of
+// the six kernels and the refreshes from profiling events after warm-up, per-kernel ms, bytes moved
+// per step, the bandwidth of a triad kernel on the same device in the same run, their ratio, and
+// the scalar C++ reference's ms per step; the renderer's lines; the mesh pipeline's seconds per
+// stage and quality metrics on the bunny at 1024^2. One JSON object per line on stdout.
 #include <unistd.h>
 #include <algorithm>
 #include <chrono>

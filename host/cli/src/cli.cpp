@@ -1,4 +1,4 @@
-// The windworn CLI (DESIGN.md §6) on CLI11: the subcommands in help order, then the one place
+// The windworn CLI (docs/design.md §6) on CLI11: the subcommands in help order, then the one place
 // exceptions are caught and mapped to exit codes: InputError and usage errors -> 2, everything
 // else -> 1.
 #include "windworn/cli.h"

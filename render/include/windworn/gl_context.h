@@ -1,4 +1,4 @@
-// An offscreen OpenGL 4.5 core context behind one small interface (DESIGN.md §5). Two backends
+// An offscreen OpenGL 4.5 core context behind one small interface (docs/design.md §5). Two backends
 // render the same llvmpipe pixels: OSMesa (Mesa <= 25.0) and EGL surfaceless
 // (EGL_PLATFORM_SURFACELESS_MESA through libglvnd's libEGL; what remains after Mesa 25.1 removed
 // OSMesa). Both libraries are opened at run time (dlopen), so a binary runs where either exists,

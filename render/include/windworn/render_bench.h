@@ -1,4 +1,4 @@
-// The render benchmarks of DESIGN.md §7 for `windworn bench`: ms per 800x800 frame in relief
+// The render benchmarks of docs/design.md §7 for `windworn bench`: ms per 800x800 frame in relief
 // and mesh mode at the same atlas, their ratio and image difference (PSNR, silhouette IoU), and
 // the frame rate of a turntable including PNG encoding. Figures, not pass/fail; each result is
 // one JSON object.

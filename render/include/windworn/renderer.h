@@ -1,4 +1,4 @@
-// The renderer (seed §3.5, DESIGN.md §5): frames of a model or state bundle, offscreen on an
+// The renderer (seed §3.5, docs/design.md §5): frames of a model or state bundle, offscreen on an
 // OpenGL 4.5 core context (OSMesa or EGL, llvmpipe).
 //
 // Relief mode (default) ray-casts the displacement atlas on the base mesh (the outer shell): a

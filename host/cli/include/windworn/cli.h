@@ -1,4 +1,4 @@
-// The windworn command line (DESIGN.md §6): subcommands run, preprocess, simulate, render,
+// The windworn command line (docs/design.md §6): subcommands run, preprocess, simulate, render,
 // export, info and bench, one source file each in host/cli/src.
 #pragma once
 

@@ -1,5 +1,5 @@
 // The kernels' parameter block (WwSimParams) for a scene: R(kappa) coefficients per material with
-// the bounds correction of DESIGN.md §4 and the "auto" values resolved (docs/simulation.md).
+// the bounds correction of docs/design.md §4 and the "auto" values resolved (docs/simulation.md).
 #pragma once
 
 #include <array>

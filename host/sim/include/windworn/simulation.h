@@ -1,5 +1,5 @@
-// The erosion simulation on an OpenCL device (seed §3.4, DESIGN.md §4): the model's maps live in
-// device buffers; each step runs the six kernels of kernels/ in order with the gutter refreshes
+// The erosion simulation on an OpenCL device (seed §3.4, docs/design.md §4): the model's maps live
+// in device buffers; each step runs the six kernels of kernels/ in order with the gutter refreshes
 // between them, and every enqueue is timed with OpenCL profiling events (simulation.cpp drives
 // the kernels, simulation_profile.cpp turns the events into profiles and traces).
 #pragma once
