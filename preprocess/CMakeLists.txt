@@ -1,40 +1,93 @@
-# windworn::preprocess — model bundles: their format (bundle.cpp), the parametric producer for
-# the built-in shapes, and (later) the general mesh pipeline. CGAL stays in few TUs in here.
-add_library(windworn_preprocess
-  src/bundle.cpp
-  src/parametric.cpp
-  # Atlas and bake (issue 4): charts, parameterization, packing/seams, bake (CGAL AABB tree).
-  src/atlas_charts.cpp
-  src/atlas_parameterize.cpp
-  src/atlas_pack.cpp
-  src/atlas_bake.cpp
-  src/atlas_model.cpp
-)
-add_library(windworn::preprocess ALIAS windworn_preprocess)
-target_include_directories(windworn_preprocess PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(windworn_preprocess
-  PUBLIC nlohmann_json::nlohmann_json
-  PRIVATE OpenImageIO::OpenImageIO fmt::fmt windworn::warnings)
+# windworn::preprocess: everything that turns an input into a model bundle, one folder and one
+# library per stage, and this umbrella target that links them all:
+#   mesh/    loading and cleaning a mesh file, hole filling, mesh topology   windworn::mesh
+#   shell/   outer shell (alpha wrap), constrained simplification to the base windworn::shell
+#   atlas/   charts, parameterization, packing, seams, bake, model assembly  windworn::atlas
+#   shapes/  the built-in parametric shapes and their bundle assembly        windworn::shapes
+#   export/  the displaced surface as a PLY/OBJ triangle mesh                windworn::export
+#   driver/  preprocessMesh: the mesh pipeline end to end                    windworn::preprocess
+# common/ holds the private helpers the stages share (parallel loop, vector helpers, seam taps).
+# Public headers live in include/windworn/ (one folder for all stages). CGAL is included only by
+# mesh/mesh_io.cpp, mesh/fill_holes.cpp, shell/*.cpp and atlas/bake.cpp.
 
-# Atlas stages: Eigen (sparse solvers) for the parameterization, CGAL for the bake, threads.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
-target_link_libraries(windworn_preprocess PRIVATE Eigen3::Eigen CGAL::CGAL Threads::Threads)
-
-# Mesh pipeline (issue 4): loading and cleaning, outer shell (alpha wrap), constrained QEM
-# simplification and validation, the preprocessMesh driver, surface export. TBB for the parallel
-# loops and CGAL's Parallel_tag algorithms.
-target_sources(windworn_preprocess PRIVATE
-  src/mesh_io.cpp
-  src/outer_shell.cpp
-  src/fill_holes.cpp
-  src/simplify_base.cpp
-  src/mesh_preprocess.cpp
-  src/export.cpp
-)
 find_package(TBB REQUIRED)
 include(CGAL_TBB_support)
-target_link_libraries(windworn_preprocess PRIVATE TBB::tbb CGAL::TBB_support)
-target_compile_definitions(windworn_preprocess PUBLIC WINDWORN_WITH_MESH_PIPELINE=1)
+
+# The data contract: the bundle format (bundle.h, error.h, src/bundle.cpp) and the rest-surface
+# derivative stencil (contract/). Moves to windworn::contract (preprocess/contract/) at the merge.
+add_library(windworn_preprocess_contract STATIC
+  src/bundle.cpp
+  contract/src/surface_derivatives.cpp
+)
+target_include_directories(windworn_preprocess_contract
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR}/contract/include)
+target_link_libraries(windworn_preprocess_contract
+  PUBLIC nlohmann_json::nlohmann_json glm::glm
+  PRIVATE OpenImageIO::OpenImageIO fmt::fmt windworn::warnings)
+
+# What every stage shares: the public headers, the private ones by folder ("common/...",
+# "mesh/mesh_topology.h", "atlas/internal.h"), the contract, GLM and the TBB parallel loop.
+add_library(windworn_preprocess_common INTERFACE)
+target_include_directories(windworn_preprocess_common
+  INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(windworn_preprocess_common
+  INTERFACE windworn_preprocess_contract glm::glm TBB::tbb fmt::fmt)
+
+# windworn_preprocess_stage(NAME SOURCES...): a static library windworn_NAME (windworn::NAME).
+function(windworn_preprocess_stage name)
+  add_library(windworn_${name} STATIC ${ARGN})
+  add_library(windworn::${name} ALIAS windworn_${name})
+  target_link_libraries(windworn_${name}
+    PUBLIC windworn_preprocess_common
+    PRIVATE windworn::warnings)
+endfunction()
+
+windworn_preprocess_stage(mesh
+  mesh/mesh_readers.cpp
+  mesh/mesh_io.cpp
+  mesh/fill_holes.cpp
+)
+target_link_libraries(windworn_mesh PRIVATE CGAL::CGAL CGAL::TBB_support Eigen3::Eigen)
 # Hole fairing solves with Eigen (CGAL's Eigen solver traits).
-set_source_files_properties(src/fill_holes.cpp PROPERTIES COMPILE_DEFINITIONS CGAL_EIGEN3_ENABLED)
+set_source_files_properties(mesh/fill_holes.cpp PROPERTIES COMPILE_DEFINITIONS CGAL_EIGEN3_ENABLED)
+
+windworn_preprocess_stage(shell
+  shell/outer_shell.cpp
+  shell/simplify_base.cpp
+  shell/build_base.cpp
+)
+target_link_libraries(windworn_shell
+  PUBLIC windworn::mesh PRIVATE CGAL::CGAL CGAL::TBB_support Eigen3::Eigen)
+
+windworn_preprocess_stage(atlas
+  atlas/charts.cpp
+  atlas/parameterize.cpp
+  atlas/pack.cpp
+  atlas/bake.cpp
+  atlas/model.cpp
+)
+target_link_libraries(windworn_atlas PUBLIC windworn::mesh PRIVATE CGAL::CGAL CGAL::TBB_support Eigen3::Eigen)
+
+windworn_preprocess_stage(shapes
+  shapes/shape.cpp
+  shapes/torus.cpp
+  shapes/sphere.cpp
+  shapes/cylinder.cpp
+  shapes/cggm_cylinder.cpp
+  shapes/relief_cylinder.cpp
+  shapes/parametric_model.cpp
+)
+
+windworn_preprocess_stage(export
+  export/export.cpp
+)
+
+# The umbrella: the driver, and every stage for the callers (host, tests).
+add_library(windworn_preprocess STATIC driver/mesh_preprocess.cpp)
+add_library(windworn::preprocess ALIAS windworn_preprocess)
+target_link_libraries(windworn_preprocess
+  PUBLIC windworn::mesh windworn::shell windworn::atlas windworn::shapes windworn::export
+  PRIVATE windworn::warnings)
+target_compile_definitions(windworn_preprocess PUBLIC WINDWORN_WITH_MESH_PIPELINE=1)

@@ -2,7 +2,7 @@
 // derivatives and metrics -> the model bundle, mirroring the parametric producer's maps.
 //
 // Bake: every valid texel's base point B (barycentric in its base triangle, double) and
-// N_B = normalize(interpolated vertex normals) cast the ray B - t N_B against the original
+// N_B = normalizeOrZero(interpolated vertex normals) cast the ray B - t N_B against the original
 // (OriginalMesh, atlas_bake.cpp); d0 = t, the original's normal at the hit (corner normals
 // averaged within the crease angle, interpolated), the hit face's material. Gutter texels cast
 // from their unfolded base point on the neighbouring triangle, so the rest surface
@@ -30,10 +30,11 @@
 
 #include <fmt/format.h>
 
-#include "atlas_internal.h"
-#include "mesh_internal.h"
+#include "atlas/internal.h"
+#include "mesh/mesh_topology.h"
 #include "windworn/atlas.h"
 #include "windworn/error.h"
+#include "windworn/surface_derivatives.h"
 
 namespace windworn {
 
@@ -82,21 +83,21 @@ void validateOriginal(const TriMesh& m, const std::string& source) {
 
 /// Per-corner normals of the original: angle-weighted face normals around the vertex, over the
 /// faces within `crease` degrees of the corner's face.
-std::vector<std::array<V3, 3>> cornerNormals(const TriMesh& m, double crease) {
+std::vector<std::array<glm::dvec3, 3>> cornerNormals(const TriMesh& m, double crease) {
   const size_t nf = m.faces.size(), nv = m.positions.size();
-  std::vector<V3> fn(nf);
+  std::vector<glm::dvec3> fn(nf);
   std::vector<std::array<double, 3>> angle(nf);
   for (size_t f = 0; f < nf; ++f) {
     const auto& F = m.faces[f];
-    V3 p[3];
-    for (int k = 0; k < 3; ++k) p[k] = toV3(m.positions[F[size_t(k)]]);
-    fn[f] = normalize(cross(p[1] - p[0], p[2] - p[0]));
+    glm::dvec3 p[3]{};
+    for (int k = 0; k < 3; ++k) p[k] = toDvec3(m.positions[F[size_t(k)]]);
+    fn[f] = normalizeOrZero(glm::cross(p[1] - p[0], p[2] - p[0]));
     for (int k = 0; k < 3; ++k) {
-      const V3 u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
-      angle[f][size_t(k)] = std::atan2(length(cross(u, v)), dot(u, v));
+      const glm::dvec3 u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
+      angle[f][size_t(k)] = std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v));
     }
   }
-  std::vector<std::array<V3, 3>> out(nf);
+  std::vector<std::array<glm::dvec3, 3>> out(nf);
   if (crease <= 0) {
     for (size_t f = 0; f < nf; ++f) out[f] = {fn[f], fn[f], fn[f]};
     return out;
@@ -113,23 +114,23 @@ std::vector<std::array<V3, 3>> cornerNormals(const TriMesh& m, double crease) {
   for (size_t f = 0; f < nf; ++f)
     for (int k = 0; k < 3; ++k) {
       const uint32_t v = m.faces[f][size_t(k)];
-      V3 n;
+      glm::dvec3 n{};
       for (uint32_t i = offset[v]; i < offset[v + 1]; ++i) {
         const uint32_t g = list[i] / 3, corner = list[i] % 3;
-        if (g != f && dot(fn[g], fn[f]) < cos_crease) continue;
+        if (g != f && glm::dot(fn[g], fn[f]) < cos_crease) continue;
         n = n + angle[g][corner] * fn[g];
       }
-      const V3 u = normalize(n);
-      out[f][size_t(k)] = length(u) > 0 ? u : fn[f];
+      const glm::dvec3 u = normalizeOrZero(n);
+      out[f][size_t(k)] = glm::length(u) > 0 ? u : fn[f];
     }
   return out;
 }
 
 /// Barycentric coordinates of the projection of p onto the triangle (a, b, c), clamped.
-std::array<double, 3> pointBarycentric(V3 p, V3 a, V3 b, V3 c) {
-  const V3 v0 = b - a, v1 = c - a, v2 = p - a;
-  const double d00 = dot(v0, v0), d01 = dot(v0, v1), d11 = dot(v1, v1);
-  const double d20 = dot(v2, v0), d21 = dot(v2, v1);
+std::array<double, 3> pointBarycentric(glm::dvec3 p, glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {
+  const glm::dvec3 v0 = b - a, v1 = c - a, v2 = p - a;
+  const double d00 = glm::dot(v0, v0), d01 = glm::dot(v0, v1), d11 = glm::dot(v1, v1);
+  const double d20 = glm::dot(v2, v0), d21 = glm::dot(v2, v1);
   const double den = d00 * d11 - d01 * d01;
   if (!(std::abs(den) > 0)) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
   double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den;
@@ -142,47 +143,47 @@ std::array<double, 3> pointBarycentric(V3 p, V3 a, V3 b, V3 c) {
 }
 
 /// Distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).
-double pointTriangleDistance(V3 p, V3 a, V3 b, V3 c) {
-  const V3 ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return length(p - a);
-  const V3 bp = p - b;
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return length(p - b);
+double pointTriangleDistance(glm::dvec3 p, glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {
+  const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
+  if (d1 <= 0 && d2 <= 0) return glm::length(p - a);
+  const glm::dvec3 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
+  if (d3 >= 0 && d4 <= d3) return glm::length(p - b);
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return length(p - (a + (d1 / (d1 - d3)) * ab));
-  const V3 cp = p - c;
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return length(p - c);
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return glm::length(p - (a + (d1 / (d1 - d3)) * ab));
+  const glm::dvec3 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
+  if (d6 >= 0 && d5 <= d6) return glm::length(p - c);
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return length(p - (a + (d2 / (d2 - d6)) * ac));
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return glm::length(p - (a + (d2 / (d2 - d6)) * ac));
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return length(p - (b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)));
+    return glm::length(p - (b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b)));
   const double den = 1.0 / (va + vb + vc);
   const double v = vb * den, w = vc * den;
-  return length(p - (a + v * ab + w * ac));
+  return glm::length(p - (a + v * ab + w * ac));
 }
 
 /// Points of the displaced surface (valid texels) in a sorted uniform grid, for the
 /// original -> displaced half of the Hausdorff distance.
 class TexelGrid {
  public:
-  TexelGrid(const std::vector<V3>& points, const std::vector<uint32_t>& ids, double cell)
+  TexelGrid(const std::vector<glm::dvec3>& points, const std::vector<uint32_t>& ids, double cell)
       : points_(points), cell_(cell) {
-    V3 lo{1e300, 1e300, 1e300};
+    glm::dvec3 lo{1e300, 1e300, 1e300};
     for (const uint32_t i : ids) {
       lo.x = std::min(lo.x, points[i].x);
       lo.y = std::min(lo.y, points[i].y);
       lo.z = std::min(lo.z, points[i].z);
     }
-    origin_ = lo - V3{cell, cell, cell};
+    origin_ = lo - glm::dvec3{cell, cell, cell};
     entries_.reserve(ids.size());
     for (const uint32_t i : ids) entries_.push_back({key(cellOf(points[i])), i});
     std::sort(entries_.begin(), entries_.end());
   }
   /// Nearest point id within `max_rings` cells (false when none).
-  bool nearest(V3 p, int max_rings, uint32_t& best, double& best_d) const {
+  bool nearest(glm::dvec3 p, int max_rings, uint32_t& best, double& best_d) const {
     const std::array<int64_t, 3> c = cellOf(p);
     best_d = std::numeric_limits<double>::max();
     bool found = false;
@@ -195,7 +196,7 @@ class TexelGrid {
             auto it =
                 std::lower_bound(entries_.begin(), entries_.end(), std::make_pair(k, uint32_t(0)));
             for (; it != entries_.end() && it->first == k; ++it) {
-              const double d = length(points_[it->second] - p);
+              const double d = glm::length(points_[it->second] - p);
               if (d < best_d) {
                 best_d = d;
                 best = it->second;
@@ -209,7 +210,7 @@ class TexelGrid {
   }
 
  private:
-  std::array<int64_t, 3> cellOf(V3 p) const {
+  std::array<int64_t, 3> cellOf(glm::dvec3 p) const {
     return {int64_t(std::floor((p.x - origin_.x) / cell_)),
             int64_t(std::floor((p.y - origin_.y) / cell_)),
             int64_t(std::floor((p.z - origin_.z) / cell_))};
@@ -218,9 +219,9 @@ class TexelGrid {
     auto part = [](int64_t v) { return uint64_t(v + (1 << 20)) & 0x1fffff; };
     return (part(c[0]) << 42) | (part(c[1]) << 21) | part(c[2]);
   }
-  const std::vector<V3>& points_;
+  const std::vector<glm::dvec3>& points_;
   double cell_;
-  V3 origin_;
+  glm::dvec3 origin_{};
   std::vector<std::pair<uint64_t, uint32_t>> entries_;
 };
 
@@ -241,18 +242,18 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
       std::fprintf(stderr, "windworn: %-13s %6.2f s  %s\n", name, seconds.back().second,
                    detail.c_str());
   };
-  const int workers = workerCount(options.threads);
+  const int workers = options.threads;  // 0: all cores (or what tbb::global_control allows)
   const int W = options.resolution, H = options.resolution, g = options.gutter;
   const size_t texels = size_t(W) * H;
 
-  V3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
+  glm::dvec3 lo{1e300, 1e300, 1e300}, hi{-1e300, -1e300, -1e300};
   for (const auto& f : original.faces)
     for (const uint32_t v : f) {
-      const V3 p = toV3(original.positions[v]);
+      const glm::dvec3 p = toDvec3(original.positions[v]);
       lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
       hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
     }
-  const double diagonal = length(hi - lo);
+  const double diagonal = glm::length(hi - lo);
   if (!(diagonal > 0)) throw InputError(options.source, "the mesh has zero extent");
 
   // Charts.
@@ -284,8 +285,9 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   endStage("charts", fmt::format("{} charts on {} base faces", charts.size(), topo.face.size()));
 
   // Parameterization.
-  parallelFor(int(charts.size()), workers,
-              [&](int c) { parameterizeChart(topo, charts[size_t(c)], options); });
+  parallelFor(
+      int(charts.size()), [&](int c) { parameterizeChart(topo, charts[size_t(c)], options); }, 1,
+      workers);
   double stretch_sum = 0, stretch_initial_sum = 0, stretch_max = 0;
   for (const Chart& c : charts) {
     if (!c.one_to_one)
@@ -332,26 +334,26 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   m.material.assign(texels, 0);
   m.valid = layout.valid;
   m.seams = layout.seams;
-  auto put = [](PlanarImage& img, size_t idx, V3 v, int c0 = 0) {
+  auto put = [](PlanarImage& img, size_t idx, glm::dvec3 v, int c0 = 0) {
     img.plane(c0)[idx] = float(v.x);
     img.plane(c0 + 1)[idx] = float(v.y);
     img.plane(c0 + 2)[idx] = float(v.z);
   };
   struct Sample {
-    V3 s;
     double d = 0;
     OriginalMesh::Kind kind = OriginalMesh::Kind::kClosest;
     bool back = false, grazing = false, fill = false;
   };
   std::vector<Sample> sample(texels);
+  std::vector<glm::dvec3> surface(texels, glm::dvec3{});  // S = B - d0 N_B, in double
   auto bake = [&](size_t idx, const BasePoint& bp, bool closest_only = false) {
     const auto& F = topo.face[size_t(bp.face)];
-    V3 b, nb;
+    glm::dvec3 b{}, nb{};
     for (int k = 0; k < 3; ++k) {
       b = b + bp.bary[k] * topo.position[F[size_t(k)]];
       nb = nb + bp.bary[k] * topo.vertex_normal[F[size_t(k)]];
     }
-    nb = normalize(nb);
+    nb = normalizeOrZero(nb);
     Sample& s = sample[idx];
     const OriginalMesh::Query q =
         closest_only ? mesh.closestOnRay(b, nb) : mesh.castInward(b, nb, outward_limit);
@@ -360,31 +362,34 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     s.fill = !original.face_fill.empty() && original.face_fill[q.face];
     s.d = q.t;
     const auto& G = original.faces[q.face];
-    const V3 p0 = toV3(original.positions[G[0]]), p1 = toV3(original.positions[G[1]]),
-             p2 = toV3(original.positions[G[2]]);
+    const glm::dvec3 p0 = toDvec3(original.positions[G[0]]), p1 = toDvec3(original.positions[G[1]]),
+                     p2 = toDvec3(original.positions[G[2]]);
     const auto l = pointBarycentric(q.point, p0, p1, p2);
     const auto& cn = corner_normal[q.face];
     if (q.kind == OriginalMesh::Kind::kHit && !rim_face[q.face])
-      s.grazing = std::abs(dot(normalize(cross(p1 - p0, p2 - p0)), nb)) < sin_grazing;
+      s.grazing =
+          std::abs(glm::dot(normalizeOrZero(glm::cross(p1 - p0, p2 - p0)), nb)) < sin_grazing;
     put(m.base_position, idx, b);
     put(m.base_normal, idx, nb);
-    const V3 n = normalize(l[0] * cn[0] + l[1] * cn[1] + l[2] * cn[2]);
+    const glm::dvec3 n = normalizeOrZero(l[0] * cn[0] + l[1] * cn[1] + l[2] * cn[2]);
     put(m.original_normal, idx, q.flipped ? -1.0 * n : n);
     m.material[idx] = original.face_material.empty() ? 0 : original.face_material[q.face];
     return std::make_pair(b, nb);
   };
   const int rows_per_task = 4;
-  parallelFor((H + rows_per_task - 1) / rows_per_task, workers, [&](int task) {
-    for (int y = task * rows_per_task; y < std::min(H, (task + 1) * rows_per_task); ++y)
-      for (int x = 0; x < W; ++x) {
-        const size_t idx = size_t(y) * W + x;
-        if (!layout.valid[idx]) continue;
-        const auto [b, nb] = bake(idx, layout.valid_point[idx]);
-        Sample& s = sample[idx];
-        s.s = b - s.d * nb;
-        m.displacement.plane(0)[idx] = float(s.d);
-      }
-  });
+  parallelFor((H + rows_per_task - 1) / rows_per_task,
+              [&](int task) {
+                for (int y = task * rows_per_task; y < std::min(H, (task + 1) * rows_per_task); ++y)
+                  for (int x = 0; x < W; ++x) {
+                    const size_t idx = size_t(y) * W + x;
+                    if (!layout.valid[idx]) continue;
+                    const auto [b, nb] = bake(idx, layout.valid_point[idx]);
+                    Sample& s = sample[idx];
+                    surface[idx] = b - s.d * nb;
+                    m.displacement.plane(0)[idx] = float(s.d);
+                  }
+              },
+              1, workers);
   // Spikes: a ray that ran through a gap to a far part of the model (the corpus armadillo had
   // 17 texels 2-75% of the diagonal deep, where the 99th percentile is 0.27%) leaves a needle
   // in the displaced surface and sets max_displacement. A valid texel deeper than the median of
@@ -416,24 +421,27 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     for (const size_t idx : found) {
       const auto [b, nb] = bake(idx, layout.valid_point[idx], true);
       Sample& s = sample[idx];
-      s.s = b - s.d * nb;
+      surface[idx] = b - s.d * nb;
       m.displacement.plane(0)[idx] = float(s.d);
     }
     spikes.insert(spikes.end(), found.begin(), found.end());
   }
-  parallelFor(int(layout.gutters.size()), workers, [&](int k) {
-    const GutterTexel& gt = layout.gutters[size_t(k)];
-    const auto [b, nb] = bake(gt.texel, gt.point);
-    Sample& s = sample[gt.texel];
-    if (s.kind != OriginalMesh::Kind::kHit) {  // continue the partner's d0 instead
-      const SeamEntry& e = layout.seams[size_t(k)];
-      double d = 0;
-      for (int t = 0; t < 4; ++t) d += double(e.weight[t]) * sample[e.src[t]].d;
-      s.d = d;
-    }
-    s.s = b - s.d * nb;
-    m.displacement.plane(0)[gt.texel] = float(s.d);
-  });
+  parallelFor(
+      int(layout.gutters.size()),
+      [&](int k) {
+        const GutterTexel& gt = layout.gutters[size_t(k)];
+        const auto [b, nb] = bake(gt.texel, gt.point);
+        Sample& s = sample[gt.texel];
+        if (s.kind != OriginalMesh::Kind::kHit) {  // continue the partner's d0 instead
+          const SeamEntry& e = layout.seams[size_t(k)];
+          double d = 0;
+          for (int t = 0; t < 4; ++t) d += double(e.weight[t]) * sample[e.src[t]].d;
+          s.d = d;
+        }
+        surface[gt.texel] = b - s.d * nb;
+        m.displacement.plane(0)[gt.texel] = float(s.d);
+      },
+      1, workers);
   size_t valid_count = 0, hits = 0, violations = 0, outward = 0, closest = 0, back = 0, fill = 0;
   double max_d = 0;
   for (size_t idx = 0; idx < texels; ++idx) {
@@ -458,63 +466,66 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   // Surface derivatives: central differences of S in double at valid texels; every neighbour
   // is a valid or gutter texel of the same chart.
   std::vector<uint32_t> inverted(size_t(H), 0);
-  parallelFor(H, workers, [&](int y) {
-    for (int x = 0; x < W; ++x) {
-      const size_t idx = size_t(y) * W + x;
-      const int32_t c = layout.chart_of[idx];
-      if (c < 0 || !layout.valid[idx]) continue;
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx)
-          WINDWORN_CHECK(layout.chart_of[size_t(y + dy) * W + (x + dx)] == c);
-      auto at = [&](int dx, int dy) { return sample[size_t(y + dy) * W + (x + dx)].s; };
-      const V3 s0 = at(0, 0), sl = at(-1, 0), sr = at(1, 0), sd = at(0, -1), su = at(0, 1);
-      const V3 d[5] = {0.5 * (sr - sl), 0.5 * (su - sd), sr - 2.0 * s0 + sl,
-                       0.25 * (at(1, 1) - at(1, -1) - at(-1, 1) + at(-1, -1)), su - 2.0 * s0 + sd};
-      for (int k = 0; k < 5; ++k) put(m.surface_derivatives, idx, d[k], 3 * k);
-      const V3 nb{m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx],
-                  m.base_normal.plane(2)[idx]};
-      if (dot(cross(d[0], d[1]), nb) <= 0) ++inverted[size_t(y)];
-    }
-  });
+  parallelFor(
+      H,
+      [&](int y) {
+        for (int x = 0; x < W; ++x) {
+          const size_t idx = size_t(y) * W + x;
+          const int32_t c = layout.chart_of[idx];
+          if (c < 0 || !layout.valid[idx]) continue;
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx)
+              WINDWORN_CHECK(layout.chart_of[size_t(y + dy) * W + (x + dx)] == c);
+          const SurfaceDerivatives d = surfaceDerivatives(surface.data(), W, x, y);
+          storeSurfaceDerivatives(m.surface_derivatives, idx, d);
+          const glm::dvec3 nb{m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx],
+                              m.base_normal.plane(2)[idx]};
+          if (glm::dot(glm::cross(d.su, d.sv), nb) <= 0) ++inverted[size_t(y)];
+        }
+      },
+      1, workers);
 
   // Hausdorff distance, both ways, between the displaced surface at the texels (from the
   // stored float maps) and the original.
-  std::vector<V3> displaced(texels);
+  std::vector<glm::dvec3> displaced(texels);
   std::vector<uint32_t> valid_ids;
   for (size_t idx = 0; idx < texels; ++idx) {
     if (layout.chart_of[idx] < 0) continue;
-    const V3 b{m.base_position.plane(0)[idx], m.base_position.plane(1)[idx],
-               m.base_position.plane(2)[idx]};
-    const V3 n{m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx],
-               m.base_normal.plane(2)[idx]};
+    const glm::dvec3 b{m.base_position.plane(0)[idx], m.base_position.plane(1)[idx],
+                       m.base_position.plane(2)[idx]};
+    const glm::dvec3 n{m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx],
+                       m.base_normal.plane(2)[idx]};
     displaced[idx] = b - double(m.displacement.plane(0)[idx]) * n;
     if (layout.valid[idx]) valid_ids.push_back(uint32_t(idx));
   }
   std::vector<double> forward(valid_ids.size(), 0.0);
-  parallelFor(int(valid_ids.size() + 1023) / 1024, workers, [&](int task) {
-    const size_t end = std::min(valid_ids.size(), size_t(task + 1) * 1024);
-    for (size_t i = size_t(task) * 1024; i < end; ++i) {
-      const uint32_t idx = valid_ids[i];
-      // A hit's S lies on the original: the distance is at most the float rounding.
-      forward[i] = sample[idx].kind == OriginalMesh::Kind::kHit
-                       ? length(displaced[idx] - sample[idx].s)
-                       : mesh.distance(displaced[idx]);
-    }
-  });
+  parallelFor(
+      int(valid_ids.size() + 1023) / 1024,
+      [&](int task) {
+        const size_t end = std::min(valid_ids.size(), size_t(task + 1) * 1024);
+        for (size_t i = size_t(task) * 1024; i < end; ++i) {
+          const uint32_t idx = valid_ids[i];
+          // A hit's S lies on the original: the distance is at most the float rounding.
+          forward[i] = sample[idx].kind == OriginalMesh::Kind::kHit
+                           ? glm::length(displaced[idx] - surface[idx])
+                           : mesh.distance(displaced[idx]);
+        }
+      },
+      1, workers);
   double hausdorff_forward = 0;
   for (const double d : forward) hausdorff_forward = std::max(hausdorff_forward, d);
 
   // Original -> displaced: every vertex and face centroid of the original, against the texel
   // quads (two triangles each, corners of one chart) around the nearest valid texel.
-  std::vector<V3> probes;
+  std::vector<glm::dvec3> probes;
   probes.reserve(original.positions.size() + original.faces.size());
   {
     std::vector<uint8_t> used(original.positions.size(), 0);
     for (const auto& F : original.faces) {
-      V3 c;
+      glm::dvec3 c{};
       for (const uint32_t v : F) {
-        c = c + (1.0 / 3.0) * toV3(original.positions[v]);
-        if (!used[v]) probes.push_back(toV3(original.positions[v]));
+        c = c + (1.0 / 3.0) * toDvec3(original.positions[v]);
+        if (!used[v]) probes.push_back(toDvec3(original.positions[v]));
         used[v] = 1;
       }
       probes.push_back(c);
@@ -524,34 +535,39 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   constexpr int kMaxRings = 32;
   const TexelGrid grid(displaced, valid_ids, cell);
   std::vector<double> backward(probes.size(), 0.0);
-  parallelFor(int(probes.size() + 1023) / 1024, workers, [&](int task) {
-    const size_t end = std::min(probes.size(), size_t(task + 1) * 1024);
-    for (size_t i = size_t(task) * 1024; i < end; ++i) {
-      const V3 p = probes[i];
-      uint32_t near = 0;
-      double d = 0;
-      if (!grid.nearest(p, kMaxRings, near, d)) {
-        backward[i] = kMaxRings * cell;
-        continue;
-      }
-      const int x = int(near % uint32_t(W)), y = int(near / uint32_t(W));
-      const int32_t c = layout.chart_of[near];
-      auto has = [&](int xx, int yy) {
-        return xx >= 0 && yy >= 0 && xx < W && yy < H && layout.chart_of[size_t(yy) * W + xx] == c;
-      };
-      for (int qy = y - 1; qy <= y; ++qy)
-        for (int qx = x - 1; qx <= x; ++qx) {
-          if (!has(qx, qy) || !has(qx + 1, qy) || !has(qx, qy + 1) || !has(qx + 1, qy + 1))
+  parallelFor(
+      int(probes.size() + 1023) / 1024,
+      [&](int task) {
+        const size_t end = std::min(probes.size(), size_t(task + 1) * 1024);
+        for (size_t i = size_t(task) * 1024; i < end; ++i) {
+          const glm::dvec3 p = probes[i];
+          uint32_t near = 0;
+          double d = 0;
+          if (!grid.nearest(p, kMaxRings, near, d)) {
+            backward[i] = kMaxRings * cell;
             continue;
-          const V3 p00 = displaced[size_t(qy) * W + qx], p10 = displaced[size_t(qy) * W + qx + 1],
-                   p01 = displaced[size_t(qy + 1) * W + qx],
-                   p11 = displaced[size_t(qy + 1) * W + qx + 1];
-          d = std::min({d, pointTriangleDistance(p, p00, p10, p11),
-                        pointTriangleDistance(p, p00, p11, p01)});
+          }
+          const int x = int(near % uint32_t(W)), y = int(near / uint32_t(W));
+          const int32_t c = layout.chart_of[near];
+          auto has = [&](int xx, int yy) {
+            return xx >= 0 && yy >= 0 && xx < W && yy < H &&
+                   layout.chart_of[size_t(yy) * W + xx] == c;
+          };
+          for (int qy = y - 1; qy <= y; ++qy)
+            for (int qx = x - 1; qx <= x; ++qx) {
+              if (!has(qx, qy) || !has(qx + 1, qy) || !has(qx, qy + 1) || !has(qx + 1, qy + 1))
+                continue;
+              const glm::dvec3 p00 = displaced[size_t(qy) * W + qx],
+                               p10 = displaced[size_t(qy) * W + qx + 1],
+                               p01 = displaced[size_t(qy + 1) * W + qx],
+                               p11 = displaced[size_t(qy + 1) * W + qx + 1];
+              d = std::min({d, pointTriangleDistance(p, p00, p10, p11),
+                            pointTriangleDistance(p, p00, p11, p01)});
+            }
+          backward[i] = d;
         }
-      backward[i] = d;
-    }
-  });
+      },
+      1, workers);
   double hausdorff_backward = 0;
   for (const double d : backward) hausdorff_backward = std::max(hausdorff_backward, d);
   const double hausdorff_rel = std::max(hausdorff_forward, hausdorff_backward) / diagonal;
@@ -567,7 +583,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   bm.positions.reserve(topo.position.size());
   bm.normals.reserve(topo.position.size());
   for (size_t v = 0; v < topo.position.size(); ++v) {
-    const V3 p = topo.position[v], n = topo.vertex_normal[v];
+    const glm::dvec3 p = topo.position[v], n = topo.vertex_normal[v];
     bm.positions.push_back({float(p.x), float(p.y), float(p.z)});
     bm.normals.push_back({float(n.x), float(n.y), float(n.z)});
   }

@@ -39,7 +39,7 @@
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 #include <fmt/format.h>
 
-#include "mesh_internal.h"
+#include "mesh/mesh_topology.h"
 #include "windworn/error.h"
 #include "windworn/mesh_preprocess.h"
 
@@ -150,7 +150,7 @@ std::vector<Sample> inputSamples(const TriMesh& m, double crease_deg = 45.0) {
   const double cos_crease = std::cos(crease_deg * kPi / 180.0);
   std::vector<Sample> s(nf + nv);
   std::vector<uint8_t> keep(nf + nv, 1);
-  detail::parallelFor(nf, [&](size_t f) {
+  parallelFor(nf, [&](size_t f) {
     V3 n{0, 0, 0};
     V3 c{0, 0, 0};
     for (uint32_t v : m.faces[f]) {
@@ -168,7 +168,7 @@ std::vector<Sample> inputSamples(const TriMesh& m, double crease_deg = 45.0) {
     s[f].two_sided = parts.open[f] != 0;
     if (detail::norm(s[f].n) == 0) keep[f] = 0;
   });
-  detail::parallelFor(nv, [&](size_t v) {
+  parallelFor(nv, [&](size_t v) {
     V3 n{0, 0, 0};
     bool two = false;
     for (uint32_t k = start[v]; k < start[v + 1]; ++k) {
@@ -518,7 +518,7 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
     c.sample_cos.resize(ns);
     c.sample_height.resize(ns);
     c.sample_below.resize(ns);
-    detail::parallelFor(ns, [&](size_t i) {
+    parallelFor(ns, [&](size_t i) {
       const Sample& s = c.samples[i];
       const auto hit = tree.closest_point_and_primitive(toPoint(s.p));
       const size_t f = size_t(hit.second - shell_tris.begin());
@@ -611,7 +611,7 @@ size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base, 
   tree.accelerate_distance_queries();
   const double cos_max = std::cos(max_angle * kPi / 180.0);
   std::atomic<size_t> bad{0};
-  detail::parallelFor(samples.size(), [&](size_t i) {
+  parallelFor(samples.size(), [&](size_t i) {
     const Sample& s = samples[i];
     const auto hit = tree.closest_point_and_primitive(toPoint(s.p));
     const size_t f = size_t(hit.second - tris.begin());
@@ -634,9 +634,8 @@ double maxDistanceToMesh(const std::vector<std::array<double, 3>>& points, const
   TriangleTree tree(tris.begin(), tris.end());
   tree.accelerate_distance_queries();
   std::vector<double> d(points.size(), 0.0);
-  detail::parallelFor(points.size(), [&](size_t i) {
-    d[i] = std::sqrt(tree.squared_distance(toPoint(points[i])));
-  });
+  parallelFor(points.size(),
+              [&](size_t i) { d[i] = std::sqrt(tree.squared_distance(toPoint(points[i]))); });
   return d.empty() ? 0.0 : *std::max_element(d.begin(), d.end());
 }
 
@@ -710,9 +709,9 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
       }
   };
   const int s = std::max(1, steps);
-  detail::parallelFor(
+  parallelFor(
       base.faces.size(), [&](size_t f) { castFace(f, s, result[f]); }, 16);
-  detail::parallelFor(
+  parallelFor(
       base.faces.size(),
       [&](size_t f) {
         if (!result[f].suspect) return;

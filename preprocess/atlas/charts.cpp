@@ -23,16 +23,16 @@
 
 #include <fmt/format.h>
 
-#include "atlas_internal.h"
+#include "atlas/internal.h"
 #include "windworn/error.h"
 
 namespace windworn::atlas {
 
 namespace {
 
-double angleAt(V3 a, V3 b, V3 c) {  // angle at a in triangle (a, b, c)
-  const V3 u = b - a, v = c - a;
-  return std::atan2(length(cross(u, v)), dot(u, v));
+double angleAt(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {  // angle at a in triangle (a, b, c)
+  const glm::dvec3 u = b - a, v = c - a;
+  return std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v));
 }
 
 }  // namespace
@@ -48,7 +48,7 @@ BaseTopology buildBaseTopology(const TriMesh& base) {
     const auto& p = base.positions[i];
     if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
       throw Error(fmt::format("base mesh vertex {} is not finite", i));
-    t.position[i] = toV3(p);
+    t.position[i] = toDvec3(p);
     extent = std::max({extent, std::abs(p[0]), std::abs(p[1]), std::abs(p[2])});
   }
   t.face = base.faces;
@@ -65,11 +65,12 @@ BaseTopology buildBaseTopology(const TriMesh& base) {
       if (F[size_t(k)] >= nv) throw Error(fmt::format("base face {} has a bad vertex index", f));
     if (F[0] == F[1] || F[1] == F[2] || F[0] == F[2])
       throw Error(fmt::format("base face {} repeats a vertex", f));
-    const V3 n = cross(t.position[F[1]] - t.position[F[0]], t.position[F[2]] - t.position[F[0]]);
-    const double a2 = dot(n, n);
+    const glm::dvec3 n =
+        glm::cross(t.position[F[1]] - t.position[F[0]], t.position[F[2]] - t.position[F[0]]);
+    const double a2 = glm::dot(n, n);
     if (!(a2 > tiny)) throw Error(fmt::format("base face {} is degenerate (zero area)", f));
     t.face_area[f] = 0.5 * std::sqrt(a2);
-    t.face_normal[f] = normalize(n);
+    t.face_normal[f] = normalizeOrZero(n);
     t.total_area += t.face_area[f];
     for (int k = 0; k < 3; ++k) {
       const uint64_t a = F[size_t(k)], b = F[size_t((k + 1) % 3)];
@@ -92,19 +93,19 @@ BaseTopology buildBaseTopology(const TriMesh& base) {
     }
   }
   // N_B: angle-weighted vertex normals.
-  std::vector<V3> sum(nv);
+  std::vector<glm::dvec3> sum(nv);
   for (size_t f = 0; f < nf; ++f) {
     const auto& F = t.face[f];
     for (int k = 0; k < 3; ++k) {
-      const V3 a = t.position[F[size_t(k)]], b = t.position[F[size_t((k + 1) % 3)]],
-               c = t.position[F[size_t((k + 2) % 3)]];
+      const glm::dvec3 a = t.position[F[size_t(k)]], b = t.position[F[size_t((k + 1) % 3)]],
+                       c = t.position[F[size_t((k + 2) % 3)]];
       sum[F[size_t(k)]] = sum[F[size_t(k)]] + angleAt(a, b, c) * t.face_normal[f];
     }
   }
   t.vertex_normal.resize(nv);
   for (size_t v = 0; v < nv; ++v) {
-    t.vertex_normal[v] = normalize(sum[v]);
-    if (length(t.vertex_normal[v]) == 0)
+    t.vertex_normal[v] = normalizeOrZero(sum[v]);
+    if (glm::length(t.vertex_normal[v]) == 0)
       throw Error(fmt::format("base vertex {} has no normal (unused or folded)", v));
   }
   return t;
@@ -133,7 +134,7 @@ class Grower {
     for (size_t f = 0; f < topo.face.size(); ++f)
       for (const int32_t nb : topo.adjacent[f])
         if (nb >= 0) {
-          steps += length(centroid_[size_t(nb)] - centroid_[f]);
+          steps += glm::length(centroid_[size_t(nb)] - centroid_[f]);
           ++count;
         }
     slack_ = count ? 2.0 * steps / double(count) : 0.0;
@@ -143,7 +144,7 @@ class Grower {
   int chartCount() const { return int(axis_.size()); }
 
   /// Starts a chart at `seed` with cone axis `axis`; returns its id.
-  int addSeed(uint32_t seed, V3 axis) {
+  int addSeed(uint32_t seed, glm::dvec3 axis) {
     const int c = int(axis_.size());
     axis_.push_back(axis);
     area_.push_back(0);
@@ -191,7 +192,7 @@ class Grower {
   }
 
   bool canJoin(uint32_t f, int c, double distance) const {
-    if (dot(topo_.face_normal[f], axis_[size_t(c)]) < cos_max_) return false;
+    if (glm::dot(topo_.face_normal[f], axis_[size_t(c)]) < cos_max_) return false;
     const double area = area_[size_t(c)] + topo_.face_area[f];
     if (area > area_max_) return false;
     // Compactness: the frontier stays within `elongation` radii of the disk of the chart's area.
@@ -219,28 +220,28 @@ class Grower {
     for (int k = 0; k < 3; ++k) {
       const int32_t nb = topo_.adjacent[f][size_t(k)];
       if (nb < 0 || face_chart_[size_t(nb)] >= 0) continue;
-      const double deviation = 1.0 - dot(topo_.face_normal[size_t(nb)], axis_[size_t(c)]);
-      const double step = length(centroid_[size_t(nb)] - centroid_[f]);
+      const double deviation = 1.0 - glm::dot(topo_.face_normal[size_t(nb)], axis_[size_t(c)]);
+      const double step = glm::length(centroid_[size_t(nb)] - centroid_[f]);
       queue_.push({cost + step * (1.0 + 4.0 * deviation), distance + step, uint32_t(nb), c});
     }
   }
 
   const BaseTopology& topo_;
   double cos_max_, area_max_, elongation_, slack_ = 0;
-  std::vector<V3> centroid_;
+  std::vector<glm::dvec3> centroid_;
   std::vector<int32_t> face_chart_;
   std::vector<std::vector<int32_t>> vertex_charts_;
-  std::vector<V3> axis_;
+  std::vector<glm::dvec3> axis_;
   std::vector<double> area_;
   std::priority_queue<Item> queue_;
 };
 
 /// Area-weighted mean normal of a chart's faces (unit; the first face's normal if it cancels).
-V3 meanNormal(const BaseTopology& topo, const std::vector<uint32_t>& faces) {
-  V3 n;
+glm::dvec3 meanNormal(const BaseTopology& topo, const std::vector<uint32_t>& faces) {
+  glm::dvec3 n{};
   for (const uint32_t f : faces) n = n + topo.face_area[f] * topo.face_normal[f];
-  const V3 u = normalize(n);
-  return length(u) > 0 ? u : topo.face_normal[faces.front()];
+  const glm::dvec3 u = normalizeOrZero(n);
+  return glm::length(u) > 0 ? u : topo.face_normal[faces.front()];
 }
 
 /// The innermost face of a chart: the largest centroid-path distance from the chart's border
@@ -272,7 +273,7 @@ uint32_t innermostFace(const BaseTopology& topo, const std::vector<uint32_t>& fa
     for (int k = 0; k < 3; ++k) {
       const int32_t nb = topo.adjacent[f][size_t(k)];
       if (nb < 0 || face_chart[size_t(nb)] != c) continue;
-      const double nd = d + length(centroid(uint32_t(nb)) - centroid(f));
+      const double nd = d + glm::length(centroid(uint32_t(nb)) - centroid(f));
       auto it = dist.find(uint32_t(nb));
       if (it == dist.end() || nd < it->second) {
         dist[uint32_t(nb)] = nd;
@@ -311,7 +312,7 @@ void removeEars(const BaseTopology& topo, const AtlasOptions& options,
   std::vector<int32_t> face_chart(topo.face.size(), -1);
   for (size_t c = 0; c < charts.size(); ++c)
     for (const uint32_t f : charts[c]) face_chart[f] = int32_t(c);
-  std::vector<V3> axis(charts.size());
+  std::vector<glm::dvec3> axis(charts.size());
   std::vector<size_t> size(charts.size());
   for (size_t c = 0; c < charts.size(); ++c) {
     axis[c] = meanNormal(topo, charts[c]);
@@ -342,7 +343,7 @@ void removeEars(const BaseTopology& topo, const AtlasOptions& options,
         }
       }
       if (inside != 1 || !same || other < 0) continue;
-      if (dot(topo.face_normal[f], axis[size_t(other)]) < cos_relaxed) continue;
+      if (glm::dot(topo.face_normal[f], axis[size_t(other)]) < cos_relaxed) continue;
       face_chart[f] = other;
       --size[size_t(a)];
       ++size[size_t(other)];
@@ -368,7 +369,7 @@ void mergeSmallCharts(const BaseTopology& topo, std::vector<std::vector<uint32_t
   if (nc < 2) return;
   std::vector<int32_t> face_chart(topo.face.size(), -1);
   std::vector<double> area(nc, 0.0);
-  std::vector<V3> axis(nc);
+  std::vector<glm::dvec3> axis(nc);
   for (size_t c = 0; c < nc; ++c) {
     for (const uint32_t f : charts[c]) {
       face_chart[f] = int32_t(c);
@@ -408,7 +409,7 @@ void mergeSmallCharts(const BaseTopology& topo, std::vector<std::vector<uint32_t
           if (nb < 0) continue;
           const int32_t b = face_chart[size_t(nb)];
           if (b == int32_t(small) || charts[size_t(b)].empty()) continue;
-          if (dot(topo.face_normal[f], axis[size_t(b)]) < cos_relaxed) continue;
+          if (glm::dot(topo.face_normal[f], axis[size_t(b)]) < cos_relaxed) continue;
           int shared = 0, edge = -1;
           for (int q = 0; q < 3; ++q) {
             const int32_t n2 = topo.adjacent[f][size_t(q)];
@@ -480,8 +481,8 @@ std::vector<std::vector<uint32_t>> segmentCharts(const BaseTopology& topo,
     Grower grower(topo, options);
     for (size_t c = 0; c < charts.size(); ++c) {
       const uint32_t seed = innermostFace(topo, charts[c], face_chart, int(c));
-      V3 axis = meanNormal(topo, charts[c]);
-      if (dot(axis, topo.face_normal[seed]) <
+      glm::dvec3 axis = meanNormal(topo, charts[c]);
+      if (glm::dot(axis, topo.face_normal[seed]) <
           std::cos(options.chart_max_normal_deviation * std::numbers::pi / 180.0))
         axis = topo.face_normal[seed];
       grower.addSeed(seed, axis);

@@ -11,7 +11,7 @@
 
 #include <fmt/format.h>
 
-#include "mesh_internal.h"
+#include "mesh/mesh_topology.h"
 #include "windworn/error.h"
 
 namespace windworn {

@@ -1,26 +1,26 @@
-// Private vocabulary of the atlas stages (atlas.h): double vectors, the base mesh's topology,
-// charts and their parameterization, the packed atlas with its texel classification and seam
-// walks, the original mesh's ray/distance queries (the only CGAL part, atlas_bake.cpp), and a
-// small parallel loop. Stages:
-//   atlas_charts.cpp       buildBaseTopology, segmentCharts, buildChartMesh
-//   atlas_parameterize.cpp parameterizeChart (mean-value on a circle + Yoshizawa reweighting)
-//   atlas_pack.cpp         packAtlas (density search, skyline packing, texel classes, seams)
-//   atlas_bake.cpp         OriginalMesh (CGAL AABB tree: rays with fallbacks, distances)
-//   atlas_model.cpp        buildDisplacedModel: the bake loop, derivatives, metrics, bundle
+// Private vocabulary of the atlas stages (atlas.h): the base mesh's topology, charts and their
+// parameterization, the packed atlas with its texel classification and seam walks, and the
+// original mesh's ray/distance queries (the only CGAL part, bake.cpp). Stages:
+//   charts.cpp        buildBaseTopology, segmentCharts, buildChartMesh
+//   parameterize.cpp  parameterizeChart (mean-value on a circle + Yoshizawa reweighting)
+//   pack.cpp          packAtlas (density search, skyline packing, texel classes, seams)
+//   bake.cpp          OriginalMesh (CGAL AABB tree: rays with fallbacks, distances)
+//   model.cpp         buildDisplacedModel: the bake loop, derivatives, metrics, bundle
 #pragma once
 
 #include <algorithm>
 #include <array>
-#include <atomic>
 #include <cmath>
 #include <cstdint>
-#include <exception>
 #include <memory>
-#include <mutex>
-#include <thread>
 #include <vector>
 
-#include "parallel_for.h"
+#include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+#include "common/parallel_for.h"
+#include "common/vec.h"
 
 #include "windworn/atlas.h"
 #include "windworn/bundle.h"
@@ -29,65 +29,15 @@
 namespace windworn::atlas {
 
 // ---------------------------------------------------------------------------------------------
-// Vectors.
+// 2D helpers (uv and texel coordinates; glm::dvec2, glm::dvec3 and common/vec.h elsewhere).
 
-struct V2 {
-  double x = 0, y = 0;
-};
-inline V2 operator+(V2 a, V2 b) {
-  return {a.x + b.x, a.y + b.y};
-}
-inline V2 operator-(V2 a, V2 b) {
-  return {a.x - b.x, a.y - b.y};
-}
-inline V2 operator*(double s, V2 a) {
-  return {s * a.x, s * a.y};
-}
-inline double dot(V2 a, V2 b) {
-  return a.x * b.x + a.y * b.y;
-}
-inline double cross(V2 a, V2 b) {
-  return a.x * b.y - a.y * b.x;
-}
 /// Twice the signed area of (a, b, c): > 0 when counter-clockwise (x right, y up).
-inline double orient(V2 a, V2 b, V2 c) {
-  return cross(b - a, c - a);
-}
-
-struct V3 {
-  double x = 0, y = 0, z = 0;
-};
-inline V3 operator+(V3 a, V3 b) {
-  return {a.x + b.x, a.y + b.y, a.z + b.z};
-}
-inline V3 operator-(V3 a, V3 b) {
-  return {a.x - b.x, a.y - b.y, a.z - b.z};
-}
-inline V3 operator-(V3 a) {
-  return {-a.x, -a.y, -a.z};
-}
-inline V3 operator*(double s, V3 a) {
-  return {s * a.x, s * a.y, s * a.z};
-}
-inline double dot(V3 a, V3 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-inline V3 cross(V3 a, V3 b) {
-  return {a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x};
-}
-inline double length(V3 a) {
-  return std::sqrt(dot(a, a));
-}
-inline V3 normalize(V3 a) {
-  const double l = length(a);
-  return l > 0 ? (1.0 / l) * a : V3{};
-}
-inline V3 toV3(const std::array<double, 3>& a) {
-  return {a[0], a[1], a[2]};
+inline double orient(glm::dvec2 a, glm::dvec2 b, glm::dvec2 c) {
+  return cross2(b - a, c - a);
 }
 
 /// Barycentric coordinates of p in the 2D triangle (a, b, c); false when it is degenerate.
-inline bool barycentric(V2 p, V2 a, V2 b, V2 c, double out[3]) {
+inline bool barycentric(glm::dvec2 p, glm::dvec2 a, glm::dvec2 b, glm::dvec2 c, double out[3]) {
   const double area = orient(a, b, c);
   if (!(std::abs(area) > 0)) return false;
   out[1] = orient(a, p, c) / area;
@@ -97,27 +47,18 @@ inline bool barycentric(V2 p, V2 a, V2 b, V2 c, double out[3]) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Parallel loop over [0, count): workers pull indices from a counter; bodies write disjoint
-// outputs, so results do not depend on the schedule.
-
-inline int workerCount(int requested) {
-  const int hw = static_cast<int>(std::thread::hardware_concurrency());
-  return std::clamp(requested > 0 ? requested : hw, 1, 64);
-}
-
-// ---------------------------------------------------------------------------------------------
 // The base mesh with its adjacency.
 
 struct BaseTopology {
-  std::vector<V3> position;
+  std::vector<glm::dvec3> position;
   std::vector<std::array<uint32_t, 3>> face;
   // adjacent[f][k]: the face across edge k = (face[f][k], face[f][k+1 mod 3]), -1 on a
   // boundary; adjacent_edge[f][k]: that edge's index in the neighbour.
   std::vector<std::array<int32_t, 3>> adjacent;
   std::vector<std::array<int8_t, 3>> adjacent_edge;
-  std::vector<V3> face_normal;    // unit
-  std::vector<double> face_area;  // model units^2
-  std::vector<V3> vertex_normal;  // N_B: angle-weighted mean of the face normals, unit
+  std::vector<glm::dvec3> face_normal;    // unit
+  std::vector<double> face_area;          // model units^2
+  std::vector<glm::dvec3> vertex_normal;  // N_B: angle-weighted mean of the face normals, unit
   size_t boundary_edges = 0;
   double total_area = 0;
 };
@@ -134,8 +75,8 @@ struct Chart {
   std::vector<uint32_t> vertices;                    // base vertex of each local vertex
   std::vector<std::array<uint32_t, 3>> local_faces;  // local vertex indices, same order as faces
   std::vector<uint32_t> boundary;                    // local vertices of the boundary loop, CCW
-  std::vector<V2> uv;  // per local vertex; normalized: the uv area equals the 3D area
-  double area = 0;     // 3D area
+  std::vector<glm::dvec2> uv;  // per local vertex; normalized: the uv area equals the 3D area
+  double area = 0;             // 3D area
   // Parameterization quality (Sander et al. 2001 L2 stretch, normalized; 1 = isometric).
   double stretch_initial = 0;  // of the mean-value map
   double stretch = 0;          // after the reweighting
@@ -172,7 +113,7 @@ struct GutterTexel {
   uint32_t texel = 0;          // linear texel index
   BasePoint point;             // the unfolded point on the neighbouring surface
   int32_t partner_chart = -1;  // chart that owns the point
-  V2 partner;                  // its atlas texel-index position (integer = texel centre)
+  glm::dvec2 partner{};        // its atlas texel-index position (integer = texel centre)
   bool walked = true;          // false when the walk failed and the point was extrapolated
 };
 
@@ -181,7 +122,7 @@ struct AtlasLayout {
   double density = 0;  // texels per model unit
   int margin = 0;      // footprint dilation the packing used (gutter, or gutter + 1)
   // Per chart, per local vertex: atlas texel-index coordinates (from the float uvs).
-  std::vector<std::vector<V2>> texel_uv;
+  std::vector<std::vector<glm::dvec2>> texel_uv;
   std::vector<std::array<float, 2>> uvs;  // base-mesh uvs, all charts concatenated
   std::vector<uint32_t> uv_offset;        // first uv of each chart in `uvs`
   std::vector<int32_t> chart_of;          // per texel: chart (valid or gutter), -1
@@ -219,17 +160,17 @@ class OriginalMesh {
     bool flipped = false;    // a hit on the back of a two-sided face (its normal faces away)
     double t = 0;            // displacement along -dir (>= 0)
     uint32_t face = 0;       // original face of `point`
-    V3 point;                // the surface point found
+    glm::dvec3 point{};      // the surface point found
   };
   /// The ray origin - t * dir (t >= 0, dir unit) against the mesh: the first front-facing hit
   /// (or any hit on a two-sided face, within 8x the distance to the mesh);
   /// otherwise (no hit, or a back-face hit) an outward hit within `outward_limit` (t = 0), else
   /// the point of the inward ray closest to the mesh (t >= 0; `point` = the closest mesh point).
-  Query castInward(V3 origin, V3 dir, double outward_limit) const;
+  Query castInward(glm::dvec3 origin, glm::dvec3 dir, double outward_limit) const;
   /// castInward's last resort alone: the point of the inward ray closest to the mesh.
-  Query closestOnRay(V3 origin, V3 dir) const;
+  Query closestOnRay(glm::dvec3 origin, glm::dvec3 dir) const;
   /// Distance from p to the mesh, and the closest point.
-  double distance(V3 p, V3* closest = nullptr) const;
+  double distance(glm::dvec3 p, glm::dvec3* closest = nullptr) const;
 
  private:
   struct Impl;

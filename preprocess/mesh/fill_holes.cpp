@@ -15,8 +15,8 @@
 #include <CGAL/Polygon_mesh_processing/border.h>
 #include <CGAL/Polygon_mesh_processing/triangulate_hole.h>
 
-#include "cgal_mesh.h"
-#include "mesh_internal.h"
+#include "mesh/cgal_mesh.h"
+#include "mesh/mesh_topology.h"
 #include "windworn/mesh_preprocess.h"
 
 namespace windworn {

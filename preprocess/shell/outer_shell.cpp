@@ -21,8 +21,8 @@
 #include <CGAL/alpha_wrap_3.h>
 #include <fmt/format.h>
 
-#include "cgal_mesh.h"
-#include "mesh_internal.h"
+#include "mesh/cgal_mesh.h"
+#include "mesh/mesh_topology.h"
 #include "windworn/error.h"
 #include "windworn/mesh_preprocess.h"
 
@@ -84,7 +84,7 @@ size_t orientTowardShell(TriMesh& mesh, const TriMesh& shell) {
   Tree tree(faces(sm).first, faces(sm).second, sm);
   tree.accelerate_distance_queries();
   std::vector<double> vote(mesh.faces.size(), 0.0);
-  detail::parallelFor(mesh.faces.size(), [&](size_t f) {
+  parallelFor(mesh.faces.size(), [&](size_t f) {
     const auto& t = mesh.faces[f];
     const detail::V3 c = detail::scale(
         1.0 / 3.0,
@@ -148,11 +148,11 @@ ClosedMeshCheck checkClosedMesh(const TriMesh& mesh, const TriMesh& inside) {
   tree.build();
   CGAL::Side_of_triangle_mesh<Mesh, Kernel> side(tree);
   std::atomic<size_t> outside{0}, cut{0};
-  detail::parallelFor(inside.positions.size(), [&](size_t i) {
+  parallelFor(inside.positions.size(), [&](size_t i) {
     const auto& p = inside.positions[i];
     if (side(Point(p[0], p[1], p[2])) != CGAL::ON_BOUNDED_SIDE) ++outside;
   });
-  detail::parallelFor(inside.faces.size(), [&](size_t f) {
+  parallelFor(inside.faces.size(), [&](size_t f) {
     const auto& t = inside.faces[f];
     const auto& a = inside.positions[t[0]];
     const auto& b = inside.positions[t[1]];

@@ -27,8 +27,8 @@
 
 #include <fmt/format.h>
 
-#include "atlas_internal.h"
-#include "seam_taps.h"
+#include "atlas/internal.h"
+#include "common/seam_taps.h"
 #include "windworn/error.h"
 
 namespace windworn::atlas {
@@ -38,10 +38,11 @@ namespace {
 constexpr double kInside = -1e-9;  // barycentric tolerance of the texel-centre test
 
 /// Convex hull (Andrew's monotone chain), counter-clockwise.
-std::vector<V2> convexHull(std::vector<V2> p) {
-  std::sort(p.begin(), p.end(), [](V2 a, V2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
+std::vector<glm::dvec2> convexHull(std::vector<glm::dvec2> p) {
+  std::sort(p.begin(), p.end(),
+            [](glm::dvec2 a, glm::dvec2 b) { return a.x < b.x || (a.x == b.x && a.y < b.y); });
   if (p.size() < 3) return p;
-  std::vector<V2> h(2 * p.size());
+  std::vector<glm::dvec2> h(2 * p.size());
   size_t k = 0;
   for (size_t i = 0; i < p.size(); ++i) {
     while (k >= 2 && orient(h[k - 2], h[k - 1], p[i]) <= 0) --k;
@@ -56,16 +57,16 @@ std::vector<V2> convexHull(std::vector<V2> p) {
 }
 
 /// The rotation angle that makes the hull's bounding rectangle smallest (wider than tall).
-double bestRotation(const std::vector<V2>& uv) {
-  const std::vector<V2> hull = convexHull(uv);
+double bestRotation(const std::vector<glm::dvec2>& uv) {
+  const std::vector<glm::dvec2> hull = convexHull(uv);
   double best_area = std::numeric_limits<double>::max(), best = 0;
   bool best_wide = true;
   for (size_t i = 0; i < hull.size(); ++i) {
-    const V2 e = hull[(i + 1) % hull.size()] - hull[i];
+    const glm::dvec2 e = hull[(i + 1) % hull.size()] - hull[i];
     const double angle = -std::atan2(e.y, e.x);
     const double c = std::cos(angle), s = std::sin(angle);
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
-    for (const V2 q : hull) {
+    for (const glm::dvec2 q : hull) {
       const double x = c * q.x - s * q.y, y = s * q.x + c * q.y;
       x0 = std::min(x0, x);
       x1 = std::max(x1, x);
@@ -85,23 +86,26 @@ double bestRotation(const std::vector<V2>& uv) {
 /// A chart's raster at one density and orientation.
 struct Footprint {
   int w = 0, h = 0;              // raster size
-  V2 shift;                      // local texel coords = rho * R uv + shift
+  glm::dvec2 shift{};            // local texel coords = rho * R uv + shift
   std::vector<uint8_t> mask;     // valid dilated by gutter + 1
   std::vector<int> bottom, top;  // per column: lowest / highest footprint row (-1 = empty)
   int height = 0;                // max top + 1
 };
 
 struct ChartFrame {
-  double angle = 0;         // rotation of the chart's uv
-  std::vector<V2> rotated;  // R(angle) uv
+  double angle = 0;                 // rotation of the chart's uv
+  std::vector<glm::dvec2> rotated;  // R(angle) uv
 };
 
 /// The chart's local texel coordinates at density rho, orientation o (0 or 90 degrees more).
-std::vector<V2> localCoordinates(const ChartFrame& f, double rho, int o) {
-  std::vector<V2> q(f.rotated.size());
+std::vector<glm::dvec2> localCoordinates(const ChartFrame& f, double rho, int o) {
+  std::vector<glm::dvec2> q(f.rotated.size());
   for (size_t i = 0; i < q.size(); ++i) {
-    const V2 r = f.rotated[i];
-    const V2 turned = o == 0 ? r : o == 1 ? V2{-r.y, r.x} : o == 2 ? V2{-r.x, -r.y} : V2{r.y, -r.x};
+    const glm::dvec2 r = f.rotated[i];
+    const glm::dvec2 turned = o == 0   ? r
+                              : o == 1 ? glm::dvec2{-r.y, r.x}
+                              : o == 2 ? glm::dvec2{-r.x, -r.y}
+                                       : glm::dvec2{r.y, -r.x};
     q[i] = rho * turned;
   }
   return q;
@@ -109,10 +113,10 @@ std::vector<V2> localCoordinates(const ChartFrame& f, double rho, int o) {
 
 /// Marks the texels (integer centres) inside the triangles of `q` (already shifted) in a w x h
 /// raster.
-void rasterizeValid(const Chart& chart, const std::vector<V2>& q, int w, int h,
+void rasterizeValid(const Chart& chart, const std::vector<glm::dvec2>& q, int w, int h,
                     std::vector<uint8_t>& mask) {
   for (const auto& lf : chart.local_faces) {
-    const V2 a = q[lf[0]], b = q[lf[1]], c = q[lf[2]];
+    const glm::dvec2 a = q[lf[0]], b = q[lf[1]], c = q[lf[2]];
     const int x0 = std::max(0, int(std::ceil(std::min({a.x, b.x, c.x}) - 1e-6)));
     const int x1 = std::min(w - 1, int(std::floor(std::max({a.x, b.x, c.x}) + 1e-6)));
     const int y0 = std::max(0, int(std::ceil(std::min({a.y, b.y, c.y}) - 1e-6)));
@@ -162,9 +166,9 @@ std::vector<uint8_t> dilate(const std::vector<uint8_t>& in, int w, int h, int r)
 Footprint makeFootprint(const Chart& chart, const ChartFrame& frame, double rho, int o,
                         int margin) {
   Footprint fp;
-  std::vector<V2> q = localCoordinates(frame, rho, o);
+  std::vector<glm::dvec2> q = localCoordinates(frame, rho, o);
   double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
-  for (const V2 p : q) {
+  for (const glm::dvec2 p : q) {
     x0 = std::min(x0, p.x);
     y0 = std::min(y0, p.y);
     x1 = std::max(x1, p.x);
@@ -172,7 +176,7 @@ Footprint makeFootprint(const Chart& chart, const ChartFrame& frame, double rho,
   }
   const int pad = margin + 2;
   fp.shift = {pad - x0, pad - y0};
-  for (V2& p : q) p = p + fp.shift;
+  for (glm::dvec2& p : q) p = p + fp.shift;
   fp.w = int(std::ceil(x1 - x0)) + 2 * pad + 1;
   fp.h = int(std::ceil(y1 - y0)) + 2 * pad + 1;
   std::vector<uint8_t> valid(size_t(fp.w) * fp.h, 0);
@@ -193,7 +197,7 @@ Footprint makeFootprint(const Chart& chart, const ChartFrame& frame, double rho,
 struct Placement {
   int orientation = 0;
   int x = 0, y = 0;  // atlas texel of the footprint's raster origin
-  V2 shift;
+  glm::dvec2 shift{};
 };
 
 /// Packs every chart at density rho with footprints dilated by `margin`. Returns the atlas rows
@@ -205,10 +209,13 @@ int tryPack(const std::vector<Chart>& charts, const std::vector<ChartFrame>& fra
             std::vector<Placement>& out) {
   constexpr int kOrientations = 4;
   std::vector<Footprint> fps(charts.size() * kOrientations);
-  parallelFor(int(fps.size()), workers, [&](int k) {
-    const size_t c = size_t(k) / kOrientations;
-    fps[size_t(k)] = makeFootprint(charts[c], frames[c], rho, k % kOrientations, margin);
-  });
+  parallelFor(
+      int(fps.size()),
+      [&](int k) {
+        const size_t c = size_t(k) / kOrientations;
+        fps[size_t(k)] = makeFootprint(charts[c], frames[c], rho, k % kOrientations, margin);
+      },
+      1, workers);
   out.assign(charts.size(), {});
   std::vector<int> sky(size_t(W), 0);
   int used = 0;
@@ -250,12 +257,13 @@ int tryPack(const std::vector<Chart>& charts, const std::vector<ChartFrame>& fra
 
 /// Unfolds the neighbour's third vertex d across edge (a, b) of triangle (a, b, c) into the
 /// plane of (a, b, c), and maps it through the affine map (a, b, c) -> (qa, qb, qc).
-V2 unfoldVertex(V3 a, V3 b, V3 c, V3 d, V2 qa, V2 qb, V2 qc) {
-  const V3 e = normalize(b - a);
-  const double len = length(b - a);
-  const V3 ac = c - a, ad = d - a;
-  const double cx = dot(ac, e), cy = length(ac - cx * e);
-  const double dx = dot(ad, e), dy = length(ad - dx * e);
+glm::dvec2 unfoldVertex(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c, glm::dvec3 d, glm::dvec2 qa,
+                        glm::dvec2 qb, glm::dvec2 qc) {
+  const glm::dvec3 e = normalizeOrZero(b - a);
+  const double len = glm::length(b - a);
+  const glm::dvec3 ac = c - a, ad = d - a;
+  const double cx = glm::dot(ac, e), cy = glm::length(ac - cx * e);
+  const double dx = glm::dot(ad, e), dy = glm::length(ad - dx * e);
   double l[3];
   if (!barycentric({dx, -dy}, {0, 0}, {len, 0}, {cx, cy}, l)) return qa;
   return l[0] * qa + l[1] * qb + l[2] * qc;
@@ -264,18 +272,19 @@ V2 unfoldVertex(V3 a, V3 b, V3 c, V3 d, V2 qa, V2 qb, V2 qc) {
 struct WalkResult {
   BasePoint point;
   int32_t chart = -1;
-  V2 partner;
+  glm::dvec2 partner{};
   bool ok = false;
 };
 
 /// Walks from s (inside face f0 of chart face_chart[f0]) to p across the base triangles,
 /// unfolding past the start chart's border (see the file comment).
 WalkResult walk(const BaseTopology& topo, const std::vector<int32_t>& face_chart,
-                const std::vector<std::array<V2, 3>>& corner, uint32_t f0, V2 s, V2 p) {
+                const std::vector<std::array<glm::dvec2, 3>>& corner, uint32_t f0, glm::dvec2 s,
+                glm::dvec2 p) {
   constexpr int kMaxSteps = 512;
   const int32_t c0 = face_chart[f0];
   uint32_t f = f0;
-  std::array<V2, 3> q = corner[f0];
+  std::array<glm::dvec2, 3> q = corner[f0];
   bool unfolded = false;
   int entry = -1;
   double t_enter = 0;
@@ -318,7 +327,7 @@ WalkResult walk(const BaseTopology& topo, const std::vector<int32_t>& face_chart
     const int32_t nb = topo.adjacent[f][size_t(exit)];
     if (nb < 0) break;
     const int ne = topo.adjacent_edge[f][size_t(exit)];
-    std::array<V2, 3> nq;
+    std::array<glm::dvec2, 3> nq;
     nq[size_t(ne)] = q[size_t((exit + 1) % 3)];
     nq[size_t((ne + 1) % 3)] = q[size_t(exit)];
     const int third = (ne + 2) % 3;
@@ -353,7 +362,7 @@ WalkResult walk(const BaseTopology& topo, const std::vector<int32_t>& face_chart
 /// The seam entry of `dst` for the partner location `pos` in chart `chart`: the bilinear taps
 /// that are valid texels of that chart, or its nearest valid texel within 8 texels, or else
 /// (a chart too small to hold texels near there) `fallback` alone; `clamped` says so.
-SeamEntry makeSeamEntry(uint32_t dst, V2 pos, int32_t chart, const AtlasLayout& a,
+SeamEntry makeSeamEntry(uint32_t dst, glm::dvec2 pos, int32_t chart, const AtlasLayout& a,
                         uint32_t fallback, bool& clamped) {
   const int W = a.width, H = a.height;
   auto texel = [&](int x, int y, size_t& idx) {
@@ -382,13 +391,16 @@ AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts
   a.gutter = g;
 
   std::vector<ChartFrame> frames(charts.size());
-  parallelFor(int(charts.size()), workers, [&](int c) {
-    ChartFrame& f = frames[size_t(c)];
-    f.angle = bestRotation(charts[size_t(c)].uv);
-    const double cs = std::cos(f.angle), sn = std::sin(f.angle);
-    for (const V2 p : charts[size_t(c)].uv)
-      f.rotated.push_back({cs * p.x - sn * p.y, sn * p.x + cs * p.y});
-  });
+  parallelFor(
+      int(charts.size()),
+      [&](int c) {
+        ChartFrame& f = frames[size_t(c)];
+        f.angle = bestRotation(charts[size_t(c)].uv);
+        const double cs = std::cos(f.angle), sn = std::sin(f.angle);
+        for (const glm::dvec2 p : charts[size_t(c)].uv)
+          f.rotated.push_back({cs * p.x - sn * p.y, sn * p.x + cs * p.y});
+      },
+      1, workers);
   std::vector<size_t> order(charts.size());
   for (size_t c = 0; c < order.size(); ++c) order[c] = c;
   std::stable_sort(order.begin(), order.end(),
@@ -398,7 +410,7 @@ AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts
   // final classification uses the float-rounded uvs; should rounding ever move a texel across
   // a footprint's border into a conflict, everything is packed again with one texel more.
   const size_t texels = size_t(W) * H;
-  std::vector<std::array<V2, 3>> corner(topo.face.size());
+  std::vector<std::array<glm::dvec2, 3>> corner(topo.face.size());
   bool packed = false;
   for (int margin = g; margin <= g + 1 && !packed; ++margin) {
     // Density: the largest that packs, bracketed [lo, hi) and narrowed by secant-like steps
@@ -441,11 +453,11 @@ AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts
     a.uvs.clear();
     for (size_t c = 0; c < charts.size(); ++c) {
       const Placement& pl = placement[c];
-      const std::vector<V2> q = localCoordinates(frames[c], a.density, pl.orientation);
+      const std::vector<glm::dvec2> q = localCoordinates(frames[c], a.density, pl.orientation);
       a.uv_offset[c] = uint32_t(a.uvs.size());
       a.texel_uv[c].resize(q.size());
       for (size_t v = 0; v < q.size(); ++v) {
-        const V2 t = q[v] + pl.shift + V2{double(pl.x), double(pl.y)};
+        const glm::dvec2 t = q[v] + pl.shift + glm::dvec2{double(pl.x), double(pl.y)};
         const std::array<float, 2> uv = {float((t.x + 0.5) / W), float((t.y + 0.5) / H)};
         a.uvs.push_back(uv);
         a.texel_uv[c][v] = {double(uv[0]) * W - 0.5, double(uv[1]) * H - 0.5};
@@ -466,7 +478,7 @@ AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts
     for (size_t c = 0; c < charts.size() && !conflict; ++c)
       for (size_t t = 0; t < charts[c].faces.size(); ++t) {
         const uint32_t f = charts[c].faces[t];
-        const V2 p0 = corner[f][0], p1 = corner[f][1], p2 = corner[f][2];
+        const glm::dvec2 p0 = corner[f][0], p1 = corner[f][1], p2 = corner[f][2];
         const int x0 = std::max(0, int(std::ceil(std::min({p0.x, p1.x, p2.x}) - 1e-6)));
         const int x1 = std::min(W - 1, int(std::floor(std::max({p0.x, p1.x, p2.x}) + 1e-6)));
         const int y0 = std::max(0, int(std::ceil(std::min({p0.y, p1.y, p2.y}) - 1e-6)));
@@ -529,37 +541,41 @@ AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts
   // Unfold every gutter texel, then its seam entry.
   a.seams.resize(a.gutters.size());
   std::vector<uint8_t> clamp_flags(a.gutters.size(), 0);
-  parallelFor(int(a.gutters.size()), workers, [&](int k) {
-    GutterTexel& gt = a.gutters[size_t(k)];
-    const int gx = int(gt.texel % uint32_t(W)), gy = int(gt.texel / uint32_t(W));
-    const int32_t c = a.chart_of[gt.texel];
-    // Nearest valid texel centre of the chart.
-    int best_x = -1, best_y = -1, best_d = std::numeric_limits<int>::max();
-    for (int dy = -g; dy <= g; ++dy)
-      for (int dx = -g; dx <= g; ++dx) {
-        const int x = gx + dx, y = gy + dy;
-        if (x < 0 || y < 0 || x >= W || y >= H) continue;
-        const size_t idx = size_t(y) * W + x;
-        if (!a.valid[idx] || a.chart_of[idx] != c) continue;
-        const int d = dx * dx + dy * dy;
-        if (d < best_d) {
-          best_d = d;
-          best_x = x;
-          best_y = y;
-        }
-      }
-    WINDWORN_CHECK(best_x >= 0);
-    const size_t start = size_t(best_y) * W + best_x;
-    const WalkResult r = walk(topo, face_chart, corner, uint32_t(a.valid_point[start].face),
-                              {double(best_x), double(best_y)}, {double(gx), double(gy)});
-    gt.point = r.point;
-    gt.partner_chart = r.chart;
-    gt.partner = r.partner;
-    gt.walked = r.ok;
-    bool clamped = false;
-    a.seams[size_t(k)] = makeSeamEntry(gt.texel, r.partner, r.chart, a, uint32_t(start), clamped);
-    clamp_flags[size_t(k)] = clamped;
-  });
+  parallelFor(
+      int(a.gutters.size()),
+      [&](int k) {
+        GutterTexel& gt = a.gutters[size_t(k)];
+        const int gx = int(gt.texel % uint32_t(W)), gy = int(gt.texel / uint32_t(W));
+        const int32_t c = a.chart_of[gt.texel];
+        // Nearest valid texel centre of the chart.
+        int best_x = -1, best_y = -1, best_d = std::numeric_limits<int>::max();
+        for (int dy = -g; dy <= g; ++dy)
+          for (int dx = -g; dx <= g; ++dx) {
+            const int x = gx + dx, y = gy + dy;
+            if (x < 0 || y < 0 || x >= W || y >= H) continue;
+            const size_t idx = size_t(y) * W + x;
+            if (!a.valid[idx] || a.chart_of[idx] != c) continue;
+            const int d = dx * dx + dy * dy;
+            if (d < best_d) {
+              best_d = d;
+              best_x = x;
+              best_y = y;
+            }
+          }
+        WINDWORN_CHECK(best_x >= 0);
+        const size_t start = size_t(best_y) * W + best_x;
+        const WalkResult r = walk(topo, face_chart, corner, uint32_t(a.valid_point[start].face),
+                                  {double(best_x), double(best_y)}, {double(gx), double(gy)});
+        gt.point = r.point;
+        gt.partner_chart = r.chart;
+        gt.partner = r.partner;
+        gt.walked = r.ok;
+        bool clamped = false;
+        a.seams[size_t(k)] =
+            makeSeamEntry(gt.texel, r.partner, r.chart, a, uint32_t(start), clamped);
+        clamp_flags[size_t(k)] = clamped;
+      },
+      1, workers);
   for (const GutterTexel& gt : a.gutters) a.failed_walks += gt.walked ? 0 : 1;
   for (const uint8_t c : clamp_flags) a.clamped_seams += c;
   return a;

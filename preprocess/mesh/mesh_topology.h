@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "parallel_for.h"
+#include "common/parallel_for.h"
 #include "windworn/mesh_types.h"
 
 namespace windworn::detail {

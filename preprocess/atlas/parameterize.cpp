@@ -27,16 +27,16 @@
 #include <unordered_map>
 #include <vector>
 
-#include "atlas_internal.h"
+#include "atlas/internal.h"
 #include "windworn/error.h"
 
 namespace windworn::atlas {
 
 namespace {
 
-double angleAt(V3 a, V3 b, V3 c) {  // angle at a in triangle (a, b, c)
-  const V3 u = b - a, v = c - a;
-  return std::atan2(length(cross(u, v)), dot(u, v));
+double angleAt(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {  // angle at a in triangle (a, b, c)
+  const glm::dvec3 u = b - a, v = c - a;
+  return std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v));
 }
 
 struct Stretch {
@@ -48,7 +48,7 @@ struct Stretch {
 
 /// Sander's L2 stretch of the map uv -> 3D per triangle, normalized so that the uv area
 /// equals the 3D area (1 = isometric, larger = undersampled).
-Stretch measure(const BaseTopology& topo, const Chart& c, const std::vector<V2>& uv) {
+Stretch measure(const BaseTopology& topo, const Chart& c, const std::vector<glm::dvec2>& uv) {
   Stretch s;
   const size_t nt = c.local_faces.size();
   s.triangle2.resize(nt);
@@ -56,17 +56,19 @@ Stretch measure(const BaseTopology& topo, const Chart& c, const std::vector<V2>&
   std::vector<double> raw(nt);
   for (size_t t = 0; t < nt; ++t) {
     const auto& lf = c.local_faces[t];
-    const V2 p0 = uv[lf[0]], p1 = uv[lf[1]], p2 = uv[lf[2]];
+    const glm::dvec2 p0 = uv[lf[0]], p1 = uv[lf[1]], p2 = uv[lf[2]];
     const double a2 = orient(p0, p1, p2);  // twice the uv area
     if (!(a2 > 0) || !std::isfinite(a2)) {
       s.folded = true;
       return s;
     }
-    const V3 q0 = topo.position[c.vertices[lf[0]]], q1 = topo.position[c.vertices[lf[1]]],
-             q2 = topo.position[c.vertices[lf[2]]];
-    const V3 ss = (1.0 / a2) * ((p1.y - p2.y) * q0 + (p2.y - p0.y) * q1 + (p0.y - p1.y) * q2);
-    const V3 st = (1.0 / a2) * ((p2.x - p1.x) * q0 + (p0.x - p2.x) * q1 + (p1.x - p0.x) * q2);
-    raw[t] = 0.5 * (dot(ss, ss) + dot(st, st));
+    const glm::dvec3 q0 = topo.position[c.vertices[lf[0]]], q1 = topo.position[c.vertices[lf[1]]],
+                     q2 = topo.position[c.vertices[lf[2]]];
+    const glm::dvec3 ss =
+        (1.0 / a2) * ((p1.y - p2.y) * q0 + (p2.y - p0.y) * q1 + (p0.y - p1.y) * q2);
+    const glm::dvec3 st =
+        (1.0 / a2) * ((p2.x - p1.x) * q0 + (p0.x - p2.x) * q1 + (p1.x - p0.x) * q2);
+    raw[t] = 0.5 * (glm::dot(ss, ss) + glm::dot(st, st));
     area_uv += 0.5 * a2;
     area_3d += topo.face_area[c.faces[t]];
   }
@@ -84,17 +86,17 @@ Stretch measure(const BaseTopology& topo, const Chart& c, const std::vector<V2>&
 
 /// True when the interiors of the 2D triangles a and b overlap (separating axes; touching
 /// counts as apart).
-bool trianglesOverlap(const std::array<V2, 3>& a, const std::array<V2, 3>& b) {
-  const std::array<V2, 3>* t[2] = {&a, &b};
+bool trianglesOverlap(const std::array<glm::dvec2, 3>& a, const std::array<glm::dvec2, 3>& b) {
+  const std::array<glm::dvec2, 3>* t[2] = {&a, &b};
   for (int s = 0; s < 2; ++s)
     for (int k = 0; k < 3; ++k) {
-      const V2 p = (*t[s])[size_t(k)], q = (*t[s])[size_t((k + 1) % 3)];
-      const V2 n{q.y - p.y, p.x - q.x};
+      const glm::dvec2 p = (*t[s])[size_t(k)], q = (*t[s])[size_t((k + 1) % 3)];
+      const glm::dvec2 n{q.y - p.y, p.x - q.x};
       double lo[2] = {1e300, 1e300}, hi[2] = {-1e300, -1e300};
       for (int u = 0; u < 2; ++u)
-        for (const V2 v : *t[u]) {
-          lo[u] = std::min(lo[u], dot(n, v));
-          hi[u] = std::max(hi[u], dot(n, v));
+        for (const glm::dvec2 v : *t[u]) {
+          lo[u] = std::min(lo[u], glm::dot(n, v));
+          hi[u] = std::max(hi[u], glm::dot(n, v));
         }
       const double eps = 1e-12 * (std::abs(lo[0]) + std::abs(hi[0]) + 1.0);
       if (hi[0] <= lo[1] + eps || hi[1] <= lo[0] + eps) return false;
@@ -110,7 +112,7 @@ bool trianglesOverlap(const std::array<V2, 3>& a, const std::array<V2, 3>& b) {
 /// then bounded by a convex polygon (one-to-one), and each ear lies on the far side of its
 /// chord, so it overlaps nothing of the body; ears sharing a base vertex or overlapping each
 /// other are not used (their apices stay on the circle).
-void placeBoundary(const BaseTopology& topo, const Chart& c, std::vector<V2>& uv) {
+void placeBoundary(const BaseTopology& topo, const Chart& c, std::vector<glm::dvec2>& uv) {
   const size_t nb = c.boundary.size(), nv = c.vertices.size();
   auto pos = [&](uint32_t local) { return topo.position[c.vertices[local]]; };
   std::vector<int> face_count(nv, 0);
@@ -136,25 +138,25 @@ void placeBoundary(const BaseTopology& topo, const Chart& c, std::vector<V2>& uv
     const size_t n = loop.size();
     std::vector<double> cumulative(n + 1, 0.0);
     for (size_t i = 0; i < n; ++i)
-      cumulative[i + 1] =
-          cumulative[i] + length(pos(c.boundary[loop[(i + 1) % n]]) - pos(c.boundary[loop[i]]));
+      cumulative[i + 1] = cumulative[i] + glm::length(pos(c.boundary[loop[(i + 1) % n]]) -
+                                                      pos(c.boundary[loop[i]]));
     for (size_t i = 0; i < n; ++i) {
       const double phi = 2.0 * std::numbers::pi * cumulative[i] / cumulative[n];
       uv[c.boundary[loop[i]]] = {std::cos(phi), std::sin(phi)};
     }
     // Ear apices beyond their chords.
-    std::vector<std::pair<size_t, std::array<V2, 3>>> placed;
+    std::vector<std::pair<size_t, std::array<glm::dvec2, 3>>> placed;
     for (size_t k = 0; k < nb; ++k) {
       if (!ear[k]) continue;
       const uint32_t v = c.boundary[k], a = c.boundary[(k + nb - 1) % nb],
                      b = c.boundary[(k + 1) % nb];
-      const V3 A = pos(a), B = pos(b), P = pos(v);
-      const V3 e = normalize(B - A);
-      const double x = dot(P - A, e), y = length(P - A - x * e);
-      const V2 chord = uv[b] - uv[a];
-      const double lc = std::sqrt(dot(chord, chord));
-      const double scale = lc / length(B - A);
-      const V2 t = (1.0 / lc) * chord, out{t.y, -t.x};  // the loop is CCW: outside is right
+      const glm::dvec3 A = pos(a), B = pos(b), P = pos(v);
+      const glm::dvec3 e = normalizeOrZero(B - A);
+      const double x = glm::dot(P - A, e), y = glm::length(P - A - x * e);
+      const glm::dvec2 chord = uv[b] - uv[a];
+      const double lc = std::sqrt(glm::dot(chord, chord));
+      const double scale = lc / glm::length(B - A);
+      const glm::dvec2 t = (1.0 / lc) * chord, out{t.y, -t.x};  // the loop is CCW: outside is right
       uv[v] = uv[a] + scale * (x * t + y * out);
       placed.push_back({k, {uv[a], uv[v], uv[b]}});
     }
@@ -172,7 +174,7 @@ void placeBoundary(const BaseTopology& topo, const Chart& c, std::vector<V2>& uv
 
 /// One flattening of a chart: its uvs and quality.
 struct Candidate {
-  std::vector<V2> uv;
+  std::vector<glm::dvec2> uv;
   double initial = std::numeric_limits<double>::infinity();  // stretch of the mean-value map
   double stretch = std::numeric_limits<double>::infinity();
   double max = 0;
@@ -184,7 +186,7 @@ struct Candidate {
 /// computed on `geometry` (the 3D chart, or its planar projection: then the map reproduces the
 /// projection exactly), followed by the Yoshizawa-Belyaev-Seidel reweighting.
 Candidate meanValueAndStretch(const BaseTopology& topo, const Chart& c,
-                              const std::vector<V3>& geometry, std::vector<V2> uv,
+                              const std::vector<glm::dvec3>& geometry, std::vector<glm::dvec2> uv,
                               const AtlasOptions& options) {
   Candidate out;
   const size_t nv = c.vertices.size();
@@ -209,10 +211,10 @@ Candidate meanValueAndStretch(const BaseTopology& topo, const Chart& c,
     for (int k = 0; k < 3; ++k) {
       const uint32_t i = lf[size_t(k)], j = lf[size_t((k + 1) % 3)], l = lf[size_t((k + 2) % 3)];
       if (unknown[i] < 0) continue;
-      const V3 xi = geometry[i], xj = geometry[j], xl = geometry[l];
+      const glm::dvec3 xi = geometry[i], xj = geometry[j], xl = geometry[l];
       const double t = std::tan(0.5 * angleAt(xi, xj, xl));
-      wmap[size_t(unknown[i])][j] += t / length(xj - xi);
-      wmap[size_t(unknown[i])][l] += t / length(xl - xi);
+      wmap[size_t(unknown[i])][j] += t / glm::length(xj - xi);
+      wmap[size_t(unknown[i])][l] += t / glm::length(xl - xi);
     }
   struct Edge {
     uint32_t i, j;
@@ -233,7 +235,7 @@ Candidate meanValueAndStretch(const BaseTopology& topo, const Chart& c,
   Eigen::SparseMatrix<double> A(ni, ni);
   Eigen::SparseLU<Eigen::SparseMatrix<double>> solver;
   bool analyzed = false;
-  auto solve = [&](const std::vector<double>& w, std::vector<V2>& result) {
+  auto solve = [&](const std::vector<double>& w, std::vector<glm::dvec2>& result) {
     std::vector<Eigen::Triplet<double>> triplets;
     triplets.reserve(edges.size() + size_t(ni));
     Eigen::MatrixXd rhs = Eigen::MatrixXd::Zero(ni, 2);
@@ -267,7 +269,7 @@ Candidate meanValueAndStretch(const BaseTopology& topo, const Chart& c,
     return true;
   };
 
-  std::vector<V2> current;
+  std::vector<glm::dvec2> current;
   if (!solve(weight, current)) return out;
   Stretch st = measure(topo, c, current);
   if (st.folded) return out;
@@ -288,7 +290,7 @@ Candidate meanValueAndStretch(const BaseTopology& topo, const Chart& c,
       const double sigma = std::sqrt(num[edges[e].j] / den[edges[e].j]);
       w2[e] = weight[e] / std::pow(std::max(sigma, 1e-12), eta);
     }
-    std::vector<V2> trial;
+    std::vector<glm::dvec2> trial;
     if (!solve(w2, trial)) break;
     const Stretch s2 = measure(topo, c, trial);
     if (s2.folded || !(s2.total < st.total * (1.0 - 1e-5))) break;  // reject; stop
@@ -306,14 +308,14 @@ Candidate meanValueAndStretch(const BaseTopology& topo, const Chart& c,
 
 /// True when the closed polygon (points in loop order) has no two non-adjacent edges that
 /// touch or cross.
-bool simplePolygon(const std::vector<V2>& p) {
+bool simplePolygon(const std::vector<glm::dvec2>& p) {
   const size_t n = p.size();
-  auto segmentsMeet = [](V2 a, V2 b, V2 c, V2 d) {
+  auto segmentsMeet = [](glm::dvec2 a, glm::dvec2 b, glm::dvec2 c, glm::dvec2 d) {
     const double d1 = orient(c, d, a), d2 = orient(c, d, b), d3 = orient(a, b, c),
                  d4 = orient(a, b, d);
     if (((d1 > 0 && d2 < 0) || (d1 < 0 && d2 > 0)) && ((d3 > 0 && d4 < 0) || (d3 < 0 && d4 > 0)))
       return true;
-    auto on = [](V2 s, V2 t, V2 q) {
+    auto on = [](glm::dvec2 s, glm::dvec2 t, glm::dvec2 q) {
       return std::min(s.x, t.x) <= q.x && q.x <= std::max(s.x, t.x) && std::min(s.y, t.y) <= q.y &&
              q.y <= std::max(s.y, t.y);
     };
@@ -332,19 +334,19 @@ bool simplePolygon(const std::vector<V2>& p) {
 
 void parameterizeChart(const BaseTopology& topo, Chart& c, const AtlasOptions& options) {
   const size_t nv = c.vertices.size();
-  std::vector<V2> uv(nv);
+  std::vector<glm::dvec2> uv(nv);
   auto pos = [&](uint32_t local) { return topo.position[c.vertices[local]]; };
-  std::vector<V3> geometry(nv);
+  std::vector<glm::dvec3> geometry(nv);
   for (size_t v = 0; v < nv; ++v) geometry[v] = pos(uint32_t(v));
 
   if (c.local_faces.size() == 1) {
     // One triangle: its isometric layout.
-    const V3 a = pos(0), b = pos(1), d = pos(2);
-    const V3 e = normalize(b - a);
-    const V3 w = normalize(cross(topo.face_normal[c.faces[0]], e));
+    const glm::dvec3 a = pos(0), b = pos(1), d = pos(2);
+    const glm::dvec3 e = normalizeOrZero(b - a);
+    const glm::dvec3 w = normalizeOrZero(glm::cross(topo.face_normal[c.faces[0]], e));
     uv[0] = {0, 0};
-    uv[1] = {length(b - a), 0};
-    uv[2] = {dot(d - a, e), dot(d - a, w)};
+    uv[1] = {glm::length(b - a), 0};
+    uv[2] = {glm::dot(d - a, e), glm::dot(d - a, w)};
     const Stretch s = measure(topo, c, uv);
     c.stretch_initial = c.stretch = s.total;
     c.stretch_max = s.max;
@@ -352,29 +354,31 @@ void parameterizeChart(const BaseTopology& topo, Chart& c, const AtlasOptions& o
     c.one_to_one = !s.folded;
   } else {
     // (1) Boundary on the unit circle (ears beyond their chords): one-to-one by Floater.
-    std::vector<V2> circle(nv);
+    std::vector<glm::dvec2> circle(nv);
     placeBoundary(topo, c, circle);
     Candidate best = meanValueAndStretch(topo, c, geometry, circle, options);
     // (2) The orthogonal projection onto the plane of the mean normal, when every face faces
     // that normal (the projection is then locally one-to-one) and the projected boundary is a
     // simple polygon (so it is one-to-one): planar mean-value weights reproduce it, then the
     // same reweighting with that boundary fixed, rejecting any folding iterate.
-    V3 axis;
+    glm::dvec3 axis{};
     for (const uint32_t f : c.faces) axis = axis + topo.face_area[f] * topo.face_normal[f];
-    axis = normalize(axis);
+    axis = normalizeOrZero(axis);
     double min_cos = 1;
-    for (const uint32_t f : c.faces) min_cos = std::min(min_cos, dot(topo.face_normal[f], axis));
+    for (const uint32_t f : c.faces)
+      min_cos = std::min(min_cos, glm::dot(topo.face_normal[f], axis));
     if (min_cos > 0.1) {
-      const V3 e1 =
-          normalize(std::abs(axis.x) < 0.9 ? cross(axis, V3{1, 0, 0}) : cross(axis, V3{0, 1, 0}));
-      const V3 e2 = cross(axis, e1);
-      std::vector<V2> projected(nv);
-      std::vector<V3> planar(nv);
+      const glm::dvec3 e1 =
+          normalizeOrZero(std::abs(axis.x) < 0.9 ? glm::cross(axis, glm::dvec3{1, 0, 0})
+                                                 : glm::cross(axis, glm::dvec3{0, 1, 0}));
+      const glm::dvec3 e2 = glm::cross(axis, e1);
+      std::vector<glm::dvec2> projected(nv);
+      std::vector<glm::dvec3> planar(nv);
       for (size_t v = 0; v < nv; ++v) {
-        projected[v] = {dot(geometry[v], e1), dot(geometry[v], e2)};
+        projected[v] = {glm::dot(geometry[v], e1), glm::dot(geometry[v], e2)};
         planar[v] = {projected[v].x, projected[v].y, 0.0};
       }
-      std::vector<V2> loop;
+      std::vector<glm::dvec2> loop;
       for (const uint32_t v : c.boundary) loop.push_back(projected[v]);
       if (simplePolygon(loop)) {
         Candidate p = meanValueAndStretch(topo, c, planar, projected, options);

@@ -11,7 +11,7 @@
 #include <optional>
 #include <vector>
 
-#include "atlas_internal.h"
+#include "atlas/internal.h"
 #include "windworn/error.h"
 
 namespace windworn::atlas {
@@ -23,11 +23,12 @@ using Triangles = std::vector<K::Triangle_3>;
 using Primitive = CGAL::AABB_triangle_primitive<K, Triangles::const_iterator>;
 using Traits = CGAL::AABB_traits<K, Primitive>;
 using Tree = CGAL::AABB_tree<Traits>;
+using windworn::toDvec3;
 
-K::Point_3 toPoint(V3 p) {
+K::Point_3 toPoint(glm::dvec3 p) {
   return {p.x, p.y, p.z};
 }
-V3 toV3(const K::Point_3& p) {
+glm::dvec3 toDvec3(const K::Point_3& p) {
   return {p.x(), p.y(), p.z()};
 }
 
@@ -35,32 +36,32 @@ V3 toV3(const K::Point_3& p) {
 
 struct OriginalMesh::Impl {
   Triangles triangles;
-  std::vector<V3> normal;  // unnormalized face normals (CCW, outward)
+  std::vector<glm::dvec3> normal;  // unnormalized face normals (CCW, outward)
   std::vector<uint8_t> two_sided;
   Tree tree;
 
   struct RayHit {
     double t;
     uint32_t face;
-    V3 point;
+    glm::dvec3 point{};
   };
 
   /// First hit of origin + t * dir, t >= 0.
-  std::optional<RayHit> first(V3 origin, V3 dir) const {
+  std::optional<RayHit> first(glm::dvec3 origin, glm::dvec3 dir) const {
     const K::Ray_3 ray(toPoint(origin), K::Vector_3(dir.x, dir.y, dir.z));
     const auto hit = tree.first_intersection(ray);
     if (!hit) return std::nullopt;
     const uint32_t face = uint32_t(hit->second - triangles.begin());
-    V3 p;
+    glm::dvec3 p{};
     if (const K::Point_3* q = boost::get<K::Point_3>(&hit->first)) {
-      p = toV3(*q);
+      p = toDvec3(*q);
     } else if (const K::Segment_3* s = boost::get<K::Segment_3>(&hit->first)) {
-      const V3 a = toV3(s->source()), b = toV3(s->target());
-      p = dot(a - origin, dir) <= dot(b - origin, dir) ? a : b;
+      const glm::dvec3 a = toDvec3(s->source()), b = toDvec3(s->target());
+      p = glm::dot(a - origin, dir) <= glm::dot(b - origin, dir) ? a : b;
     } else {
       return std::nullopt;
     }
-    return RayHit{std::max(0.0, dot(p - origin, dir)), face, p};
+    return RayHit{std::max(0.0, glm::dot(p - origin, dir)), face, p};
   }
 };
 
@@ -71,10 +72,10 @@ OriginalMesh::OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided)
   impl_->triangles.reserve(mesh.faces.size());
   impl_->normal.reserve(mesh.faces.size());
   for (const auto& f : mesh.faces) {
-    const V3 a = toV3(mesh.positions[f[0]]), b = atlas::toV3(mesh.positions[f[1]]),
-             c = atlas::toV3(mesh.positions[f[2]]);
+    const glm::dvec3 a = toDvec3(mesh.positions[f[0]]), b = toDvec3(mesh.positions[f[1]]),
+                     c = toDvec3(mesh.positions[f[2]]);
     impl_->triangles.emplace_back(toPoint(a), toPoint(b), toPoint(c));
-    impl_->normal.push_back(cross(b - a, c - a));
+    impl_->normal.push_back(glm::cross(b - a, c - a));
   }
   if (impl_->triangles.empty()) throw Error("original mesh has no faces");
   impl_->tree.insert(impl_->triangles.cbegin(), impl_->triangles.cend());
@@ -88,10 +89,11 @@ OriginalMesh::OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided)
 
 OriginalMesh::~OriginalMesh() = default;
 
-OriginalMesh::Query OriginalMesh::castInward(V3 origin, V3 dir, double outward_limit) const {
+OriginalMesh::Query OriginalMesh::castInward(glm::dvec3 origin, glm::dvec3 dir,
+                                             double outward_limit) const {
   Query q;
   if (const auto hit = impl_->first(origin, -dir)) {
-    const bool front = dot(impl_->normal[hit->face], dir) > 0;
+    const bool front = glm::dot(impl_->normal[hit->face], dir) > 0;
     const bool two_sided = !impl_->two_sided.empty() && impl_->two_sided[hit->face];
     // On an open sheet, a hit far beyond the nearest surface went through a hole to some other
     // part (the far wall): not what lies under this point. Rays within ~83 degrees of the
@@ -122,14 +124,14 @@ OriginalMesh::Query OriginalMesh::castInward(V3 origin, V3 dir, double outward_l
   return closest;
 }
 
-OriginalMesh::Query OriginalMesh::closestOnRay(V3 origin, V3 dir) const {
+OriginalMesh::Query OriginalMesh::closestOnRay(glm::dvec3 origin, glm::dvec3 dir) const {
   Query q;
   // The point of the inward ray closest to the mesh. Samples over twice the
   // origin's distance find the best stretch of the ray; alternating projections from there
   // (closest mesh point of the ray point, then the ray point closest to that; each step lowers
   // the distance) settle on the local minimum. Queries start from the last closest point.
   K::Point_3 hint = impl_->tree.closest_point(toPoint(origin));
-  const double reach = 2.0 * length(origin - toV3(hint)) + 1e-300;
+  const double reach = 2.0 * glm::length(origin - toDvec3(hint)) + 1e-300;
   auto closestAt = [&](double t) {
     const K::Point_3 p = toPoint(origin - t * dir);
     hint = impl_->tree.closest_point(p, hint);
@@ -149,7 +151,7 @@ OriginalMesh::Query OriginalMesh::closestOnRay(V3 origin, V3 dir) const {
   }
   hint = best_point;
   for (int it = 0; it < 8; ++it) {
-    const double next = std::max(0.0, dot(origin - toV3(hint), dir));
+    const double next = std::max(0.0, glm::dot(origin - toDvec3(hint), dir));
     if (std::abs(next - t) <= 1e-9 * reach) break;
     const K::Point_3 previous = hint;
     const double d = closestAt(next);
@@ -162,17 +164,17 @@ OriginalMesh::Query OriginalMesh::closestOnRay(V3 origin, V3 dir) const {
   }
   const auto cp = impl_->tree.closest_point_and_primitive(toPoint(origin - t * dir));
   q.kind = Kind::kClosest;
-  q.point = toV3(cp.first);
+  q.point = toDvec3(cp.first);
   q.face = uint32_t(cp.second - impl_->triangles.begin());
   q.t = t;
   return q;
 }
 
-double OriginalMesh::distance(V3 p, V3* closest) const {
+double OriginalMesh::distance(glm::dvec3 p, glm::dvec3* closest) const {
   const K::Point_3 c = impl_->tree.closest_point(toPoint(p));
-  const V3 cv = toV3(c);
+  const glm::dvec3 cv = toDvec3(c);
   if (closest) *closest = cv;
-  return length(p - cv);
+  return glm::length(p - cv);
 }
 
 }  // namespace windworn::atlas

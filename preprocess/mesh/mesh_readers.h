@@ -1,0 +1,26 @@
+// The mesh file readers (OBJ, PLY, OFF, STL; mesh_readers.cpp): a file to the polygon soup that
+// cleanMesh (mesh_io.cpp) turns into a TriMesh.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace windworn::detail {
+
+/// A mesh file's content as read: points, polygons as index lists, per-polygon material ids.
+struct MeshSoup {
+  std::vector<std::array<double, 3>> points;
+  std::vector<std::vector<uint32_t>> polygons;
+  std::vector<uint8_t> material;  // per polygon, empty = none
+  std::vector<std::string> material_names;
+};
+
+/// Reads OBJ, PLY (ascii/binary), OFF or STL by extension (case-insensitive). Throws
+/// InputError("FILE: problem") for unknown extensions and missing, empty, truncated or garbage
+/// files, and for NaN/Inf coordinates and out-of-range indices.
+MeshSoup readMeshFile(const std::filesystem::path& file);
+
+}  // namespace windworn::detail

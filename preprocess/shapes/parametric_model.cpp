@@ -1,0 +1,334 @@
+// The parametric producer (parametric.h, DESIGN.md §2 "Parametric producer"): a built-in shape
+// (shape.h) to a model bundle. Valid texels take the chart's own parameterization; gutter texels
+// the unfolded surface point and a seam entry whose taps are the valid bilinear neighbours of
+// that point's location in the chart that owns it. The surface S is evaluated in double and its
+// derivatives come from the shared stencil (surface_derivatives.h). The base mesh's margin is
+// enlarged until its triangles (chords of the shell) lie on or outside S.
+#include "windworn/parametric.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <glm/geometric.hpp>
+
+#include "common/parallel_for.h"
+#include "common/seam_taps.h"
+#include "common/vec.h"
+#include "shapes/shape.h"
+#include "windworn/error.h"
+#include "windworn/surface_derivatives.h"
+
+namespace windworn {
+namespace {
+
+using namespace shapes;
+
+/// Deepest point of the base mesh inside S (0 when the mesh lies on or outside S), sampled on
+/// a barycentric grid of every triangle.
+double basePenetration(const Shape& shape, const BaseMesh& mesh) {
+  constexpr int kSteps = 4;
+  double deepest = 0;
+  for (const auto& t : mesh.position_indices) {
+    glm::dvec3 p[3];
+    for (int k = 0; k < 3; ++k) {
+      const auto& q = mesh.positions[t[size_t(k)]];
+      p[k] = {q[0], q[1], q[2]};
+    }
+    for (int a = 0; a <= kSteps; ++a)
+      for (int b = 0; a + b <= kSteps; ++b) {
+        const double wa = double(a) / kSteps, wb = double(b) / kSteps;
+        const glm::dvec3 x = wa * p[0] + wb * p[1] + (1.0 - wa - wb) * p[2];
+        deepest = std::max(deepest, -shape.signedDistance(x));
+      }
+  }
+  return deepest;
+}
+
+struct Atlas {
+  int W = 0, H = 0, g = 0;
+  std::vector<int16_t> chart_of;  // owning chart of valid and gutter texels, -1 elsewhere
+  std::vector<uint8_t> valid, gutter;
+};
+
+/// Marks valid texels (centres in the chart domain) and gutter texels (within g texels,
+/// Chebyshev, of a valid texel of the same chart, inside the chart's tile).
+Atlas classifyTexels(const Shape& shape, int W, int H, int g) {
+  Atlas a;
+  a.W = W;
+  a.H = H;
+  a.g = g;
+  a.chart_of.assign(size_t(W) * H, -1);
+  a.valid.assign(size_t(W) * H, 0);
+  a.gutter.assign(size_t(W) * H, 0);
+  constexpr int kFar = 1 << 20;
+  const auto& charts = shape.charts();
+  for (size_t c = 0; c < charts.size(); ++c) {
+    const Chart& ch = charts[c];
+    WINDWORN_CHECK(ch.x0 >= 0 && ch.y0 >= 0 && ch.x0 + ch.w <= W && ch.y0 + ch.h <= H);
+    std::vector<uint8_t> in(size_t(ch.w) * ch.h, 0);
+    for (int y = 0; y < ch.h; ++y)
+      for (int x = 0; x < ch.w; ++x) {
+        const int ax = ch.x0 + x, ay = ch.y0 + y;
+        if (!shape.inDomain(int(c), ax - ch.ox, ay - ch.oy)) continue;
+        const size_t idx = size_t(ay) * W + ax;
+        WINDWORN_CHECK(a.chart_of[idx] < 0);
+        in[size_t(y) * ch.w + x] = 1;
+        a.valid[idx] = 1;
+        a.chart_of[idx] = int16_t(c);
+      }
+    // Separable dilation by g: rows, then columns.
+    std::vector<uint8_t> rows(in.size(), 0);
+    for (int y = 0; y < ch.h; ++y) {
+      int last = -kFar;  // column of the last valid texel seen going right
+      for (int x = 0; x < ch.w; ++x) {
+        if (in[size_t(y) * ch.w + x]) last = x;
+        if (x - last <= g) rows[size_t(y) * ch.w + x] = 1;
+      }
+      last = kFar;
+      for (int x = ch.w - 1; x >= 0; --x) {
+        if (in[size_t(y) * ch.w + x]) last = x;
+        if (last - x <= g) rows[size_t(y) * ch.w + x] = 1;
+      }
+    }
+    for (int x = 0; x < ch.w; ++x) {
+      std::vector<uint8_t> col(size_t(ch.h), 0);
+      int last = -kFar;
+      for (int y = 0; y < ch.h; ++y) {
+        if (rows[size_t(y) * ch.w + x]) last = y;
+        if (y - last <= g) col[size_t(y)] = 1;
+      }
+      last = kFar;
+      for (int y = ch.h - 1; y >= 0; --y) {
+        if (rows[size_t(y) * ch.w + x]) last = y;
+        if (last - y <= g) col[size_t(y)] = 1;
+      }
+      for (int y = 0; y < ch.h; ++y) {
+        const size_t idx = size_t(ch.y0 + y) * W + (ch.x0 + x);
+        if (!col[size_t(y)] || in[size_t(y) * ch.w + x]) continue;
+        WINDWORN_CHECK(a.chart_of[idx] < 0);
+        a.gutter[idx] = 1;
+        a.chart_of[idx] = int16_t(c);
+      }
+    }
+  }
+  return a;
+}
+
+/// The seam entry of gutter texel `dst` whose partner is at local (i, j) of `chart`: bilinear
+/// taps restricted to valid texels of that chart (weights renormalized), or the nearest valid
+/// texel of that chart when no tap is valid.
+SeamEntry makeSeamEntry(uint32_t dst, const Shape& shape, const Atlas& atlas, int chart, double i,
+                        double j) {
+  const Chart& ch = shape.charts()[size_t(chart)];
+  auto texel = [&](int ii, int jj, size_t& idx) {
+    if (ch.period_u > 0) ii = wrapIndex(ii, ch.period_u);
+    if (ch.period_v > 0) jj = wrapIndex(jj, ch.period_v);
+    const int x = ch.ox + ii, y = ch.oy + jj;
+    if (!ch.inTile(x, y)) return false;
+    idx = size_t(y) * atlas.W + x;
+    return atlas.valid[idx] != 0 && atlas.chart_of[idx] == chart;
+  };
+  SeamEntry e;
+  WINDWORN_CHECK(seamTaps(dst, i, j, std::max(ch.w, ch.h), texel, e));
+  return e;
+}
+
+std::unique_ptr<Shape> makeShape(const ParametricOptions& o, const std::string& source) {
+  if (o.shape == "torus") return makeTorus(o, source);
+  if (o.shape == "sphere") return makeSphere(o, source);
+  if (o.shape == "cylinder") return makeCylinder(o, source);
+  if (o.shape == "cggm-cylinder") return makeCggmCylinder(o, source);
+  return makeReliefCylinder(o, source);
+}
+
+void validate(const ParametricOptions& o, const std::string& source) {
+  const auto names = parametricShapeNames();
+  if (std::find(names.begin(), names.end(), o.shape) == names.end()) {
+    std::string list;
+    for (const auto& n : names) list += (list.empty() ? "" : ", ") + n;
+    throw InputError(source, fmt::format("unknown built-in shape '{}' (valid: {})", o.shape, list));
+  }
+  if (o.resolution < 64 || o.resolution > 8192)
+    throw InputError(source, fmt::format("resolution {} outside [64, 8192]", o.resolution));
+  if (o.gutter < 2 || o.gutter > 64)
+    throw InputError(source, fmt::format("gutter {} outside [2, 64]", o.gutter));
+  if (o.base_vertices < 64 || o.base_vertices > (1 << 24))
+    throw InputError(source,
+                     fmt::format("base_vertices {} outside [64, {}]", o.base_vertices, 1 << 24));
+  auto positive = [&](double v, const char* name) {
+    if (!(v > 0) || !std::isfinite(v))
+      throw InputError(source, fmt::format("{} must be positive and finite (got {})", name, v));
+  };
+  if (!(o.shell_margin > 0) || !(o.shell_margin <= 0.5))
+    throw InputError(source, fmt::format("shell_margin {} outside (0, 0.5]", o.shell_margin));
+  if (o.shape == "torus") {
+    positive(o.major_radius, "major_radius");
+    positive(o.minor_radius, "minor_radius");
+    if (o.minor_radius >= o.major_radius)
+      throw InputError(source, fmt::format("minor_radius {} must be smaller than major_radius {}",
+                                           o.minor_radius, o.major_radius));
+  } else if (o.shape == "sphere") {
+    positive(o.radius, "radius");
+  } else {
+    positive(o.radius, "radius");
+    positive(o.height, "height");
+  }
+}
+
+}  // namespace
+
+std::vector<std::string> parametricShapeNames() {
+  return {"torus", "sphere", "cylinder", "cggm-cylinder", "relief-cylinder"};
+}
+
+ModelBundle makeParametricModel(const ParametricOptions& options) {
+  const auto start = std::chrono::steady_clock::now();
+  const std::string source = "builtin:" + options.shape;
+  validate(options, source);
+  std::unique_ptr<Shape> shape = makeShape(options, source);
+  const int W = options.resolution, H = options.resolution, g = options.gutter;
+
+  // Shell margin: the requested one, enlarged until the base mesh's triangles (chords of the
+  // shell) lie on or outside S.
+  const double scale = shape->marginScale();
+  double margin = options.shell_margin * scale;
+  BaseMesh base;
+  for (int iter = 0;; ++iter) {
+    shape->setMargin(margin);
+    base = shape->baseMesh(options.base_vertices);
+    const double depth = basePenetration(*shape, base);
+    if (depth <= 0) break;
+    WINDWORN_CHECK(iter < 16);
+    margin += 1.25 * depth + 1e-9 * scale;
+  }
+  shape->checkMargin(source);
+
+  const Atlas atlas = classifyTexels(*shape, W, H, g);
+  const size_t texels = size_t(W) * H;
+
+  ModelBundle m;
+  m.width = W;
+  m.height = H;
+  m.gutter = g;
+  m.max_displacement = float(shape->maxDisplacement());
+  m.base_position = PlanarImage(W, H, 3);
+  m.base_normal = PlanarImage(W, H, 3);
+  m.displacement = PlanarImage(W, H, 1);
+  m.original_normal = PlanarImage(W, H, 3);
+  m.surface_derivatives = PlanarImage(W, H, 15);
+  m.material.assign(texels, 0);
+  m.valid = atlas.valid;
+
+  std::vector<glm::dvec3> S(texels, glm::dvec3{});  // the surface at valid and gutter texels
+  auto store = [&](size_t idx, const SurfaceSample& s, bool with_normal) {
+    S[idx] = s.s;
+    const glm::dvec3* v[2] = {&s.b, &s.nb};
+    PlanarImage* img[2] = {&m.base_position, &m.base_normal};
+    for (int k = 0; k < 2; ++k) {
+      img[k]->plane(0)[idx] = float(v[k]->x);
+      img[k]->plane(1)[idx] = float(v[k]->y);
+      img[k]->plane(2)[idx] = float(v[k]->z);
+    }
+    m.displacement.plane(0)[idx] = float(s.d0);
+    if (with_normal) {
+      m.original_normal.plane(0)[idx] = float(s.n.x);
+      m.original_normal.plane(1)[idx] = float(s.n.y);
+      m.original_normal.plane(2)[idx] = float(s.n.z);
+    }
+  };
+
+  // Valid texels: the chart's own parameterization.
+  const auto& charts = shape->charts();
+  parallelFor(H, [&](int y) {
+    for (int x = 0; x < W; ++x) {
+      const size_t idx = size_t(y) * W + x;
+      if (!atlas.valid[idx]) continue;
+      const int c = atlas.chart_of[idx];
+      const Chart& ch = charts[size_t(c)];
+      store(idx, shape->eval(c, x - ch.ox, y - ch.oy, false), false);
+      m.material[idx] = shape->material(c, x - ch.ox, y - ch.oy);
+    }
+  });
+
+  // Gutter texels: the unfolded surface point, its partner's seam entry and material.
+  std::vector<std::vector<SeamEntry>> row_seams(static_cast<size_t>(H));
+  parallelFor(H, [&](int y) {
+    for (int x = 0; x < W; ++x) {
+      const size_t idx = size_t(y) * W + x;
+      if (!atlas.gutter[idx]) continue;
+      const int c = atlas.chart_of[idx];
+      const Chart& ch = charts[size_t(c)];
+      const Unfolded u = shape->unfold(c, x - ch.ox, y - ch.oy);
+      store(idx, u.sample, true);
+      const SeamEntry e = makeSeamEntry(uint32_t(idx), *shape, atlas, u.chart, u.i, u.j);
+      int heaviest = 0;
+      for (int k = 1; k < 4; ++k)
+        if (e.weight[k] > e.weight[heaviest]) heaviest = k;
+      m.material[idx] = m.material[e.src[heaviest]];
+      row_seams[size_t(y)].push_back(e);
+    }
+  });
+  for (auto& r : row_seams) m.seams.insert(m.seams.end(), r.begin(), r.end());
+
+  // Surface derivatives (central differences in texel steps, double) and the original normal
+  // at valid texels. Every neighbour is a valid or gutter texel of the same chart.
+  parallelFor(H, [&](int y) {
+    for (int x = 0; x < W; ++x) {
+      const size_t idx = size_t(y) * W + x;
+      if (!atlas.valid[idx]) continue;
+      const int c = atlas.chart_of[idx];
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx)
+          WINDWORN_CHECK(atlas.chart_of[size_t(y + dy) * W + (x + dx)] == c);
+      const SurfaceDerivatives d = surfaceDerivatives(S.data(), W, x, y);
+      storeSurfaceDerivatives(m.surface_derivatives, idx, d);
+      const glm::dvec3 n = normalizeOrZero(glm::cross(d.su, d.sv));
+      m.original_normal.plane(0)[idx] = float(n.x);
+      m.original_normal.plane(1)[idx] = float(n.y);
+      m.original_normal.plane(2)[idx] = float(n.z);
+    }
+  });
+
+  m.base_mesh = std::move(base);
+
+  size_t valid_count = 0;
+  for (const uint8_t v : atlas.valid) valid_count += v;
+  glm::dvec3 lo{}, hi{};
+  shape->bbox(lo, hi);
+  const size_t faces = m.base_mesh.position_indices.size();
+  const size_t verts = m.base_mesh.positions.size();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  nlohmann::json& j = m.manifest;
+  j["format"] = "windworn-model";
+  j["source"] = source;
+  j["units"] = "model";
+  j["shape"] = shape->parameters();
+  j["bbox"] = {{"min", {lo.x, lo.y, lo.z}}, {"max", {hi.x, hi.y, hi.z}}};
+  j["atlas"] = {{"width", W}, {"height", H}, {"gutter", g}};
+  j["charts"] = charts.size();
+  j["base_faces"] = faces;
+  j["base_vertices"] = verts;
+  j["max_displacement"] = m.max_displacement;
+  j["shell_margin"] = margin / scale;
+  j["quality"] = {{"hausdorff_rel", 0.0},
+                  {"ray_hit_fraction", 1.0},
+                  {"atlas_coverage", double(valid_count) / double(texels)},
+                  {"heightfield_violations", 0},
+                  {"base_faces", faces},
+                  {"charts", charts.size()}};
+  j["seconds"] = {{"total", seconds}};
+  j["preprocess"] = {{"resolution", options.resolution},
+                     {"gutter", g},
+                     {"base_vertices", options.base_vertices},
+                     {"shell_margin", options.shell_margin}};
+  return m;
+}
+
+}  // namespace windworn
