@@ -11,13 +11,12 @@
 
 #include <fmt/format.h>
 
+#include "common/vec.h"
 #include "mesh/mesh_topology.h"
 #include "windworn/error.h"
 
 namespace windworn {
 namespace {
-
-using detail::V3;
 
 /// Charts of the base mesh: faces connected through edges whose two ends have the same uv on
 /// both sides (a seam edge has different uvs). Returns the chart id of every face.
@@ -66,7 +65,7 @@ class SurfaceField {
   SurfaceField(const ModelBundle& m, const PlanarImage& d, const std::vector<uint32_t>& face_chart)
       : W_(m.width), H_(m.height) {
     const size_t n = size_t(W_) * H_;
-    P_.assign(n, V3{0, 0, 0});
+    P_.assign(n, glm::dvec3{0, 0, 0});
     avail_.assign(n, 0);
     material_ = &m.material;
     for (size_t i = 0; i < n; ++i) {
@@ -141,13 +140,13 @@ class SurfaceField {
 
   /// Bilinear interpolation of P at atlas uv over the available taps of `chart` (renormalized),
   /// else the nearest available texel of that chart; false when none.
-  bool sample(double u, double v, uint32_t chart, V3& out) const {
+  bool sample(double u, double v, uint32_t chart, glm::dvec3& out) const {
     const double x = u * W_ - 0.5, y = v * H_ - 0.5;
     const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
     const double fx = x - x0, fy = y - y0;
-    V3 p{0, 0, 0};
+    glm::dvec3 p{0, 0, 0};
     double w = 0, w_max = -1;
-    V3 tap[4];
+    glm::dvec3 tap[4];
     int taps = 0;
     size_t heaviest = 0;
     for (int dy = 0; dy < 2; ++dy)
@@ -157,7 +156,7 @@ class SurfaceField {
         const size_t i = size_t(yy) * W_ + xx;
         const double wt = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy);
         if (!avail_[i] || chart_[i] != chart || wt <= 0) continue;
-        p = detail::add(p, detail::scale(wt, P_[i]));
+        p = p + (wt * P_[i]);
         w += wt;
         tap[taps++] = P_[i];
         if (wt > w_max) w_max = wt, heaviest = i;
@@ -168,9 +167,8 @@ class SurfaceField {
       // heaviest tap, a point of the surface.
       double spread = 0;
       for (int a = 0; a < taps; ++a)
-        for (int b = a + 1; b < taps; ++b)
-          spread = std::max(spread, detail::norm(detail::sub(tap[a], tap[b])));
-      out = spread > jump_ ? P_[heaviest] : detail::scale(1.0 / w, p);
+        for (int b = a + 1; b < taps; ++b) spread = std::max(spread, glm::length(tap[a] - tap[b]));
+      out = spread > jump_ ? P_[heaviest] : ((1.0 / w) * p);
       return true;
     }
     const size_t i = nearest(x, y, chart, false);
@@ -214,7 +212,7 @@ class SurfaceField {
   }
 
   int W_, H_;
-  std::vector<V3> P_;
+  std::vector<glm::dvec3> P_;
   std::vector<uint8_t> avail_;   // 0 none, 1 valid, 2 gutter (from the seam table)
   std::vector<uint32_t> chart_;  // owning chart of available texels
   const std::vector<uint8_t>* material_;
@@ -265,15 +263,14 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
   // edge subdivisions follow 3D lengths and are the same seen from both sides of a seam.
   auto pos3 = [&](size_t f, int k) {
     const auto& p = bm.positions[bm.position_indices[f][size_t(k)]];
-    return V3{double(p[0]), double(p[1]), double(p[2])};
+    return glm::dvec3{double(p[0]), double(p[1]), double(p[2])};
   };
   double uv_area = 0, area3 = 0;
   for (size_t f = 0; f < nfaces; ++f) {
     const auto a = uvOf(f, 0), b = uvOf(f, 1), c = uvOf(f, 2);
     uv_area += 0.5 * std::abs((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])) *
                double(W) * double(H);
-    area3 += 0.5 * detail::norm(detail::cross(detail::sub(pos3(f, 1), pos3(f, 0)),
-                                              detail::sub(pos3(f, 2), pos3(f, 0))));
+    area3 += 0.5 * glm::length(glm::cross(pos3(f, 1) - pos3(f, 0), pos3(f, 2) - pos3(f, 0)));
   }
   if (!(uv_area > 0 && area3 > 0)) throw InputError("", "base mesh without area (empty atlas)");
   const double texel_length = std::sqrt(area3 / uv_area);  // model units per texel
@@ -294,8 +291,7 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
   };
   for (size_t f = 0; f < nfaces; ++f)
     for (int k = 0; k < 3; ++k) {
-      const double len =
-          detail::norm(detail::sub(pos3(f, (k + 1) % 3), pos3(f, k))) * texels_per_length;
+      const double len = glm::length(pos3(f, (k + 1) % 3) - pos3(f, k)) * texels_per_length;
       Edge& e = edges[edgeKey(corner(f, k), corner(f, (k + 1) % 3))];
       e.segments = std::max(e.segments, std::max(1, int(std::lround(len))));
     }
@@ -314,7 +310,7 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
       next += uint32_t(e.segments - 1);
     }
   }
-  std::vector<V3> sum(next, V3{0, 0, 0}), base_point(next, V3{0, 0, 0});
+  std::vector<glm::dvec3> sum(next, glm::dvec3{0, 0, 0}), base_point(next, glm::dvec3{0, 0, 0});
   std::vector<uint32_t> count(next, 0);
   SurfaceMesh out;
 
@@ -332,18 +328,15 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
     auto idx = [&](int i, int j) { return size_t(j) * size_t(m + 1) + size_t(i); };
     grid.assign(size_t(m + 1) * size_t(m + 1), UINT32_MAX);
     auto addSample = [&](uint32_t vid, double w0, double w1, double w2) {
-      base_point[vid] =
-          detail::add(detail::add(detail::scale(w0, pos3(f, 0)), detail::scale(w1, pos3(f, 1))),
-                      detail::scale(w2, pos3(f, 2)));
+      base_point[vid] = ((w0 * pos3(f, 0)) + (w1 * pos3(f, 1))) + (w2 * pos3(f, 2));
       const double u = w0 * uv[0][0] + w1 * uv[1][0] + w2 * uv[2][0];
       const double v = w0 * uv[0][1] + w1 * uv[1][1] + w2 * uv[2][1];
-      V3 p;
+      glm::dvec3 p;
       // A vertex shared by faces of different charts averages their samples, unless they
       // disagree by a jump (a discontinuity at the seam): then the first one stands.
       if (field.sample(u, v, face_chart[f], p) &&
-          (count[vid] == 0 ||
-           detail::norm(detail::sub(p, detail::scale(1.0 / count[vid], sum[vid]))) <= jump)) {
-        sum[vid] = detail::add(sum[vid], p);
+          (count[vid] == 0 || glm::length(p - ((1.0 / count[vid]) * sum[vid])) <= jump)) {
+        sum[vid] = sum[vid] + p;
         ++count[vid];
       }
     };
@@ -386,8 +379,8 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
     for (int j = 1; j < m; ++j)
       for (int i = 1; i + j < m; ++i) {
         const uint32_t vid = next++;
-        sum.push_back(V3{0, 0, 0});
-        base_point.push_back(V3{0, 0, 0});
+        sum.push_back(glm::dvec3{0, 0, 0});
+        base_point.push_back(glm::dvec3{0, 0, 0});
         count.push_back(0);
         grid[idx(i, j)] = vid;
         addSample(vid, double(m - i - j) / m, double(i) / m, double(j) / m);
@@ -414,8 +407,7 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
       if (remap[v] == UINT32_MAX) {
         remap[v] = uint32_t(out.positions.size());
         known.push_back(count[v] > 0);
-        out.positions.push_back(count[v] > 0 ? detail::scale(1.0 / count[v], sum[v])
-                                             : base_point[v]);
+        out.positions.push_back(toArray(count[v] > 0 ? (1.0 / count[v]) * sum[v] : base_point[v]));
       }
       v = remap[v];
     }
@@ -437,30 +429,30 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
     for (int sweep = 0; sweep < 4000; ++sweep) {
       double change = 0;
       for (uint32_t v : todo) {
-        V3 acc{0, 0, 0};
+        glm::dvec3 acc{0, 0, 0};
         int n = 0;
         for (uint32_t w : nbr[v])
-          if (reached[w]) acc = detail::add(acc, out.positions[w]), ++n;
+          if (reached[w]) acc = acc + toDvec3(out.positions[w]), ++n;
         if (n == 0) continue;
-        const V3 p = detail::scale(1.0 / n, acc);
-        change = std::max(change, detail::norm(detail::sub(p, out.positions[v])));
-        out.positions[v] = p;
+        const glm::dvec3 p = (1.0 / n) * acc;
+        change = std::max(change, glm::length(p - toDvec3(out.positions[v])));
+        out.positions[v] = toArray(p);
         reached[v] = 1;
       }
       if (change == 0) break;
     }
   }
   // Normals.
-  std::vector<V3> n(out.positions.size(), V3{0, 0, 0});
+  std::vector<glm::dvec3> n(out.positions.size(), glm::dvec3{0, 0, 0});
   for (const auto& t : out.faces) {
-    const V3 a = out.positions[t[0]];
-    const V3 c =
-        detail::cross(detail::sub(out.positions[t[1]], a), detail::sub(out.positions[t[2]], a));
-    for (uint32_t v : t) n[v] = detail::add(n[v], c);
+    const glm::dvec3 a = toDvec3(out.positions[t[0]]);
+    const glm::dvec3 c =
+        glm::cross(toDvec3(out.positions[t[1]]) - a, toDvec3(out.positions[t[2]]) - a);
+    for (uint32_t v : t) n[v] = n[v] + c;
   }
   out.normals.resize(n.size());
   for (size_t i = 0; i < n.size(); ++i) {
-    const V3 u = detail::normalized(n[i]);
+    const glm::dvec3 u = normalizeOrZero(n[i]);
     out.normals[i] = {float(u[0]), float(u[1]), float(u[2])};
   }
   return out;

@@ -26,7 +26,7 @@ using Mesh = detail::CgalMesh;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
 double triangleArea(const TriMesh& m, size_t f) {
-  return 0.5 * detail::norm(detail::faceCross(m, f));
+  return 0.5 * glm::length(detail::faceCross(m, f));
 }
 
 }  // namespace
@@ -50,7 +50,7 @@ HoleFillStats fillHoles(TriMesh& mesh, double max_extent) {
   for (const Mesh::Halfedge_index start : cycles) {
     // The loop's extent (largest distance between two of its vertices) and the material of the
     // faces around it.
-    std::vector<detail::V3> loop;
+    std::vector<glm::dvec3> loop;
     std::unordered_map<uint8_t, size_t> votes;
     for (const auto h : CGAL::halfedges_around_face(start, sm)) {
       const auto& p = sm.point(sm.target(h));
@@ -62,7 +62,7 @@ HoleFillStats fillHoles(TriMesh& mesh, double max_extent) {
     double extent = 0;
     for (size_t i = 0; i < loop.size(); ++i)
       for (size_t j = i + 1; j < loop.size(); ++j)
-        extent = std::max(extent, detail::norm(detail::sub(loop[i], loop[j])));
+        extent = std::max(extent, glm::length(loop[i] - loop[j]));
     st.largest_extent = std::max(st.largest_extent, extent);
     if (extent > max_extent) {
       ++st.open;

@@ -22,7 +22,6 @@
 namespace windworn {
 namespace {
 
-using detail::V3;
 namespace fs = std::filesystem;
 
 // ---------------------------------------------------------------------------------------------
@@ -30,17 +29,17 @@ namespace fs = std::filesystem;
 
 /// Triangulates a simple polygon by ear clipping in its best-fit (Newell) plane. Falls back to a
 /// fan when no ear is found (self-intersecting or degenerate polygons).
-void triangulatePolygon(const std::vector<V3>& pts, const std::vector<uint32_t>& poly,
+void triangulatePolygon(const std::vector<glm::dvec3>& pts, const std::vector<uint32_t>& poly,
                         std::vector<std::array<uint32_t, 3>>& out) {
   const size_t n = poly.size();
   if (n == 3) {
     out.push_back({poly[0], poly[1], poly[2]});
     return;
   }
-  V3 normal{0, 0, 0};
+  glm::dvec3 normal{0, 0, 0};
   for (size_t i = 0; i < n; ++i) {
-    const V3& a = pts[poly[i]];
-    const V3& b = pts[poly[(i + 1) % n]];
+    const glm::dvec3& a = pts[poly[i]];
+    const glm::dvec3& b = pts[poly[(i + 1) % n]];
     normal[0] += (a[1] - b[1]) * (a[2] + b[2]);
     normal[1] += (a[2] - b[2]) * (a[0] + b[0]);
     normal[2] += (a[0] - b[0]) * (a[1] + b[1]);
@@ -180,7 +179,7 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
 
   // Merge exactly coincident vertices (-0 and +0 alike).
   std::vector<uint32_t> remap(points.size());
-  std::vector<V3> pts;
+  std::vector<glm::dvec3> pts;
   pts.reserve(points.size());
   {
     struct Key {
@@ -205,7 +204,7 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
     for (size_t i = 0; i < points.size(); ++i) {
       const Key k{points[i][0] + 0.0, points[i][1] + 0.0, points[i][2] + 0.0};
       auto [it, fresh] = index.emplace(k, uint32_t(pts.size()));
-      if (fresh) pts.push_back(points[i]);
+      if (fresh) pts.push_back(toDvec3(points[i]));
       remap[i] = it->second;
     }
   }
@@ -237,14 +236,13 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
         ++degenerate;
         continue;
       }
-      const V3 c =
-          detail::cross(detail::sub(pts[t[1]], pts[t[0]]), detail::sub(pts[t[2]], pts[t[0]]));
+      const glm::dvec3 c = glm::cross(pts[t[1]] - pts[t[0]], pts[t[2]] - pts[t[0]]);
       double longest = 0;
       for (int k = 0; k < 3; ++k) {
-        const V3 e = detail::sub(pts[t[size_t((k + 1) % 3)]], pts[t[size_t(k)]]);
-        longest = std::max(longest, detail::dot(e, e));
+        const glm::dvec3 e = pts[t[size_t((k + 1) % 3)]] - pts[t[size_t(k)]];
+        longest = std::max(longest, glm::dot(e, e));
       }
-      if (!(detail::norm(c) > 1e-12 * longest)) {
+      if (!(glm::length(c) > 1e-12 * longest)) {
         ++degenerate;
         continue;
       }
@@ -278,7 +276,7 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
     for (auto& v : t) {
       if (used[v] == UINT32_MAX) {
         used[v] = uint32_t(m.positions.size());
-        m.positions.push_back(pts[v]);
+        m.positions.push_back(toArray(pts[v]));
       }
       v = used[v];
     }
@@ -294,32 +292,32 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
   const Bbox bb = boundingBox(m);
   const double diag = bb.diagonal();
   {
-    V3 c{0, 0, 0};
-    for (const auto& p : m.positions) c = detail::add(c, p);
-    c = detail::scale(1.0 / double(m.positions.size()), c);
+    glm::dvec3 c{0, 0, 0};
+    for (const auto& p : m.positions) c = c + toDvec3(p);
+    c = (1.0 / double(m.positions.size())) * c;
     // The plane through the centroid with the largest-area face's normal, refined by the
     // farthest point test in the other two directions: cheap and exact enough for "flat".
     double cov[3][3] = {{0, 0, 0}, {0, 0, 0}, {0, 0, 0}};
     for (const auto& p : m.positions) {
-      const V3 d = detail::sub(p, c);
+      const glm::dvec3 d = toDvec3(p) - c;
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j) cov[i][j] += d[size_t(i)] * d[size_t(j)];
     }
     // Smallest eigenvector by inverse power iteration on the (shifted) covariance.
-    V3 n{1, 1, 1};
+    glm::dvec3 n{1, 1, 1};
     const double tr = cov[0][0] + cov[1][1] + cov[2][2] + 1e-300;
     double a[3][3];
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) a[i][j] = (i == j ? tr : 0.0) - cov[i][j];
     for (int it = 0; it < 200; ++it) {
-      V3 nn{a[0][0] * n[0] + a[0][1] * n[1] + a[0][2] * n[2],
-            a[1][0] * n[0] + a[1][1] * n[1] + a[1][2] * n[2],
-            a[2][0] * n[0] + a[2][1] * n[1] + a[2][2] * n[2]};
-      n = detail::normalized(nn);
+      glm::dvec3 nn{a[0][0] * n[0] + a[0][1] * n[1] + a[0][2] * n[2],
+                    a[1][0] * n[0] + a[1][1] * n[1] + a[1][2] * n[2],
+                    a[2][0] * n[0] + a[2][1] * n[1] + a[2][2] * n[2]};
+      n = normalizeOrZero(nn);
     }
     double thickness = 0;
     for (const auto& p : m.positions)
-      thickness = std::max(thickness, std::abs(detail::dot(detail::sub(p, c), n)));
+      thickness = std::max(thickness, std::abs(glm::dot(toDvec3(p) - c, n)));
     if (!(diag > 0) || thickness <= 1e-9 * diag)
       throw InputError(src, "all vertices lie in one plane: the mesh encloses no volume");
   }
@@ -333,7 +331,8 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
   if (ec.boundary == 0 && ec.non_manifold == 0 && ec.inconsistent == 0) {
     double vol6 = 0;
     for (const auto& t : m.faces)
-      vol6 += detail::dot(m.positions[t[0]], detail::cross(m.positions[t[1]], m.positions[t[2]]));
+      vol6 += glm::dot(toDvec3(m.positions[t[0]]),
+                       glm::cross(toDvec3(m.positions[t[1]]), toDvec3(m.positions[t[2]])));
     if (std::abs(vol6) / 6.0 <= 1e-9 * diag * diag * diag)
       throw InputError(src, "closed mesh with zero enclosed volume");
     if (vol6 < 0) {

@@ -1,7 +1,6 @@
-// Helpers shared by the mesh pipeline's translation units (mesh_io, outer_shell, simplify_base,
-// mesh_preprocess, export, fill_holes): small double vectors, edge topology of a TriMesh, its
-// open parts, and (parallel_for.h) the parallel loop on TBB. No CGAL here, so including it costs
-// nothing.
+// Topology helpers shared by the mesh pipeline's stages (mesh/, shell/, atlas/, export/): the
+// face normal, edge uses and counts of a TriMesh, and its open parts; with common/vec.h (GLM) and
+// common/parallel_for.h. No CGAL here, so including it costs nothing.
 #pragma once
 
 #include <algorithm>
@@ -10,41 +9,20 @@
 #include <cstdint>
 #include <vector>
 
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
+
 #include "common/parallel_for.h"
+#include "common/vec.h"
 #include "windworn/mesh_types.h"
 
 namespace windworn::detail {
 
-using V3 = std::array<double, 3>;
-
-inline V3 add(const V3& a, const V3& b) {
-  return {a[0] + b[0], a[1] + b[1], a[2] + b[2]};
-}
-inline V3 sub(const V3& a, const V3& b) {
-  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
-}
-inline V3 scale(double s, const V3& a) {
-  return {s * a[0], s * a[1], s * a[2]};
-}
-inline double dot(const V3& a, const V3& b) {
-  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-}
-inline V3 cross(const V3& a, const V3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-inline double norm(const V3& a) {
-  return std::sqrt(dot(a, a));
-}
-inline V3 normalized(const V3& a) {
-  const double l = norm(a);
-  return l > 0 ? scale(1.0 / l, a) : V3{0, 0, 0};
-}
-
 /// Twice-area normal of face f (cross product of two edges, counter-clockwise).
-inline V3 faceCross(const TriMesh& m, size_t f) {
+inline glm::dvec3 faceCross(const TriMesh& m, size_t f) {
   const auto& t = m.faces[f];
-  const V3& a = m.positions[t[0]];
-  return cross(sub(m.positions[t[1]], a), sub(m.positions[t[2]], a));
+  const glm::dvec3 a = toDvec3(m.positions[t[0]]);
+  return glm::cross(toDvec3(m.positions[t[1]]) - a, toDvec3(m.positions[t[2]]) - a);
 }
 
 /// One directed use of an undirected edge by a face.

@@ -52,7 +52,7 @@ class PointGrid {
           const auto it = cells_.find(key(p, dx, dy, dz));
           if (it == cells_.end()) continue;
           for (const uint32_t i : it->second)
-            if (detail::norm(detail::sub(points_[i], p)) <= r_) return true;
+            if (glm::length(toDvec3(points_[i]) - toDvec3(p)) <= r_) return true;
         }
     return false;
   }
@@ -182,8 +182,8 @@ BaseResult buildBase(TriMesh& original, const MeshPreprocessOptions& options,
       double edge = 0;
       for (const auto& f : res.base.faces)
         for (int k = 0; k < 3; ++k)
-          edge += detail::norm(detail::sub(res.base.positions[f[size_t(k)]],
-                                           res.base.positions[f[size_t((k + 1) % 3)]]));
+          edge += glm::length(toDvec3(res.base.positions[f[size_t(k)]]) -
+                              toDvec3(res.base.positions[f[size_t((k + 1) % 3)]]));
       edge /= double(3 * std::max<size_t>(1, res.base.faces.size()));
       // Each retry widens the protected balls: a violation that survives one is caused by a
       // collapse farther from its ray than the last radius.

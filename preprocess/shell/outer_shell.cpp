@@ -41,7 +41,8 @@ namespace PMP = CGAL::Polygon_mesh_processing;
 double signedVolume(const TriMesh& m) {
   double v6 = 0;
   for (const auto& t : m.faces)
-    v6 += detail::dot(m.positions[t[0]], detail::cross(m.positions[t[1]], m.positions[t[2]]));
+    v6 += glm::dot(toDvec3(m.positions[t[0]]),
+                   glm::cross(toDvec3(m.positions[t[1]]), toDvec3(m.positions[t[2]])));
   return v6 / 6.0;
 }
 
@@ -86,13 +87,13 @@ size_t orientTowardShell(TriMesh& mesh, const TriMesh& shell) {
   std::vector<double> vote(mesh.faces.size(), 0.0);
   parallelFor(mesh.faces.size(), [&](size_t f) {
     const auto& t = mesh.faces[f];
-    const detail::V3 c = detail::scale(
-        1.0 / 3.0,
-        detail::add(detail::add(mesh.positions[t[0]], mesh.positions[t[1]]), mesh.positions[t[2]]));
+    const glm::dvec3 c =
+        (1.0 / 3.0) * ((toDvec3(mesh.positions[t[0]]) + toDvec3(mesh.positions[t[1]])) +
+                       toDvec3(mesh.positions[t[2]]));
     const auto hit = tree.closest_point_and_primitive(Point(c[0], c[1], c[2]));
     const auto n = PMP::compute_face_normal(hit.second, sm);
-    const detail::V3 fn = detail::faceCross(mesh, f);
-    vote[f] = detail::dot(fn, {n.x(), n.y(), n.z()});  // area-weighted (|fn| = 2 area)
+    const glm::dvec3 fn = detail::faceCross(mesh, f);
+    vote[f] = glm::dot(fn, glm::dvec3{n.x(), n.y(), n.z()});  // area-weighted (|fn| = 2 area)
   });
   std::vector<double> total(mesh.faces.size(), 0.0);
   for (uint32_t f = 0; f < mesh.faces.size(); ++f) total[find(f)] += vote[f];

@@ -46,7 +46,6 @@
 namespace windworn {
 namespace {
 
-using detail::V3;
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = Kernel::Point_3;
 using Triangle = Kernel::Triangle_3;
@@ -58,42 +57,48 @@ namespace SMS = CGAL::Surface_mesh_simplification;
 
 constexpr double kPi = 3.14159265358979323846;
 
-V3 toV3(const Point& p) {
+glm::dvec3 toDvec3(const Point& p) {
   return {p.x(), p.y(), p.z()};
 }
-Point toPoint(const V3& p) {
+using windworn::toDvec3;
+Point toPoint(const glm::dvec3& p) {
+  return Point(p[0], p[1], p[2]);
+}
+Point toPoint(const std::array<double, 3>& p) {
   return Point(p[0], p[1], p[2]);
 }
 
 /// Closest point to p on triangle abc (Ericson, Real-Time Collision Detection 5.1.5).
-V3 closestOnTriangle(const V3& p, const V3& a, const V3& b, const V3& c) {
+glm::dvec3 closestOnTriangle(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b,
+                             const glm::dvec3& c) {
   using namespace detail;
-  const V3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+  const glm::dvec3 ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = glm::dot(ab, ap), d2 = glm::dot(ac, ap);
   if (d1 <= 0 && d2 <= 0) return a;
-  const V3 bp = sub(p, b);
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+  const glm::dvec3 bp = p - b;
+  const double d3 = glm::dot(ab, bp), d4 = glm::dot(ac, bp);
   if (d3 >= 0 && d4 <= d3) return b;
   const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return add(a, scale(d1 / (d1 - d3), ab));
-  const V3 cp = sub(p, c);
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + ((d1 / (d1 - d3)) * ab);
+  const glm::dvec3 cp = p - c;
+  const double d5 = glm::dot(ab, cp), d6 = glm::dot(ac, cp);
   if (d6 >= 0 && d5 <= d6) return c;
   const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return add(a, scale(d2 / (d2 - d6), ac));
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + ((d2 / (d2 - d6)) * ac);
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return add(b, scale((d4 - d3) / ((d4 - d3) + (d5 - d6)), sub(c, b)));
+    return b + (((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b));
   const double denom = 1.0 / (va + vb + vc);
-  return add(a, add(scale(vb * denom, ab), scale(vc * denom, ac)));
+  return a + (((vb * denom) * ab) + ((vc * denom) * ac));
 }
 
 /// Barycentric coordinates of p (on or near triangle abc).
-std::array<double, 3> barycentric(const V3& p, const V3& a, const V3& b, const V3& c) {
+std::array<double, 3> barycentric(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b,
+                                  const glm::dvec3& c) {
   using namespace detail;
-  const V3 v0 = sub(b, a), v1 = sub(c, a), v2 = sub(p, a);
-  const double d00 = dot(v0, v0), d01 = dot(v0, v1), d11 = dot(v1, v1);
-  const double d20 = dot(v2, v0), d21 = dot(v2, v1);
+  const glm::dvec3 v0 = b - a, v1 = c - a, v2 = p - a;
+  const double d00 = glm::dot(v0, v0), d01 = glm::dot(v0, v1), d11 = glm::dot(v1, v1);
+  const double d20 = glm::dot(v2, v0), d21 = glm::dot(v2, v1);
   const double den = d00 * d11 - d01 * d01;
   if (!(std::abs(den) > 0)) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
   const double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den;
@@ -101,27 +106,27 @@ std::array<double, 3> barycentric(const V3& p, const V3& a, const V3& b, const V
 }
 
 /// Angle at corner a of triangle abc.
-double cornerAngle(const V3& a, const V3& b, const V3& c) {
-  const V3 u = detail::sub(b, a), v = detail::sub(c, a);
-  return std::atan2(detail::norm(detail::cross(u, v)), detail::dot(u, v));
+double cornerAngle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
+  const glm::dvec3 u = b - a, v = c - a;
+  return std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v));
 }
 
 /// Contribution of triangle p[0..2] to the angle-weighted normal of its corner k.
-V3 cornerNormal(const V3 p[3], int k) {
-  const V3 n = detail::normalized(detail::cross(detail::sub(p[1], p[0]), detail::sub(p[2], p[0])));
-  return detail::scale(cornerAngle(p[k], p[(k + 1) % 3], p[(k + 2) % 3]), n);
+glm::dvec3 cornerNormal(const glm::dvec3 p[3], int k) {
+  const glm::dvec3 n = normalizeOrZero(glm::cross(p[1] - p[0], p[2] - p[0]));
+  return cornerAngle(p[k], p[(k + 1) % 3], p[(k + 2) % 3]) * n;
 }
 
-double triangleQuality(const V3& a, const V3& b, const V3& c) {
+double triangleQuality(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
   using namespace detail;
-  const double area2 = norm(cross(sub(b, a), sub(c, a)));
-  const V3 e0 = sub(b, a), e1 = sub(c, b), e2 = sub(a, c);
-  const double s = dot(e0, e0) + dot(e1, e1) + dot(e2, e2);
+  const double area2 = glm::length(glm::cross(b - a, c - a));
+  const glm::dvec3 e0 = b - a, e1 = c - b, e2 = a - c;
+  const double s = glm::dot(e0, e0) + glm::dot(e1, e1) + glm::dot(e2, e2);
   return s > 0 ? 2.0 * std::sqrt(3.0) * area2 / s : 0.0;  // 4 sqrt(3) area / sum l^2
 }
 
 struct Sample {
-  V3 p, n;
+  glm::dvec3 p, n;
   bool two_sided = false;  // on an open component: either side may face the base
 };
 
@@ -138,10 +143,10 @@ std::vector<Sample> inputSamples(const TriMesh& m, double crease_deg = 45.0) {
     for (uint32_t f = 0; f < nf; ++f)
       for (uint32_t v : m.faces[f]) list[fill[v]++] = f;
   }
-  std::vector<V3> area_n(nf), unit_n(nf);
+  std::vector<glm::dvec3> area_n(nf), unit_n(nf);
   for (size_t f = 0; f < nf; ++f) {
     area_n[f] = detail::faceCross(m, f);
-    unit_n[f] = detail::normalized(area_n[f]);
+    unit_n[f] = normalizeOrZero(area_n[f]);
   }
   // Open components (boundary or non-manifold edges): samples there are two-sided.
   const detail::OpenParts parts = detail::openParts(m);
@@ -151,37 +156,36 @@ std::vector<Sample> inputSamples(const TriMesh& m, double crease_deg = 45.0) {
   std::vector<Sample> s(nf + nv);
   std::vector<uint8_t> keep(nf + nv, 1);
   parallelFor(nf, [&](size_t f) {
-    V3 n{0, 0, 0};
-    V3 c{0, 0, 0};
+    glm::dvec3 n{0, 0, 0};
+    glm::dvec3 c{0, 0, 0};
     for (uint32_t v : m.faces[f]) {
-      V3 corner{0, 0, 0};
+      glm::dvec3 corner{0, 0, 0};
       for (uint32_t k = start[v]; k < start[v + 1]; ++k) {
         const uint32_t g = list[k];
-        if (detail::dot(unit_n[g], unit_n[f]) >= cos_crease)
-          corner = detail::add(corner, area_n[g]);
+        if (glm::dot(unit_n[g], unit_n[f]) >= cos_crease) corner = corner + area_n[g];
       }
-      n = detail::add(n, detail::normalized(corner));
-      c = detail::add(c, m.positions[v]);
+      n = n + normalizeOrZero(corner);
+      c = c + toDvec3(m.positions[v]);
     }
-    s[f].p = detail::scale(1.0 / 3.0, c);
-    s[f].n = detail::normalized(n);
+    s[f].p = (1.0 / 3.0) * c;
+    s[f].n = normalizeOrZero(n);
     s[f].two_sided = parts.open[f] != 0;
-    if (detail::norm(s[f].n) == 0) keep[f] = 0;
+    if (glm::length(s[f].n) == 0) keep[f] = 0;
   });
   parallelFor(nv, [&](size_t v) {
-    V3 n{0, 0, 0};
+    glm::dvec3 n{0, 0, 0};
     bool two = false;
     for (uint32_t k = start[v]; k < start[v + 1]; ++k) {
-      n = detail::add(n, area_n[list[k]]);
+      n = n + area_n[list[k]];
       two = two || parts.open[list[k]];
     }
     Sample& x = s[nf + v];
-    x.p = m.positions[v];
-    x.n = detail::normalized(n);
+    x.p = toDvec3(m.positions[v]);
+    x.n = normalizeOrZero(n);
     x.two_sided = two;
     // Vertices on boundary or non-manifold edges sit on a rim the shell wraps around: no single
     // base normal is "above" them (their faces' centroids stand for them).
-    if (detail::norm(x.n) == 0 || rim[v]) keep[nf + v] = 0;
+    if (glm::length(x.n) == 0 || rim[v]) keep[nf + v] = 0;
   });
   std::vector<Sample> out;
   out.reserve(s.size());
@@ -216,13 +220,13 @@ struct Context {
   double touch = 0;      // heights below this count as touching the input
   double sin_graze = 0;  // bake rays closer than this to a hit face's plane graze it
   bool closed_input = false;
-  std::vector<V3> vnsum;  // per base vertex: sum of its faces' area-weighted normals
+  std::vector<glm::dvec3> vnsum;  // per base vertex: sum of its faces' area-weighted normals
 
   // The star of the candidate collapse, and the pending re-assignment.
   struct StarFace {
     Mesh::Face_index face;
-    V3 a, b, c;  // new triangle (the moved vertex replaced by the placement)
-    V3 normal;   // unit normal of the new triangle
+    glm::dvec3 a, b, c;  // new triangle (the moved vertex replaced by the placement)
+    glm::dvec3 normal;   // unit normal of the new triangle
   };
   std::vector<StarFace> star;
   std::vector<Mesh::Face_index> removed;
@@ -233,7 +237,7 @@ struct Context {
     uint8_t below;
   };
   std::vector<Pending> pending;
-  std::vector<std::pair<uint32_t, V3>> pending_normals;  // vertex -> new normal sum
+  std::vector<std::pair<uint32_t, glm::dvec3>> pending_normals;  // vertex -> new normal sum
   bool pending_valid = false;
 
   size_t progress_every = 0, last_progress = 0;
@@ -252,15 +256,15 @@ class VetoFilter {
     if (!op) return op;
     const Mesh& m = profile.surface_mesh();
     const auto v0 = profile.v0(), v1 = profile.v1();
-    const V3 q = toV3(*op);
+    const glm::dvec3 q = toDvec3(*op);
     c.star.clear();
     c.removed.clear();
     c.pending_normals.clear();
-    V3 moved_sum{0, 0, 0};
-    auto delta = [&](uint32_t w) -> V3& {
+    glm::dvec3 moved_sum{0, 0, 0};
+    auto delta = [&](uint32_t w) -> glm::dvec3& {
       for (auto& [id, d] : c.pending_normals)
         if (id == w) return d;
-      c.pending_normals.emplace_back(w, V3{0, 0, 0});
+      c.pending_normals.emplace_back(w, glm::dvec3{0, 0, 0});
       return c.pending_normals.back().second;
     };
     double old_quality = 1.0;
@@ -273,9 +277,9 @@ class VetoFilter {
         for (const auto w : CGAL::vertices_around_face(m.halfedge(f), m)) tv[size_t(k++)] = w;
         const bool has0 = tv[0] == v0 || tv[1] == v0 || tv[2] == v0;
         const bool has1 = tv[0] == v1 || tv[1] == v1 || tv[2] == v1;
-        V3 p[3], np[3];
+        glm::dvec3 p[3], np[3];
         for (int i = 0; i < 3; ++i) {
-          p[i] = toV3(m.point(tv[size_t(i)]));
+          p[i] = toDvec3(m.point(tv[size_t(i)]));
           np[i] = (tv[size_t(i)] == v0 || tv[size_t(i)] == v1) ? q : p[i];
         }
         old_quality = std::min(old_quality, triangleQuality(p[0], p[1], p[2]));
@@ -283,22 +287,20 @@ class VetoFilter {
         for (int i = 0; i < 3 && !removed_twice; ++i) {
           const auto w = tv[size_t(i)];
           if (w == v0 || w == v1) {
-            if (!(has0 && has1)) moved_sum = detail::add(moved_sum, cornerNormal(np, i));
+            if (!(has0 && has1)) moved_sum = moved_sum + cornerNormal(np, i);
             continue;
           }
           auto& d = delta(w.idx());
-          d = detail::sub(d, cornerNormal(p, i));
-          if (!(has0 && has1)) d = detail::add(d, cornerNormal(np, i));
+          d = d - cornerNormal(p, i);
+          if (!(has0 && has1)) d = d + cornerNormal(np, i);
         }
         if (has0 && has1) {
           if (v == v0) c.removed.push_back(f);
           continue;
         }
-        const V3 old_n =
-            detail::normalized(detail::cross(detail::sub(p[1], p[0]), detail::sub(p[2], p[0])));
-        const V3 new_n =
-            detail::normalized(detail::cross(detail::sub(np[1], np[0]), detail::sub(np[2], np[0])));
-        if (detail::dot(old_n, new_n) < c.cos_flip) {
+        const glm::dvec3 old_n = normalizeOrZero(glm::cross(p[1] - p[0], p[2] - p[0]));
+        const glm::dvec3 new_n = normalizeOrZero(glm::cross(np[1] - np[0], np[2] - np[0]));
+        if (glm::dot(old_n, new_n) < c.cos_flip) {
           ++c.stats.vetoed_shape;
           return boost::none;
         }
@@ -320,12 +322,12 @@ class VetoFilter {
         const Sample& s = c.samples[si];
         double best = std::numeric_limits<double>::max();
         uint32_t best_k = 0;
-        V3 best_q{};
+        glm::dvec3 best_q{};
         for (uint32_t k = 0; k < c.star.size(); ++k) {
           const auto& t = c.star[k];
-          const V3 x = closestOnTriangle(s.p, t.a, t.b, t.c);
-          const V3 d = detail::sub(s.p, x);
-          const double dd = detail::dot(d, d);
+          const glm::dvec3 x = closestOnTriangle(s.p, t.a, t.b, t.c);
+          const glm::dvec3 d = s.p - x;
+          const double dd = glm::dot(d, d);
           if (dd < best) {
             best = dd;
             best_k = k;
@@ -334,9 +336,9 @@ class VetoFilter {
         }
         const auto& t = c.star[best_k];
         const double h = std::sqrt(best);
-        const double side = detail::dot(detail::sub(s.p, best_q), t.normal);
+        const double side = glm::dot(s.p - best_q, t.normal);
         const bool below = side < 0 && h > c.touch;
-        double cs = detail::dot(s.n, t.normal);
+        double cs = glm::dot(s.n, t.normal);
         if (s.two_sided) cs = std::abs(cs);
         if (!below && c.sample_below[si]) return 1;
         if (cs < std::min(c.cos_min, double(c.sample_cos[si])) - 1e-6) return 1;
@@ -372,17 +374,17 @@ class VetoFilter {
     // Bake rays (along minus the interpolated normal, as the bake casts them) from the moved
     // vertex, the ring vertices and the new edges' midpoints: none may graze an input face
     // (convex sharp edges), and on closed inputs none may miss or hit a back face.
-    for (auto& [w, d] : c.pending_normals) d = detail::add(c.vnsum[w], d);
-    const V3 nq = detail::normalized(moved_sum);
-    auto bad_ray = [&](const V3& from, const V3& n) {
+    for (auto& [w, d] : c.pending_normals) d = c.vnsum[w] + d;
+    const glm::dvec3 nq = normalizeOrZero(moved_sum);
+    auto bad_ray = [&](const glm::dvec3& from, const glm::dvec3& n) {
       const Kernel::Ray_3 ray(toPoint(from), Kernel::Vector_3(-n[0], -n[1], -n[2]));
       const auto hit = c.original_tree.first_intersection(ray);
       if (!hit) return c.closed_input;
       if (!boost::get<Point>(&hit->first)) return true;  // along a face's plane
       const Triangle& t = *hit->second;
-      const V3 fn = detail::normalized(
-          detail::cross(detail::sub(toV3(t[1]), toV3(t[0])), detail::sub(toV3(t[2]), toV3(t[0]))));
-      const double cs = detail::dot(fn, n);
+      const glm::dvec3 fn =
+          normalizeOrZero(glm::cross(toDvec3(t[1]) - toDvec3(t[0]), toDvec3(t[2]) - toDvec3(t[0])));
+      const double cs = glm::dot(fn, n);
       return std::abs(cs) < c.sin_graze || (c.closed_input && cs < 0);
     };
     if (bad_ray(q, nq)) {
@@ -391,21 +393,21 @@ class VetoFilter {
     }
     auto normal_of = [&](Mesh::Vertex_index w) {
       for (const auto& [id, sum] : c.pending_normals)
-        if (id == w.idx()) return detail::normalized(sum);
-      return detail::normalized(c.vnsum[w.idx()]);
+        if (id == w.idx()) return normalizeOrZero(sum);
+      return normalizeOrZero(c.vnsum[w.idx()]);
     };
-    auto bad_edge = [&](const V3& pa, const V3& na, const V3& pb, const V3& nb) {
+    auto bad_edge = [&](const glm::dvec3& pa, const glm::dvec3& na, const glm::dvec3& pb,
+                        const glm::dvec3& nb) {
       for (const double t : {0.25, 0.5, 0.75}) {
-        const V3 p = detail::add(detail::scale(1 - t, pa), detail::scale(t, pb));
-        const V3 n =
-            detail::normalized(detail::add(detail::scale(1 - t, na), detail::scale(t, nb)));
+        const glm::dvec3 p = ((1 - t) * pa) + (t * pb);
+        const glm::dvec3 n = normalizeOrZero(((1 - t) * na) + (t * nb));
         if (bad_ray(p, n)) return true;
       }
       return false;
     };
     for (const auto& [w, sum] : c.pending_normals) {
-      const V3 pw = toV3(m.point(Mesh::Vertex_index(w)));
-      const V3 nw = detail::normalized(sum);
+      const glm::dvec3 pw = toDvec3(m.point(Mesh::Vertex_index(w)));
+      const glm::dvec3 nw = normalizeOrZero(sum);
       if (bad_ray(pw, nw) || bad_edge(q, nq, pw, nw)) {
         ++c.stats.vetoed_rays;
         return boost::none;
@@ -414,11 +416,11 @@ class VetoFilter {
     // Centroids of the new faces (their normals: the corners' new normals).
     for (const auto& sf : c.star) {
       const auto h = m.halfedge(sf.face);
-      V3 n{0, 0, 0};
+      glm::dvec3 n{0, 0, 0};
       for (const auto w : CGAL::vertices_around_face(h, m))
-        n = detail::add(n, (w == v0 || w == v1) ? nq : normal_of(w));
-      const V3 centre = detail::scale(1.0 / 3.0, detail::add(detail::add(sf.a, sf.b), sf.c));
-      if (bad_ray(centre, detail::normalized(n))) {
+        n = n + ((w == v0 || w == v1) ? nq : normal_of(w));
+      const glm::dvec3 centre = (1.0 / 3.0) * ((sf.a + sf.b) + sf.c);
+      if (bad_ray(centre, normalizeOrZero(n))) {
         ++c.stats.vetoed_rays;
         return boost::none;
       }
@@ -461,16 +463,24 @@ class Visitor : public SMS::Edge_collapse_visitor_base<Mesh> {
   Context* c_;
 };
 
+std::vector<glm::dvec3> smoothNormals(const TriMesh& mesh) {
+  std::vector<glm::dvec3> n(mesh.positions.size(), glm::dvec3{0, 0, 0});
+  for (const auto& f : mesh.faces) {
+    const glm::dvec3 p[3] = {toDvec3(mesh.positions[f[0]]), toDvec3(mesh.positions[f[1]]),
+                             toDvec3(mesh.positions[f[2]])};
+    for (int k = 0; k < 3; ++k) n[f[size_t(k)]] = n[f[size_t(k)]] + cornerNormal(p, k);
+  }
+  for (auto& x : n) x = normalizeOrZero(x);
+  return n;
+}
+
 }  // namespace
 
 std::vector<std::array<double, 3>> vertexNormals(const TriMesh& mesh) {
-  std::vector<V3> n(mesh.positions.size(), V3{0, 0, 0});
-  for (const auto& f : mesh.faces) {
-    const V3 p[3] = {mesh.positions[f[0]], mesh.positions[f[1]], mesh.positions[f[2]]};
-    for (int k = 0; k < 3; ++k) n[f[size_t(k)]] = detail::add(n[f[size_t(k)]], cornerNormal(p, k));
-  }
-  for (auto& x : n) x = detail::normalized(x);
-  return n;
+  std::vector<std::array<double, 3>> out;
+  out.reserve(mesh.positions.size());
+  for (const glm::dvec3& n : smoothNormals(mesh)) out.push_back(toArray(n));
+  return out;
 }
 
 TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const SimplifyOptions& options,
@@ -486,11 +496,12 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
     c.closed_input = ec.boundary == 0 && ec.non_manifold == 0;
   }
   {
-    c.vnsum.assign(shell.positions.size(), V3{0, 0, 0});
+    c.vnsum.assign(shell.positions.size(), glm::dvec3{0, 0, 0});
     for (const auto& f : shell.faces) {
-      const V3 p[3] = {shell.positions[f[0]], shell.positions[f[1]], shell.positions[f[2]]};
+      const glm::dvec3 p[3] = {toDvec3(shell.positions[f[0]]), toDvec3(shell.positions[f[1]]),
+                               toDvec3(shell.positions[f[2]])};
       for (int k = 0; k < 3; ++k)
-        c.vnsum[f[size_t(k)]] = detail::add(c.vnsum[f[size_t(k)]], cornerNormal(p, k));
+        c.vnsum[f[size_t(k)]] = c.vnsum[f[size_t(k)]] + cornerNormal(p, k);
     }
   }
   c.samples = inputSamples(original);
@@ -523,15 +534,15 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
       const auto hit = tree.closest_point_and_primitive(toPoint(s.p));
       const size_t f = size_t(hit.second - shell_tris.begin());
       const auto& tf = shell.faces[f];
-      const V3 n = detail::normalized(detail::faceCross(shell, f));
-      const V3 d = detail::sub(s.p, toV3(hit.first));
-      double cs = detail::dot(s.n, n);
+      const glm::dvec3 n = normalizeOrZero(detail::faceCross(shell, f));
+      const glm::dvec3 d = s.p - toDvec3(hit.first);
+      double cs = glm::dot(s.n, n);
       if (s.two_sided) cs = std::abs(cs);
       (void)tf;
       c.sample_face[i] = uint32_t(f);
       c.sample_cos[i] = float(cs);
-      c.sample_height[i] = float(detail::norm(d));
-      c.sample_below[i] = detail::dot(d, n) < 0;
+      c.sample_height[i] = float(glm::length(d));
+      c.sample_below[i] = glm::dot(d, n) < 0;
     });
     c.face_samples.assign(shell.faces.size(), {});
     for (uint32_t i = 0; i < ns; ++i) c.face_samples[c.sample_face[i]].push_back(i);
@@ -541,7 +552,7 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
   auto protected_edge = m.add_property_map<Mesh::Edge_index, bool>("e:protected", false).first;
   if (!options.protect.empty() && options.protect_radius > 0) {
     const double cell = options.protect_radius;
-    auto key = [&](const V3& p, int dx, int dy, int dz) {
+    auto key = [&](const glm::dvec3& p, int dx, int dy, int dz) {
       const int64_t x = int64_t(std::floor(p[0] / cell)) + dx;
       const int64_t y = int64_t(std::floor(p[1] / cell)) + dy;
       const int64_t z = int64_t(std::floor(p[2] / cell)) + dz;
@@ -550,9 +561,9 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
     };
     std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
     for (uint32_t i = 0; i < options.protect.size(); ++i)
-      grid[key(options.protect[i], 0, 0, 0)].push_back(i);
+      grid[key(toDvec3(options.protect[i]), 0, 0, 0)].push_back(i);
     for (const auto v : m.vertices()) {
-      const V3 p = toV3(m.point(v));
+      const glm::dvec3 p = toDvec3(m.point(v));
       bool near = false;
       for (int dz = -1; dz <= 1 && !near; ++dz)
         for (int dy = -1; dy <= 1 && !near; ++dy)
@@ -560,7 +571,7 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
             const auto it = grid.find(key(p, dx, dy, dz));
             if (it == grid.end()) continue;
             for (const uint32_t i : it->second)
-              if (detail::norm(detail::sub(options.protect[i], p)) <= options.protect_radius) {
+              if (glm::length(toDvec3(options.protect[i]) - p) <= options.protect_radius) {
                 near = true;
                 break;
               }
@@ -590,7 +601,7 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
   std::vector<uint32_t> index(m.number_of_vertices(), 0);
   for (auto v : m.vertices()) {
     index[v.idx()] = uint32_t(base.positions.size());
-    base.positions.push_back(toV3(m.point(v)));
+    base.positions.push_back(toArray(toDvec3(m.point(v))));
   }
   for (auto f : m.faces()) {
     std::array<uint32_t, 3> t{};
@@ -605,7 +616,7 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
 size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base, double max_angle,
                                   int /*threads*/) {
   const std::vector<Sample> samples = inputSamples(original);
-  const std::vector<V3> normals = vertexNormals(base);
+  const std::vector<glm::dvec3> normals = smoothNormals(base);
   const TriangleVector tris = trianglesOf(base);
   TriangleTree tree(tris.begin(), tris.end());
   tree.accelerate_distance_queries();
@@ -616,13 +627,12 @@ size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base, 
     const auto hit = tree.closest_point_and_primitive(toPoint(s.p));
     const size_t f = size_t(hit.second - tris.begin());
     const auto& t = base.faces[f];
-    const auto w = barycentric(toV3(hit.first), base.positions[t[0]], base.positions[t[1]],
-                               base.positions[t[2]]);
-    V3 n{0, 0, 0};
-    for (int k = 0; k < 3; ++k)
-      n = detail::add(n, detail::scale(w[size_t(k)], normals[t[size_t(k)]]));
-    n = detail::normalized(n);
-    double cs = detail::dot(n, s.n);
+    const auto w = barycentric(toDvec3(hit.first), toDvec3(base.positions[t[0]]),
+                               toDvec3(base.positions[t[1]]), toDvec3(base.positions[t[2]]));
+    glm::dvec3 n{0, 0, 0};
+    for (int k = 0; k < 3; ++k) n = n + (w[size_t(k)] * normals[t[size_t(k)]]);
+    n = normalizeOrZero(n);
+    double cs = glm::dot(n, s.n);
     if (s.two_sided) cs = std::abs(cs);
     if (cs < cos_max) ++bad;
   });
@@ -651,7 +661,7 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
   const TriangleVector tris = trianglesOf(original);
   TriangleTree tree(tris.begin(), tris.end());
   tree.build();
-  const std::vector<V3> normals = vertexNormals(base);
+  const std::vector<glm::dvec3> normals = smoothNormals(base);
   const double sin_grazing = std::sin(grazing_angle * kPi / 180.0);
   // Faces with a ray this close to grazing are cast again at 4x the density: violations are
   // rare events in thin bands (convex sharp edges), easy to step over.
@@ -659,7 +669,7 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
   struct FaceResult {
     uint32_t rays = 0, misses = 0, back = 0, grazing = 0, deep = 0;
     bool suspect = false;
-    std::vector<V3> bad;
+    std::vector<glm::dvec3> bad;
   };
   std::vector<FaceResult> result(base.faces.size());
   // The whole barycentric grid of `s` steps, edges and corners included (where sharp features
@@ -669,12 +679,12 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
     for (int i = 0; i <= s; ++i)
       for (int j = 0; i + j <= s; ++j) {
         const double w[3] = {double(s - i - j) / s, double(i) / s, double(j) / s};
-        V3 p{0, 0, 0}, n{0, 0, 0};
+        glm::dvec3 p{0, 0, 0}, n{0, 0, 0};
         for (int k = 0; k < 3; ++k) {
-          p = detail::add(p, detail::scale(w[k], base.positions[t[size_t(k)]]));
-          n = detail::add(n, detail::scale(w[k], normals[t[size_t(k)]]));
+          p = p + (w[k] * toDvec3(base.positions[t[size_t(k)]]));
+          n = n + (w[k] * normals[t[size_t(k)]]);
         }
-        n = detail::normalized(n);
+        n = normalizeOrZero(n);
         ++r.rays;
         const Kernel::Ray_3 ray(toPoint(p), Kernel::Vector_3(-n[0], -n[1], -n[2]));
         const auto hit = tree.first_intersection(ray);
@@ -693,9 +703,9 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
           continue;
         }
         const Triangle& tri = *hit->second;
-        const V3 a = toV3(tri[0]), b = toV3(tri[1]), c = toV3(tri[2]);
-        const V3 fn = detail::normalized(detail::cross(detail::sub(b, a), detail::sub(c, a)));
-        const double cs = detail::dot(fn, n);
+        const glm::dvec3 a = toDvec3(tri[0]), b = toDvec3(tri[1]), c = toDvec3(tri[2]);
+        const glm::dvec3 fn = normalizeOrZero(glm::cross(b - a, c - a));
+        const double cs = glm::dot(fn, n);
         const bool rim = rim_face[size_t(hit->second - tris.begin())] != 0;
         if (std::abs(cs) < sin_suspect && !rim) r.suspect = true;
         if (std::abs(cs) < sin_grazing) {
@@ -705,7 +715,7 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
           ++r.back;
           if (closed) violation();
         }
-        if (max_depth > 0 && detail::norm(detail::sub(toV3(*q), p)) > max_depth) ++r.deep;
+        if (max_depth > 0 && glm::length(toDvec3(*q) - p) > max_depth) ++r.deep;
       }
   };
   const int s = std::max(1, steps);
@@ -733,7 +743,7 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
     out.back_faces += r.back;
     out.grazing += r.grazing;
     out.deep += r.deep;
-    out.violating_origins.insert(out.violating_origins.end(), r.bad.begin(), r.bad.end());
+    for (const glm::dvec3& b : r.bad) out.violating_origins.push_back(toArray(b));
   }
   return out;
 }
