@@ -142,7 +142,7 @@ AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts
                       int workers);
 
 // ---------------------------------------------------------------------------------------------
-// The original mesh's queries (CGAL AABB tree; atlas_bake.cpp).
+// The original mesh's queries (CGAL AABB tree; bake.cpp).
 
 class OriginalMesh {
  public:

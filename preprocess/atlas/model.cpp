@@ -3,7 +3,7 @@
 //
 // Bake: every valid texel's base point B (barycentric in its base triangle, double) and
 // N_B = normalizeOrZero(interpolated vertex normals) cast the ray B - t N_B against the original
-// (OriginalMesh, atlas_bake.cpp); d0 = t, the original's normal at the hit (corner normals
+// (OriginalMesh, bake.cpp); d0 = t, the original's normal at the hit (corner normals
 // averaged within the crease angle, interpolated), the hit face's material. Gutter texels cast
 // from their unfolded base point on the neighbouring triangle, so the rest surface
 // S = B - d0 N_B continues across the seam exactly; where that ray finds no hit, d0 is the

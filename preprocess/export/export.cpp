@@ -14,6 +14,7 @@
 #include "common/vec.h"
 #include "mesh/mesh_topology.h"
 #include "windworn/error.h"
+#include "windworn/uv_raster.h"
 
 namespace windworn {
 namespace {
@@ -93,28 +94,13 @@ class SurfaceField {
       double x[3], y[3];
       for (int k = 0; k < 3; ++k) {
         const auto& t = bm.uvs[bm.uv_indices[f][size_t(k)]];
-        x[k] = double(t[0]) * W_ - 0.5;
-        y[k] = double(t[1]) * H_ - 0.5;
+        x[k] = uvToTexel(t[0], W_);
+        y[k] = uvToTexel(t[1], H_);
       }
-      const int x0 = std::max(0, int(std::floor(std::min({x[0], x[1], x[2]}))));
-      const int x1 = std::min(W_ - 1, int(std::ceil(std::max({x[0], x[1], x[2]}))));
-      const int y0 = std::max(0, int(std::floor(std::min({y[0], y[1], y[2]}))));
-      const int y1 = std::min(H_ - 1, int(std::ceil(std::max({y[0], y[1], y[2]}))));
-      const double area = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
-      if (area == 0) continue;
-      const double eps = 1e-9 * std::abs(area);
-      for (int yy = y0; yy <= y1; ++yy)
-        for (int xx = x0; xx <= x1; ++xx) {
-          const size_t i = size_t(yy) * W_ + xx;
-          if (avail_[i] != 1 || chart_[i] != kNone) continue;
-          bool inside = true;
-          for (int k = 0; k < 3 && inside; ++k) {
-            const int a = k, b = (k + 1) % 3;
-            const double e = (x[b] - x[a]) * (yy - y[a]) - (y[b] - y[a]) * (xx - x[a]);
-            inside = area > 0 ? e >= -eps : e <= eps;
-          }
-          if (inside) chart_[i] = face_chart[f];
-        }
+      rasterizeTriangle(x, y, W_, H_, [&](int xx, int yy, const std::array<double, 3>&) {
+        const size_t i = size_t(yy) * W_ + xx;
+        if (avail_[i] == 1 && chart_[i] == kNone) chart_[i] = face_chart[f];
+      });
     }
     // Gutter texels (and valid texels no triangle claimed) take the chart of the nearest
     // labelled texel: breadth-first through available texels.

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "temp_dir.h"
 #include "test_models.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
@@ -16,12 +17,7 @@ namespace fs = std::filesystem;
 
 class Bundle : public ::testing::Test {
  protected:
-  fs::path dir = fs::temp_directory_path() / ("windworn-bundle-" + std::to_string(getpid()));
-  void SetUp() override {
-    fs::remove_all(dir);
-    fs::create_directories(dir);
-  }
-  void TearDown() override { fs::remove_all(dir); }
+  test::TempDir dir{"bundle"};
 };
 
 bool sameFloats(const PlanarImage& a, const PlanarImage& b) {

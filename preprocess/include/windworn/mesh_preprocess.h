@@ -145,7 +145,7 @@ size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base,
                                   double max_angle = 88.0, int threads = 0);
 
 /// Angle-weighted unit vertex normals of a triangle mesh: the base normal N_B the atlas stage
-/// interpolates (atlas_internal.h), used by the veto filter and the validation.
+/// interpolates (atlas/internal.h), used by the veto filter and the validation.
 std::vector<std::array<double, 3>> vertexNormals(const TriMesh& mesh);
 
 /// Largest distance from `points` to the surface of `mesh` (CGAL AABB tree, parallel): one side

@@ -1,4 +1,4 @@
-// Plain triangle meshes passed between the stages of the mesh pipeline (issue 4): loading and
+// Plain triangle meshes passed between the stages of the mesh pipeline: loading and
 // cleaning, the outer shell, the simplified base, and the atlas/bake stage. Double precision;
 // CGAL and OpenMesh types stay inside the .cpp files that use them.
 #pragma once

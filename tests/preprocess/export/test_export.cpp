@@ -1,11 +1,10 @@
-// Tests of the surface export (preprocess/src/export.cpp) on the built-in shapes, whose surfaces
+// Tests of the surface export (preprocess/export/) on the built-in shapes, whose surfaces
 // are known in closed form: the exported torus and sphere lie on the analytic surface (both
 // directions of the Hausdorff distance tiny), are welded (no two vertices at one point, also
 // across seams) and watertight with the right Euler characteristic, have outward unit normals;
 // PLY and OBJ files round-trip through the loader (materials too); bundles on disk (model and
 // state) export the state's displacement.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <array>
@@ -16,6 +15,7 @@
 #include <unordered_map>
 #include <vector>
 
+#include "temp_dir.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
 #include "windworn/export.h"
@@ -113,17 +113,9 @@ class ExportTest : public ::testing::Test {
     delete torus_;
     torus_ = nullptr;
   }
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("windworn_export_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
 
   static ModelBundle* torus_;
-  fs::path dir_;
+  test::TempDir dir_{"export"};
 };
 ModelBundle* ExportTest::torus_ = nullptr;
 

@@ -1,4 +1,4 @@
-// Tests of the atlas and bake stages (preprocess/src/atlas_*.cpp, windworn/atlas.h) on inputs
+// Tests of the atlas and bake stages (preprocess/atlas/, windworn/atlas.h) on inputs
 // built here: a fine icosphere, a bumpy sphere and a torus as originals, coarse outward-offset
 // versions as bases (checked to enclose the original). Checks: one-to-one charts (no flipped
 // uv triangle, no overlap anywhere in the atlas), uniform texel density across charts, seam
@@ -22,14 +22,14 @@
 #include <tuple>
 #include <vector>
 
-#include <unistd.h>
-
+#include "temp_dir.h"
 #include "test_meshes.h"
 #include "test_vec.h"
 #include "windworn/atlas.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
 #include "windworn/mesh_types.h"
+#include "windworn/uv_raster.h"
 
 namespace windworn {
 namespace {
@@ -325,20 +325,12 @@ void expectBaseMesh(const ModelBundle& m, const TriMesh& base) {
   for (const auto& t : bm.uv_indices) {
     double x[3], y[3];
     for (int k = 0; k < 3; ++k) {
-      x[k] = double(bm.uvs[t[size_t(k)]][0]) * W - 0.5;
-      y[k] = double(bm.uvs[t[size_t(k)]][1]) * H - 0.5;
+      x[k] = uvToTexel(bm.uvs[t[size_t(k)]][0], W);
+      y[k] = uvToTexel(bm.uvs[t[size_t(k)]][1], H);
     }
-    const double area = (x[1] - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (y[1] - y[0]);
-    const int x0 = std::max(0, int(std::floor(std::min({x[0], x[1], x[2]}))));
-    const int x1 = std::min(W - 1, int(std::ceil(std::max({x[0], x[1], x[2]}))));
-    const int y0 = std::max(0, int(std::floor(std::min({y[0], y[1], y[2]}))));
-    const int y1 = std::min(H - 1, int(std::ceil(std::max({y[0], y[1], y[2]}))));
-    for (int j = y0; j <= y1; ++j)
-      for (int i = x0; i <= x1; ++i) {
-        const double b1 = ((i - x[0]) * (y[2] - y[0]) - (x[2] - x[0]) * (j - y[0])) / area;
-        const double b2 = ((x[1] - x[0]) * (j - y[0]) - (i - x[0]) * (y[1] - y[0])) / area;
-        if (b1 >= -1e-9 && b2 >= -1e-9 && 1 - b1 - b2 >= -1e-9) covered[size_t(j) * W + i] = 1;
-      }
+    rasterizeTriangle(x, y, W, H, [&](int i, int j, const std::array<double, 3>&) {
+      covered[size_t(j) * W + i] = 1;
+    });
   }
   size_t uncovered = 0;
   for (size_t i = 0; i < covered.size(); ++i) uncovered += m.valid[i] && !covered[i];
@@ -615,11 +607,10 @@ TEST(Atlas, Torus) {
 
 TEST(Atlas, BundleRoundTrip) {
   const ModelBundle& m = sphere1024().model;
-  const std::filesystem::path dir =
-      std::filesystem::temp_directory_path() / ("windworn-atlas-" + std::to_string(getpid()));
+  const test::TempDir tmp("atlas");
+  const std::filesystem::path dir = tmp / "sphere.model";
   writeModelBundle(dir, m);
   const ModelBundle r = readModelBundle(dir);
-  std::filesystem::remove_all(dir);
   EXPECT_EQ(r.width, m.width);
   EXPECT_EQ(r.gutter, m.gutter);
   EXPECT_FLOAT_EQ(r.max_displacement, m.max_displacement);

@@ -1,10 +1,9 @@
-// Tests of mesh loading and cleaning (preprocess/src/mesh_io.cpp): every format (OBJ with usemtl,
+// Tests of mesh loading and cleaning (preprocess/mesh/): every format (OBJ with usemtl,
 // ascii and binary PLY with a face material property, OFF, ascii and binary STL) written here,
 // the cleaning counts (merged vertices, degenerate and duplicate faces, triangulated polygons,
 // boundary and non-manifold edges, orientation), and bad input: every failure is an InputError
 // whose one-line message names the file and the problem.
 #include <gtest/gtest.h>
-#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -16,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "temp_dir.h"
 #include "windworn/error.h"
 #include "windworn/mesh_preprocess.h"
 
@@ -26,15 +26,6 @@ namespace fs = std::filesystem;
 
 class MeshIo : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = fs::temp_directory_path() /
-           ("windworn_mesh_io_" + std::to_string(::getpid()) + "_" +
-            ::testing::UnitTest::GetInstance()->current_test_info()->name());
-    fs::remove_all(dir_);
-    fs::create_directories(dir_);
-  }
-  void TearDown() override { fs::remove_all(dir_); }
-
   fs::path write(const std::string& name, const std::string& bytes) {
     const fs::path p = dir_ / name;
     std::ofstream out(p, std::ios::binary);
@@ -57,7 +48,7 @@ class MeshIo : public ::testing::Test {
     }
   }
 
-  fs::path dir_;
+  test::TempDir dir_{"mesh-io"};
 };
 
 // A unit cube: 8 corners, 6 quads, counter-clockwise seen from outside.

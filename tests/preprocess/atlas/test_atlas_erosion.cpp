@@ -1,4 +1,4 @@
-// End to end over the atlas stage (issue 4): a sphere mesh preprocessed by buildDisplacedModel,
+// End to end over the atlas stage: a sphere mesh preprocessed by buildDisplacedModel,
 // then 10 erosion steps of the simulation (windworn::host on the OpenCL device). Seams must be
 // invisible to it: the displacement change across a seam (a valid texel against the value of
 // its gutter neighbour's partner in the other chart) varies no more than between neighbouring

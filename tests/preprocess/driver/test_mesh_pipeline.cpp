@@ -13,13 +13,10 @@
 //   step, turntable and contact sheet, each frame showing the model.
 #include <gtest/gtest.h>
 
-#include <sys/wait.h>
-#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <ostream>
@@ -34,6 +31,7 @@
 #include "windworn/mesh_preprocess.h"
 #ifdef WINDWORN_TEST_HAVE_RENDER
 #include "silhouette.h"
+#include "temp_dir.h"
 #include "windworn/renderer.h"
 #endif
 
@@ -66,19 +64,9 @@ fs::path corpusFile(const char* name) {
   return fs::path(WINDWORN_CORPUS_DIR) / "data" / "meshes" / name;
 }
 
-/// An empty temporary directory named after `name` and this process.
-fs::path freshTempDir(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / (name + "-" + std::to_string(getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 /// Runs `windworn ARGS` with its output in `log`; true when it exits with status 0.
 bool runWindworn(const std::string& args, const fs::path& log) {
-  const std::string cmd = std::string(WINDWORN_EXE) + " " + args + " > " + log.string() + " 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  return test::runWindworn(args, log) == 0;
 }
 
 std::string fmt(double seconds) {
@@ -258,7 +246,7 @@ INSTANTIATE_TEST_SUITE_P(Meshes, Corpus, ::testing::ValuesIn(kCorpus), caseName)
 TEST(CorpusRun, SceneNamingAMeshRunsEndToEnd) {
   const fs::path mesh = corpusFile("knot1.off");
   if (!fs::exists(mesh)) GTEST_SKIP() << "corpus mesh " << mesh << " not found";
-  const fs::path dir = freshTempDir("windworn-corpus-run");
+  const test::TempDir dir("corpus-run");
   const fs::path scene = dir / "knot.toml";
   std::ofstream(scene) << "model = \"" << mesh.string() << "\"\nresolution = 512\n"
                        << "[wind]\nfrom = [-1.0, 0.5, 0.0]\n[simulation]\nsteps = 3\n"
@@ -299,7 +287,6 @@ TEST(CorpusRun, SceneNamingAMeshRunsEndToEnd) {
   }
   EXPECT_FALSE(fs::exists(out / "step.0004.png"));
 #endif
-  fs::remove_all(dir);
 }
 
 #ifdef WINDWORN_TEST_HAVE_RENDER
@@ -310,7 +297,7 @@ TEST(CorpusRun, SceneNamingAMeshRunsEndToEnd) {
 TEST(CorpusRun, ReliefFindsTheMiddleLayers) {
   const fs::path mesh = corpusFile("knot1.off");
   if (!fs::exists(mesh)) GTEST_SKIP() << "corpus mesh " << mesh << " not found";
-  const fs::path dir = freshTempDir("windworn-corpus-layers");
+  const test::TempDir dir("corpus-layers");
   auto run = [&](const std::string& args) { return runWindworn(args, dir / "log.txt"); };
   ASSERT_TRUE(run("preprocess " + mesh.string() + " -o " + (dir / "model").string() +
                   " --resolution 512 --base-faces 3000"));
@@ -339,7 +326,6 @@ TEST(CorpusRun, ReliefFindsTheMiddleLayers) {
     EXPECT_LE(holes, 3);
     EXPECT_GE(iou, 0.99);
   }
-  fs::remove_all(dir);
 }
 #endif
 

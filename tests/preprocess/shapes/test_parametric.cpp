@@ -1,4 +1,4 @@
-// Tests of the parametric producer (preprocess/src/parametric.cpp): analytic invariants of the
+// Tests of the parametric producer (preprocess/shapes/): analytic invariants of the
 // built-in shapes' bundles. Curvature against the closed forms (torus, sphere, also next to
 // seams), S = B - d0 * N_B on the analytic surface, outward orientation of normals and of
 // S_u x S_v, the seam table (valid taps, unit weights, partner reproduces the gutter's surface
@@ -20,6 +20,7 @@
 #include "test_vec.h"
 #include "windworn/error.h"
 #include "windworn/parametric.h"
+#include "windworn/uv_raster.h"
 
 namespace windworn {
 namespace {
@@ -406,28 +407,18 @@ void expectBaseMeshCoversValidTexels(const ModelBundle& m, double tolerance) {
     double u[3], v[3];
     V3 p[3];
     for (int k = 0; k < 3; ++k) {
-      u[k] = double(mesh.uvs[mesh.uv_indices[t][k]][0]) * W - 0.5;  // texel-index coordinates
-      v[k] = double(mesh.uvs[mesh.uv_indices[t][k]][1]) * H - 0.5;
+      u[k] = uvToTexel(mesh.uvs[mesh.uv_indices[t][k]][0], W);  // texel-index coordinates
+      v[k] = uvToTexel(mesh.uvs[mesh.uv_indices[t][k]][1], H);
       const auto& q = mesh.positions[mesh.position_indices[t][k]];
       p[k] = {q[0], q[1], q[2]};
     }
-    const double area = (u[1] - u[0]) * (v[2] - v[0]) - (u[2] - u[0]) * (v[1] - v[0]);
-    const int x0 = std::max(0, int(std::floor(std::min({u[0], u[1], u[2]}))));
-    const int x1 = std::min(W - 1, int(std::ceil(std::max({u[0], u[1], u[2]}))));
-    const int y0 = std::max(0, int(std::floor(std::min({v[0], v[1], v[2]}))));
-    const int y1 = std::min(H - 1, int(std::ceil(std::max({v[0], v[1], v[2]}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const double w0 = ((u[1] - x) * (v[2] - y) - (u[2] - x) * (v[1] - y)) / area;
-        const double w1 = ((u[2] - x) * (v[0] - y) - (u[0] - x) * (v[2] - y)) / area;
-        const double w2 = 1.0 - w0 - w1;
-        if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
-        const size_t idx = size_t(y) * W + x;
-        if (!m.valid[idx]) continue;
-        covered[idx] = 1;
-        const V3 interpolated = w0 * p[0] + w1 * p[1] + w2 * p[2];
-        worst = std::max(worst, len(interpolated - pixel(m.base_position, idx)));
-      }
+    rasterizeTriangle(u, v, W, H, [&](int x, int y, const std::array<double, 3>& w) {
+      const size_t idx = size_t(y) * W + x;
+      if (!m.valid[idx]) return;
+      covered[idx] = 1;
+      const V3 interpolated = w[0] * p[0] + w[1] * p[1] + w[2] * p[2];
+      worst = std::max(worst, len(interpolated - pixel(m.base_position, idx)));
+    });
   }
   size_t missing = 0;
   for (size_t idx = 0; idx < covered.size(); ++idx) missing += m.valid[idx] && !covered[idx];
