@@ -28,15 +28,6 @@
 
 namespace windworn::atlas {
 
-namespace {
-
-double angleAt(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {  // angle at a in triangle (a, b, c)
-  const glm::dvec3 u = b - a, v = c - a;
-  return std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v));
-}
-
-}  // namespace
-
 BaseTopology buildBaseTopology(const TriMesh& base) {
   BaseTopology t;
   const size_t nv = base.positions.size(), nf = base.faces.size();
@@ -99,7 +90,7 @@ BaseTopology buildBaseTopology(const TriMesh& base) {
     for (int k = 0; k < 3; ++k) {
       const glm::dvec3 a = t.position[F[size_t(k)]], b = t.position[F[size_t((k + 1) % 3)]],
                        c = t.position[F[size_t((k + 2) % 3)]];
-      sum[F[size_t(k)]] = sum[F[size_t(k)]] + angleAt(a, b, c) * t.face_normal[f];
+      sum[F[size_t(k)]] = sum[F[size_t(k)]] + cornerAngle(a, b, c) * t.face_normal[f];
     }
   }
   t.vertex_normal.resize(nv);

@@ -92,10 +92,8 @@ std::vector<std::array<glm::dvec3, 3>> cornerNormals(const TriMesh& m, double cr
     glm::dvec3 p[3]{};
     for (int k = 0; k < 3; ++k) p[k] = toDvec3(m.positions[F[size_t(k)]]);
     fn[f] = normalizeOrZero(glm::cross(p[1] - p[0], p[2] - p[0]));
-    for (int k = 0; k < 3; ++k) {
-      const glm::dvec3 u = p[(k + 1) % 3] - p[k], v = p[(k + 2) % 3] - p[k];
-      angle[f][size_t(k)] = std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v));
-    }
+    for (int k = 0; k < 3; ++k)
+      angle[f][size_t(k)] = cornerAngle(p[k], p[(k + 1) % 3], p[(k + 2) % 3]);
   }
   std::vector<std::array<glm::dvec3, 3>> out(nf);
   if (crease <= 0) {
@@ -128,18 +126,10 @@ std::vector<std::array<glm::dvec3, 3>> cornerNormals(const TriMesh& m, double cr
 
 /// Barycentric coordinates of the projection of p onto the triangle (a, b, c), clamped.
 std::array<double, 3> pointBarycentric(glm::dvec3 p, glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {
-  const glm::dvec3 v0 = b - a, v1 = c - a, v2 = p - a;
-  const double d00 = glm::dot(v0, v0), d01 = glm::dot(v0, v1), d11 = glm::dot(v1, v1);
-  const double d20 = glm::dot(v2, v0), d21 = glm::dot(v2, v1);
-  const double den = d00 * d11 - d01 * d01;
-  if (!(std::abs(den) > 0)) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
-  double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den;
-  double u = 1.0 - v - w;
-  u = std::max(u, 0.0);
-  v = std::max(v, 0.0);
-  w = std::max(w, 0.0);
-  const double s = u + v + w;
-  return {u / s, v / s, w / s};
+  std::array<double, 3> l = barycentric(p, a, b, c);
+  for (double& x : l) x = std::max(x, 0.0);
+  const double s = l[0] + l[1] + l[2];
+  return {l[0] / s, l[1] / s, l[2] / s};
 }
 
 /// Distance from p to triangle (a, b, c) (Ericson, Real-Time Collision Detection 5.1.5).

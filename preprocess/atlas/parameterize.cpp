@@ -34,11 +34,6 @@ namespace windworn::atlas {
 
 namespace {
 
-double angleAt(glm::dvec3 a, glm::dvec3 b, glm::dvec3 c) {  // angle at a in triangle (a, b, c)
-  const glm::dvec3 u = b - a, v = c - a;
-  return std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v));
-}
-
 struct Stretch {
   double total = 0;  // normalized L2 stretch of the chart
   double max = 0;    // largest per-triangle normalized L2 stretch
@@ -212,7 +207,7 @@ Candidate meanValueAndStretch(const BaseTopology& topo, const Chart& c,
       const uint32_t i = lf[size_t(k)], j = lf[size_t((k + 1) % 3)], l = lf[size_t((k + 2) % 3)];
       if (unknown[i] < 0) continue;
       const glm::dvec3 xi = geometry[i], xj = geometry[j], xl = geometry[l];
-      const double t = std::tan(0.5 * angleAt(xi, xj, xl));
+      const double t = std::tan(0.5 * cornerAngle(xi, xj, xl));
       wmap[size_t(unknown[i])][j] += t / glm::length(xj - xi);
       wmap[size_t(unknown[i])][l] += t / glm::length(xl - xi);
     }

@@ -11,8 +11,8 @@
 
 #include <fmt/format.h>
 
+#include "common/file_names.h"
 #include "common/vec.h"
-#include "mesh/mesh_topology.h"
 #include "windworn/error.h"
 #include "windworn/uv_raster.h"
 
@@ -204,12 +204,6 @@ class SurfaceField {
   const std::vector<uint8_t>* material_;
   double jump_ = 1e300;
 };
-
-std::string lowerExtension(const std::filesystem::path& file) {
-  std::string e = file.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(tolower(c)); });
-  return e;
-}
 
 void appendRaw(std::string& s, const void* p, size_t n) {
   s.append(static_cast<const char*>(p), n);

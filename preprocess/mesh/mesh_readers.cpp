@@ -25,6 +25,7 @@
 #include <CGAL/IO/STL.h>
 #include <fmt/format.h>
 
+#include "common/file_names.h"
 #include "windworn/error.h"
 
 namespace windworn::detail {
@@ -33,12 +34,6 @@ namespace {
 namespace fs = std::filesystem;
 using Soup = MeshSoup;
 using Xyz = std::array<double, 3>;  // coordinates as read (TriMesh storage)
-
-std::string lowerExtension(const fs::path& file) {
-  std::string e = file.extension().string();
-  std::transform(e.begin(), e.end(), e.begin(), [](unsigned char c) { return char(tolower(c)); });
-  return e;
-}
 
 std::string readWholeFile(const fs::path& file) {
   std::error_code ec;

@@ -92,25 +92,6 @@ glm::dvec3 closestOnTriangle(const glm::dvec3& p, const glm::dvec3& a, const glm
   return a + (((vb * denom) * ab) + ((vc * denom) * ac));
 }
 
-/// Barycentric coordinates of p (on or near triangle abc).
-std::array<double, 3> barycentric(const glm::dvec3& p, const glm::dvec3& a, const glm::dvec3& b,
-                                  const glm::dvec3& c) {
-  using namespace detail;
-  const glm::dvec3 v0 = b - a, v1 = c - a, v2 = p - a;
-  const double d00 = glm::dot(v0, v0), d01 = glm::dot(v0, v1), d11 = glm::dot(v1, v1);
-  const double d20 = glm::dot(v2, v0), d21 = glm::dot(v2, v1);
-  const double den = d00 * d11 - d01 * d01;
-  if (!(std::abs(den) > 0)) return {1.0 / 3, 1.0 / 3, 1.0 / 3};
-  const double v = (d11 * d20 - d01 * d21) / den, w = (d00 * d21 - d01 * d20) / den;
-  return {1.0 - v - w, v, w};
-}
-
-/// Angle at corner a of triangle abc.
-double cornerAngle(const glm::dvec3& a, const glm::dvec3& b, const glm::dvec3& c) {
-  const glm::dvec3 u = b - a, v = c - a;
-  return std::atan2(glm::length(glm::cross(u, v)), glm::dot(u, v));
-}
-
 /// Contribution of triangle p[0..2] to the angle-weighted normal of its corner k.
 glm::dvec3 cornerNormal(const glm::dvec3 p[3], int k) {
   const glm::dvec3 n = normalizeOrZero(glm::cross(p[1] - p[0], p[2] - p[0]));
