@@ -12,13 +12,11 @@ add_library(windworn_sim
   src/kernel_params.cpp
 )
 add_library(windworn::sim ALIAS windworn_sim)
-# The library's former name (tests/preprocess links it).
-add_library(windworn::host ALIAS windworn_sim)
 target_include_directories(windworn_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(windworn_sim PUBLIC
   CL_HPP_ENABLE_EXCEPTIONS CL_HPP_TARGET_OPENCL_VERSION=120 CL_HPP_MINIMUM_OPENCL_VERSION=120
   CL_TARGET_OPENCL_VERSION=120)
 target_link_libraries(windworn_sim
-  PUBLIC windworn::preprocess windworn::kernels OpenCL::OpenCL OpenCL::HeadersCpp
+  PUBLIC windworn::contract windworn::preprocess windworn::kernels OpenCL::OpenCL OpenCL::HeadersCpp
          nlohmann_json::nlohmann_json
   PRIVATE tomlplusplus::tomlplusplus fmt::fmt glm::glm windworn::warnings)

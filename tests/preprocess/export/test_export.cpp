@@ -1,0 +1,269 @@
+// Tests of the surface export (preprocess/export/) on the built-in shapes, whose surfaces
+// are known in closed form: the exported torus and sphere lie on the analytic surface (both
+// directions of the Hausdorff distance tiny), are welded (no two vertices at one point, also
+// across seams) and watertight with the right Euler characteristic, have outward unit normals;
+// PLY and OBJ files round-trip through the loader (materials too); bundles on disk (model and
+// state) export the state's displacement.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <numbers>
+#include <unordered_map>
+#include <vector>
+
+#include "temp_dir.h"
+#include "windworn/bundle.h"
+#include "windworn/error.h"
+#include "windworn/export.h"
+#include "windworn/mesh_preprocess.h"
+#include "windworn/parametric.h"
+
+namespace windworn {
+namespace {
+
+namespace fs = std::filesystem;
+using V3 = std::array<double, 3>;
+
+V3 sub(const V3& a, const V3& b) {
+  return {a[0] - b[0], a[1] - b[1], a[2] - b[2]};
+}
+double dot(const V3& a, const V3& b) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+double norm(const V3& a) {
+  return std::sqrt(dot(a, a));
+}
+/// Topology of a triangle mesh: every edge used by exactly two faces in opposite directions.
+struct Topology {
+  size_t edges = 0, bad_edges = 0;
+  long euler = 0;
+};
+Topology topology(const std::vector<std::array<uint32_t, 3>>& faces, size_t vertices) {
+  std::map<std::pair<uint32_t, uint32_t>, int> directed;
+  for (const auto& f : faces)
+    for (int k = 0; k < 3; ++k) ++directed[{f[size_t(k)], f[size_t((k + 1) % 3)]}];
+  Topology t;
+  for (const auto& [e, n] : directed) {
+    if (e.first > e.second && directed.count({e.second, e.first})) continue;
+    ++t.edges;
+    const auto back = directed.find({e.second, e.first});
+    if (n != 1 || back == directed.end() || back->second != 1) ++t.bad_edges;
+  }
+  t.euler = long(vertices) - long(t.edges) + long(faces.size());
+  return t;
+}
+
+/// Pairs of distinct vertices closer than `tol` (uniform grid of cell `tol`).
+size_t nearDuplicates(const std::vector<V3>& p, double tol) {
+  std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+  auto cell = [&](const V3& x, int k) { return int64_t(std::floor(x[size_t(k)] / tol)); };
+  auto key = [](int64_t x, int64_t y, int64_t z) {
+    return (uint64_t(x & 0x1fffff) << 42) | (uint64_t(y & 0x1fffff) << 21) | uint64_t(z & 0x1fffff);
+  };
+  for (uint32_t i = 0; i < p.size(); ++i)
+    grid[key(cell(p[i], 0), cell(p[i], 1), cell(p[i], 2))].push_back(i);
+  size_t pairs = 0;
+  for (uint32_t i = 0; i < p.size(); ++i) {
+    const int64_t cx = cell(p[i], 0), cy = cell(p[i], 1), cz = cell(p[i], 2);
+    for (int64_t dz = -1; dz <= 1; ++dz)
+      for (int64_t dy = -1; dy <= 1; ++dy)
+        for (int64_t dx = -1; dx <= 1; ++dx) {
+          const auto it = grid.find(key(cx + dx, cy + dy, cz + dz));
+          if (it == grid.end()) continue;
+          for (uint32_t j : it->second)
+            if (j > i && norm(sub(p[i], p[j])) < tol) ++pairs;
+        }
+  }
+  return pairs;
+}
+
+constexpr double kR = 1.0, kr = 0.4;  // ParametricOptions torus defaults
+
+double torusDistance(const V3& p) {
+  return std::hypot(std::hypot(p[0], p[1]) - kR, p[2]) - kr;
+}
+V3 torusPoint(double phi, double theta, double offset = 0) {
+  const double rr = kr + offset;
+  return {(kR + rr * std::cos(theta)) * std::cos(phi), (kR + rr * std::cos(theta)) * std::sin(phi),
+          rr * std::sin(theta)};
+}
+V3 torusNormal(const V3& p) {
+  const double rho = std::hypot(p[0], p[1]);
+  const V3 c{p[0] / rho * kR, p[1] / rho * kR, 0};
+  const V3 d = sub(p, c);
+  const double l = norm(d);
+  return {d[0] / l, d[1] / l, d[2] / l};
+}
+
+const double kTorusDiagonal = std::sqrt(2 * 2.8 * 2.8 + 0.8 * 0.8);
+
+class ExportTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    ParametricOptions o;
+    o.shape = "torus";
+    o.resolution = 256;
+    torus_ = new ModelBundle(makeParametricModel(o));
+  }
+  static void TearDownTestSuite() {
+    delete torus_;
+    torus_ = nullptr;
+  }
+
+  static ModelBundle* torus_;
+  test::TempDir dir_{"export"};
+};
+ModelBundle* ExportTest::torus_ = nullptr;
+
+TEST_F(ExportTest, TorusLiesOnTheAnalyticSurface) {
+  const ModelBundle& m = *torus_;
+  const SurfaceMesh s = displacedSurface(m);
+  ASSERT_GT(s.faces.size(), 100000u);
+  ASSERT_EQ(s.normals.size(), s.positions.size());
+  // Texel density: about one vertex per valid texel (not far more, not far fewer).
+  size_t valid = 0;
+  for (uint8_t v : m.valid) valid += v;
+  EXPECT_GT(double(s.positions.size()), 0.5 * double(valid));
+  EXPECT_LT(double(s.positions.size()), 3.0 * double(valid));
+
+  double forward = 0, worst_normal = 1;
+  for (size_t i = 0; i < s.positions.size(); ++i) {
+    forward = std::max(forward, std::abs(torusDistance(s.positions[i])));
+    const V3 n{s.normals[i][0], s.normals[i][1], s.normals[i][2]};
+    EXPECT_NEAR(norm(n), 1.0, 1e-5);
+    worst_normal = std::min(worst_normal, dot(n, torusNormal(s.positions[i])));
+  }
+  // Backward: a dense analytic grid against the mesh (exact point-triangle distances).
+  std::vector<V3> grid;
+  const int nu = 300, nv = 150;
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i)
+      grid.push_back(torusPoint(2 * std::numbers::pi * (i + 0.37) / nu,
+                                2 * std::numbers::pi * (j + 0.61) / nv));
+  TriMesh exported;
+  exported.positions = s.positions;
+  exported.faces = s.faces;
+  const double backward = maxDistanceToMesh(grid, exported);
+  std::printf(
+      "torus 256^2: %zu vertices, %zu faces, Hausdorff forward %.2e backward %.2e of the "
+      "diagonal, min normal dot %.5f\n",
+      s.positions.size(), s.faces.size(), forward / kTorusDiagonal, backward / kTorusDiagonal,
+      worst_normal);
+  EXPECT_LT(forward / kTorusDiagonal, 2e-4);
+  EXPECT_LT(backward / kTorusDiagonal, 2e-4);
+  EXPECT_GT(worst_normal, 0.995);
+}
+
+TEST_F(ExportTest, TorusIsWeldedAndWatertight) {
+  const SurfaceMesh s = displacedSurface(*torus_);
+  const Topology t = topology(s.faces, s.positions.size());
+  EXPECT_EQ(t.bad_edges, 0u);
+  EXPECT_EQ(t.euler, 0);  // genus 1
+  EXPECT_EQ(nearDuplicates(s.positions, 1e-6 * kTorusDiagonal), 0u);
+  for (const auto& f : s.faces) {
+    EXPECT_NE(f[0], f[1]);
+    EXPECT_NE(f[1], f[2]);
+    EXPECT_NE(f[2], f[0]);
+  }
+}
+
+TEST_F(ExportTest, SphereChartsAreWeldedAcrossSeams) {
+  ParametricOptions o;
+  o.shape = "sphere";
+  o.resolution = 192;
+  o.base_vertices = 2000;
+  const ModelBundle m = makeParametricModel(o);
+  const SurfaceMesh s = displacedSurface(m);
+  const Topology t = topology(s.faces, s.positions.size());
+  EXPECT_EQ(t.bad_edges, 0u);
+  EXPECT_EQ(t.euler, 2);  // genus 0
+  EXPECT_EQ(nearDuplicates(s.positions, 1e-6), 0u);
+  double worst = 0;
+  for (const auto& p : s.positions) worst = std::max(worst, std::abs(norm(p) - o.radius));
+  EXPECT_LT(worst / (2 * std::sqrt(3.0) * o.radius), 5e-4);
+}
+
+TEST_F(ExportTest, FilesRoundTripThroughTheLoader) {
+  ParametricOptions o;
+  o.shape = "cggm-cylinder";  // a material mask: face materials must survive PLY
+  o.resolution = 256;
+  o.base_vertices = 4000;
+  const ModelBundle m = makeParametricModel(o);
+  const SurfaceMesh s = displacedSurface(m);
+  std::vector<size_t> per_material(256, 0);
+  for (uint8_t id : s.face_material) ++per_material[id];
+  EXPECT_GT(per_material[0], 0u);
+  EXPECT_GT(per_material[1], 0u);  // the harder "CGGM" letters
+  for (const char* name : {"surface.ply", "surface.obj"}) {
+    SCOPED_TRACE(name);
+    const fs::path file = dir_ / name;
+    writeSurface(s, file);
+    PreprocessReport r;
+    const TriMesh back = loadMesh(file, &r);
+    EXPECT_EQ(back.positions.size(), s.positions.size());
+    EXPECT_EQ(back.faces.size(), s.faces.size());
+    EXPECT_EQ(r.merged_vertices, 0u);  // welded: no two vertices at the same point
+    EXPECT_EQ(r.degenerate_faces, 0u);
+    EXPECT_EQ(r.duplicate_faces, 0u);
+    EXPECT_EQ(r.boundary_edges, 0u);
+    EXPECT_EQ(r.non_manifold_edges, 0u);
+    EXPECT_EQ(r.flipped_faces, 0u);
+    ASSERT_EQ(back.face_material.size(), s.faces.size());
+    if (std::string(name) == "surface.ply") {
+      EXPECT_EQ(back.face_material, s.face_material);
+    }
+    double worst = 0;
+    for (size_t i = 0; i < s.positions.size(); ++i)
+      worst = std::max(worst, norm(sub(back.positions[i], s.positions[i])));
+    EXPECT_LT(worst, 1e-5);
+  }
+}
+
+TEST_F(ExportTest, BundlesOnDiskExportTheirDisplacement) {
+  const ModelBundle& m = *torus_;
+  const fs::path model_dir = dir_ / "model";
+  writeModelBundle(model_dir, m);
+  const fs::path model_ply = dir_ / "model.ply";
+  exportSurface(model_dir, model_ply);
+  const TriMesh from_model = loadMesh(model_ply);
+  EXPECT_EQ(from_model.faces.size(), displacedSurface(m).faces.size());
+  double worst = 0;
+  for (const auto& p : from_model.positions) worst = std::max(worst, std::abs(torusDistance(p)));
+  EXPECT_LT(worst / kTorusDiagonal, 2e-4);
+
+  // A state eroded uniformly by 0.05 (valid and gutter texels alike).
+  StateData state;
+  state.step = 3;
+  state.info = {{"step", 3}};
+  state.displacement = m.displacement;
+  for (float& d : state.displacement.data) d += 0.05f;
+  state.offset = PlanarImage(m.width, m.height, 1, 0.05f);
+  state.eroded_total = PlanarImage(m.width, m.height, 1, 0.05f);
+  state.deposited_total = PlanarImage(m.width, m.height, 1, 0.0f);
+  const fs::path state_dir = dir_ / "state";
+  writeStateBundle(state_dir, m, state, {});
+  const fs::path state_obj = dir_ / "state.obj";
+  exportSurface(state_dir, state_obj);
+  const TriMesh eroded = loadMesh(state_obj);
+  double lo = 1e300, hi = -1e300;
+  for (const auto& p : eroded.positions) {
+    lo = std::min(lo, torusDistance(p));
+    hi = std::max(hi, torusDistance(p));
+  }
+  EXPECT_NEAR(lo, -0.05, 2e-3);
+  EXPECT_NEAR(hi, -0.05, 2e-3);
+}
+
+TEST_F(ExportTest, BadOutputNames) {
+  EXPECT_THROW(exportSurface(*torus_, nullptr, dir_ / "surface.stl"), InputError);
+  EXPECT_THROW(exportSurface(*torus_, nullptr, dir_ / "no_such_dir" / "surface.ply"), InputError);
+  EXPECT_THROW(exportSurface(dir_ / "not_a_bundle", dir_ / "x.ply"), InputError);
+  EXPECT_FALSE(fs::exists(dir_ / "surface.stl"));
+}
+
+}  // namespace
+}  // namespace windworn
