@@ -33,4 +33,4 @@ target_include_directories(windworn_kernels PUBLIC
   ${CMAKE_CURRENT_SOURCE_DIR}/include ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(windworn_kernels PUBLIC
   WINDWORN_KERNEL_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
-target_link_libraries(windworn_kernels PRIVATE glm::glm windworn::warnings)
+target_link_libraries(windworn_kernels PUBLIC windworn::contract PRIVATE glm::glm windworn::warnings)

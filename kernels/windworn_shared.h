@@ -43,11 +43,16 @@ typedef struct {
   WwMaterial materials[WW_MAX_MATERIALS];
 } WwSimParams;
 
-/* One gutter texel: map[dst] = sum_k weight[k] * map[src[k]] (taps are valid texels only). */
+/* One gutter texel: map[dst] = sum_k weight[k] * map[src[k]] (taps are valid texels only).
+ * The kernels' view of the seam table; C++ uses the bundle's own windworn::SeamEntry
+ * (windworn/bundle.h), whose layout the simulation driver static_asserts equal to this one, and
+ * uploads the table as it is. */
+#ifdef __OPENCL_C_VERSION__
 typedef struct {
   ww_uint dst;
   ww_uint src[4];
   float weight[4];
 } WwSeam;
+#endif
 
 #endif /* WINDWORN_SHARED_H */

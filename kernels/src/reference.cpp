@@ -176,12 +176,12 @@ void prolongFromBase(const WwSimParams& p, const uint32_t* texel_vertices,
   }
 }
 
-void refreshGutters(const WwSeam* seams, size_t seam_count, size_t texel_count, int channels,
+void refreshGutters(const SeamEntry* seams, size_t seam_count, size_t texel_count, int channels,
                     float* map) {
   for (int c = 0; c < channels; ++c) {
     float* plane = map + size_t(c) * texel_count;
     for (size_t s = 0; s < seam_count; ++s) {
-      const WwSeam& e = seams[s];
+      const SeamEntry& e = seams[s];
       double v = 0.0;
       for (int k = 0; k < 4; ++k) v += double(e.weight[k]) * plane[e.src[k]];
       plane[e.dst] = float(v);

@@ -78,7 +78,7 @@ struct Fixture {
     std::uniform_int_distribution<size_t> pick(0, valid.size() - 1);
     for (size_t i = 0; i < n; ++i) {
       if (!(s.flags[i] & WW_FLAG_GUTTER)) continue;
-      WwSeam e{};
+      SeamEntry e{};
       e.dst = uint32_t(i);
       float sum = 0;
       for (int k = 0; k < 4; ++k) {
@@ -370,7 +370,7 @@ TEST(Kernels, RefreshGuttersMatchesReference) {
   expectClose(download<float>(m, 3 * f.n), ref, 1e-7, 1e-6, "refresh_gutters");
   // Gutter texels changed, valid texels did not.
   size_t changed = 0;
-  for (const WwSeam& e : f.s.seams) changed += ref[e.dst] != map[e.dst];
+  for (const SeamEntry& e : f.s.seams) changed += ref[e.dst] != map[e.dst];
   EXPECT_GT(changed, f.s.seams.size() / 2);
 }
 

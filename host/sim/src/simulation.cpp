@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
-#include <cstring>
 
 #include <fmt/format.h>
 
@@ -19,8 +18,9 @@ static_assert(sizeof(WwMaterial) == 16);
 static_assert(sizeof(WwSimParams) == 64 + 16 * WW_MAX_MATERIALS);
 static_assert(offsetof(WwSimParams, wind) == 16);
 static_assert(offsetof(WwSimParams, materials) == 64);
-static_assert(sizeof(WwSeam) == 36 && offsetof(WwSeam, weight) == 20);
-static_assert(sizeof(SeamEntry) == sizeof(WwSeam) && offsetof(SeamEntry, weight) == 20);
+// SeamEntry is uploaded as it is: the layout of the kernels' WwSeam (windworn_shared.h).
+static_assert(sizeof(SeamEntry) == 36 && offsetof(SeamEntry, src) == 4 &&
+              offsetof(SeamEntry, weight) == 20);
 
 namespace {
 
@@ -115,11 +115,11 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     zeros("vertex_b", bp.vertex_count);
     for (const char* name : {"mean_curvature", "curvature", "height", "erosion", "filtered"})
       zeros(name, texels_);
-    const size_t seam_bytes = std::max<size_t>(1, model.seams.size()) * sizeof(WwSeam);
+    const size_t seam_bytes = std::max<size_t>(1, model.seams.size()) * sizeof(SeamEntry);
     seams_buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY, seam_bytes);
     if (!model.seams.empty())
-      cl_.queue().enqueueWriteBuffer(seams_buffer_, CL_TRUE, 0, model.seams.size() * sizeof(WwSeam),
-                                     model.seams.data());
+      cl_.queue().enqueueWriteBuffer(seams_buffer_, CL_TRUE, 0,
+                                     model.seams.size() * sizeof(SeamEntry), model.seams.data());
     for (const char* k : {"erosion_height", "write_erosion", "lowpass", "add_erosion",
                           "update_normals", "update_curvature", "restrict_to_base", "smooth_base",
                           "prolong_from_base", "refresh_gutters"})
@@ -297,11 +297,7 @@ reference::State Simulation::referenceState(const ModelBundle& model) const {
     v->assign(texels_, 0.0f);
   s.material = model.material;
   s.flags = simulationFlags(model);
-  for (const SeamEntry& e : model.seams) {
-    WwSeam w;
-    std::memcpy(&w, &e, sizeof w);
-    s.seams.push_back(w);
-  }
+  s.seams = model.seams;
   s.vertex_count = projection_.vertex_count;
   s.smoothing_iterations = smoothing_iterations_;
   s.smoothing_lambda = kSmoothingLambda;

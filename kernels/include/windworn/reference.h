@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "windworn/bundle.h"
 #include "windworn_shared.h"
 
 namespace windworn::reference {
@@ -31,7 +32,7 @@ void smoothBase(const uint32_t* offsets, const uint32_t* neighbours, const float
 void prolongFromBase(const WwSimParams& p, const uint32_t* texel_vertices,
                      const float* texel_weights, const float* vertex_value, const uint8_t* flags,
                      float* curvature);
-void refreshGutters(const WwSeam* seams, size_t seam_count, size_t texel_count, int channels,
+void refreshGutters(const SeamEntry* seams, size_t seam_count, size_t texel_count, int channels,
                     float* map);
 
 /// R(kappa) of a material for kappa in [0, 1].
@@ -43,7 +44,7 @@ struct State {
   std::vector<float> offset, d0, base_normal, surface_derivatives, normal, mean_curvature,
       curvature, height, erosion, filtered, eroded_total, deposited_total;
   std::vector<uint8_t> material, flags;
-  std::vector<WwSeam> seams;
+  std::vector<SeamEntry> seams;
   // Base-scale curvature (see host/sim/include/windworn/base_projection.h).
   uint32_t vertex_count = 0;
   int smoothing_iterations = 0;
