@@ -1,4 +1,4 @@
-// The original mesh's ray and distance queries for the bake (DESIGN.md §2 step 6): a CGAL AABB
+// The original mesh's ray and distance queries for the bake (docs/design.md §2 step 6): a CGAL AABB
 // tree over its triangles (Epick). The only translation unit of the atlas stages that includes
 // CGAL. The tree and its distance-acceleration KD-tree are built up front, so the const
 // queries run concurrently from the bake's worker threads.

@@ -1,4 +1,4 @@
-// Charts on the base mesh (DESIGN.md §2 step 4): the base's topology, then region growing into
+// Charts on the base mesh (docs/design.md §2 step 4): the base's topology, then region growing into
 // topological disks with a bounded normal deviation, compact (the frontier stays within a few
 // radii of the disk of the chart's area), refined by a few Lloyd rounds (re-seed every chart at
 // its innermost face, regrow all charts together by distance); then small charts are dissolved

@@ -1,4 +1,4 @@
-// Packing and the seam table (DESIGN.md §2 steps 4-5).
+// Packing and the seam table (docs/design.md §2 steps 4-5).
 //
 // Density: one texel density rho (texels per model unit) for every chart, so texel area is
 // proportional to 3D area; the largest rho that packs is searched (secant steps from the used

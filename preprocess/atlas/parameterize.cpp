@@ -1,4 +1,4 @@
-// Per-chart parameterization (DESIGN.md §2 step 4, seed §3.2.2): the stretch-minimizing map of
+// Per-chart parameterization (docs/design.md §2 step 4, seed §3.2.2): the stretch-minimizing map of
 // Yoshizawa, Belyaev & Seidel ("A fast and simple stretch-minimizing mesh parameterization",
 // SMI 2004), seeded with Floater's mean-value coordinates.
 //

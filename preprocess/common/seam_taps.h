@@ -1,5 +1,5 @@
-// The seam entry of a gutter texel (DESIGN.md §2, the data contract's seam table), shared by the
-// parametric producer and the atlas stages: given where the texel's partner lies in some grid
+// The seam entry of a gutter texel (docs/design.md §2, the data contract's seam table), shared by
+// the parametric producer and the atlas stages: given where the texel's partner lies in some grid
 // of texel centres, the bilinear taps there that are usable sources, or the nearest usable one.
 #pragma once
 

@@ -1,8 +1,8 @@
-// preprocessMesh: the whole mesh pipeline (DESIGN.md §2) from a file to a model bundle. Load and
-// clean, fill the holes up to --fill-holes, outer shell (re-wrapped finer when the bake would see
-// bridged gaps), outward orientation of the input, constrained simplification to the base and its
-// validation (with stricter retries), then the atlas and bake stage (atlas.h), and the manifest:
-// input statistics, bbox and scale, every option, per-stage seconds, quality.
+// preprocessMesh: the whole mesh pipeline (docs/design.md §2) from a file to a model bundle. Load
+// and clean, fill the holes up to --fill-holes, outer shell (re-wrapped finer when the bake would
+// see bridged gaps), outward orientation of the input, constrained simplification to the base and
+// its validation (with stricter retries), then the atlas and bake stage (atlas.h), and the
+// manifest: input statistics, bbox and scale, every option, per-stage seconds, quality.
 #include <algorithm>
 #include <chrono>
 #include <cmath>

@@ -1,5 +1,5 @@
-// Hole filling (DESIGN.md §2 step 1, repair): the boundary loops of the cleaned input that span
-// at most a given fraction of its bbox diagonal are closed with
+// Hole filling (docs/design.md §2 step 1, repair): the boundary loops of the cleaned input that
+// span at most a given fraction of its bbox diagonal are closed with
 // CGAL::Polygon_mesh_processing::triangulate_refine_and_fair_hole (a minimal-weight
 // triangulation of the loop, refined to the density around it, then faired to tangent
 // continuity with Eigen), so that a scan with missing patches becomes the solid it was and the

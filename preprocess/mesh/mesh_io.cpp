@@ -1,6 +1,6 @@
-// Cleaning of input meshes (DESIGN.md §2 step 1) and loadMesh (read, then clean). Cleaning never
-// normalizes silently: it merges exactly coincident vertices, triangulates polygons (ear clipping
-// in the polygon's best-fit plane), drops degenerate and duplicate faces and unreferenced
+// Cleaning of input meshes (docs/design.md §2 step 1) and loadMesh (read, then clean). Cleaning
+// never normalizes silently: it merges exactly coincident vertices, triangulates polygons (ear
+// clipping in the polygon's best-fit plane), drops degenerate and duplicate faces and unreferenced
 // vertices, makes orientation consistent across manifold edges, and reports what it did in
 // PreprocessReport.
 #include <algorithm>

@@ -1,5 +1,5 @@
-// The readers of the mesh file formats (DESIGN.md §2 step 1): a file to a polygon soup. OFF and
-// STL go through CGAL's readers (CGAL/IO/OFF.h, CGAL/IO/STL.h) behind guards against their
+// The readers of the mesh file formats (docs/design.md §2 step 1): a file to a polygon soup. OFF
+// and STL go through CGAL's readers (CGAL/IO/OFF.h, CGAL/IO/STL.h) behind guards against their
 // failure modes (header counts larger than the file, NaN floats in binary STL). OBJ and PLY have
 // small readers of their own: CGAL's OBJ reader drops `usemtl` groups and its PLY reader has no
 // generic face properties (and sizes lists from uninitialized bytes on truncated binary files),

@@ -1,4 +1,4 @@
-// The parametric producer (parametric.h, DESIGN.md §2 "Parametric producer"): a built-in shape
+// The parametric producer (parametric.h, docs/design.md §2 "Parametric producer"): a built-in shape
 // (shape.h) to a model bundle. Valid texels take the chart's own parameterization; gutter texels
 // the unfolded surface point and a seam entry whose taps are the valid bilinear neighbours of
 // that point's location in the chart that owns it. The surface S is evaluated in double and its

@@ -1,4 +1,4 @@
-// The vocabulary of the built-in parametric shapes (DESIGN.md §2, "Parametric producer"): a
+// The vocabulary of the built-in parametric shapes (docs/design.md §2, "Parametric producer"): a
 // shape is a few analytic charts; each chart owns a rectangular tile of the atlas and maps
 // texel-index coordinates inside it (integers = texel centres) to chart parameters. A texel is
 // valid when its centre lies in the chart's domain; gutter texels hold the surface point found by

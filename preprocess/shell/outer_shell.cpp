@@ -1,4 +1,4 @@
-// The outer shell (DESIGN.md §2 step 2): CGAL::alpha_wrap_3 of the cleaned input as a triangle
+// The outer shell (docs/design.md §2 step 2): CGAL::alpha_wrap_3 of the cleaned input as a triangle
 // soup, so holes, non-manifold edges and small defects are fine. Also here, because they share
 // the AABB-tree machinery: the outward orientation of the input's components relative to the
 // shell, and the checks of a closed mesh (watertight, self-intersection free via

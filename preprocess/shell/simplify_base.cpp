@@ -1,4 +1,4 @@
-// The base mesh (DESIGN.md §2 step 3, seed §3.2.1): QEM edge collapses of the outer shell
+// The base mesh (docs/design.md §2 step 3, seed §3.2.1): QEM edge collapses of the outer shell
 // (CGAL Surface_mesh_simplification, Garland–Heckbert plane policies) under a veto filter for
 // the seed's two constraints, and the height-field check used to validate the result.
 //

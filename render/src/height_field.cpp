@@ -3,9 +3,12 @@
 #include "height_field.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <utility>
+
+#include "windworn/uv_raster.h"
 
 namespace windworn::render_detail {
 
@@ -22,24 +25,13 @@ HeightField buildHeightField(const BaseMesh& mesh, const AtlasMaps& atlas,
     double X[3], Y[3];
     for (int k = 0; k < 3; ++k) {
       const auto& uv = mesh.uvs[mesh.uv_indices[t][size_t(k)]];
-      X[k] = double(uv[0]) * W - 0.5;
-      Y[k] = double(uv[1]) * H - 0.5;
+      X[k] = uvToTexel(uv[0], W);
+      Y[k] = uvToTexel(uv[1], H);
     }
-    const double area = (X[1] - X[0]) * (Y[2] - Y[0]) - (X[2] - X[0]) * (Y[1] - Y[0]);
-    if (std::abs(area) < 1e-12) continue;
-    const int x0 = std::max(0, int(std::floor(std::min({X[0], X[1], X[2]}))));
-    const int x1 = std::min(W - 1, int(std::ceil(std::max({X[0], X[1], X[2]}))));
-    const int y0 = std::max(0, int(std::floor(std::min({Y[0], Y[1], Y[2]}))));
-    const int y1 = std::min(H - 1, int(std::ceil(std::max({Y[0], Y[1], Y[2]}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const double w0 = ((X[1] - x) * (Y[2] - y) - (X[2] - x) * (Y[1] - y)) / area;
-        const double w1 = ((X[2] - x) * (Y[0] - y) - (X[0] - x) * (Y[2] - y)) / area;
-        const double w2 = 1.0 - w0 - w1;
-        if (w0 < -1e-9 || w1 < -1e-9 || w2 < -1e-9) continue;
-        const size_t i = size_t(y) * W + x;
-        if (owner[i] < 0 && atlas.has_data[i]) owner[i] = int32_t(t);
-      }
+    rasterizeTriangle(X, Y, W, H, [&](int x, int y, const std::array<double, 3>&) {
+      const size_t i = size_t(y) * W + x;
+      if (owner[i] < 0 && atlas.has_data[i]) owner[i] = int32_t(t);
+    });
   }
   // Texels with data outside every uv triangle (gutters): the owner of a linked neighbour (same
   // surface, never across a tile border into another chart), grown ring by ring.

@@ -3,6 +3,7 @@
 #include "windworn/base_projection.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <set>
@@ -13,6 +14,7 @@
 
 #include "windworn/error.h"
 #include "windworn/simulation_inputs.h"
+#include "windworn/uv_raster.h"
 
 namespace windworn {
 
@@ -53,32 +55,19 @@ BaseProjection buildBaseProjection(const ModelBundle& model) {
     double tx[3], ty[3];
     for (int k = 0; k < 3; ++k) {
       const auto& uv = mesh.uvs[mesh.uv_indices[f][size_t(k)]];
-      tx[k] = double(uv[0]) * w - 0.5;
-      ty[k] = double(uv[1]) * h - 0.5;
+      tx[k] = uvToTexel(uv[0], w);
+      ty[k] = uvToTexel(uv[1], h);
     }
-    const double area = (tx[1] - tx[0]) * (ty[2] - ty[0]) - (tx[2] - tx[0]) * (ty[1] - ty[0]);
-    if (std::abs(area) < 1e-12) continue;
-    const int x0 = std::max(0, int(std::floor(std::min({tx[0], tx[1], tx[2]}))));
-    const int x1 = std::min(w - 1, int(std::ceil(std::max({tx[0], tx[1], tx[2]}))));
-    const int y0 = std::max(0, int(std::floor(std::min({ty[0], ty[1], ty[2]}))));
-    const int y1 = std::min(h - 1, int(std::ceil(std::max({ty[0], ty[1], ty[2]}))));
-    for (int y = y0; y <= y1; ++y)
-      for (int x = x0; x <= x1; ++x) {
-        const size_t i = size_t(y) * w + x;
-        if (covered[i]) continue;
-        const double b1 = ((x - tx[0]) * (ty[2] - ty[0]) - (tx[2] - tx[0]) * (y - ty[0])) / area;
-        const double b2 = ((tx[1] - tx[0]) * (y - ty[0]) - (x - tx[0]) * (ty[1] - ty[0])) / area;
-        const double b0 = 1.0 - b1 - b2;
-        const double eps = -1e-9;
-        if (b0 < eps || b1 < eps || b2 < eps) continue;
-        covered[i] = 1;
-        texel_triangle[i] = int32_t(f);
-        const double b[3] = {b0, b1, b2};
-        for (int k = 0; k < 3; ++k) {
-          out.texel_vertices[3 * i + k] = ids[mesh.position_indices[f][size_t(k)]];
-          out.texel_weights[3 * i + k] = float(std::max(0.0, b[k]));
-        }
+    rasterizeTriangle(tx, ty, w, h, [&](int x, int y, const std::array<double, 3>& b) {
+      const size_t i = size_t(y) * w + x;
+      if (covered[i]) return;
+      covered[i] = 1;
+      texel_triangle[i] = int32_t(f);
+      for (int k = 0; k < 3; ++k) {
+        out.texel_vertices[3 * i + k] = ids[mesh.position_indices[f][size_t(k)]];
+        out.texel_weights[3 * i + k] = float(std::max(0.0, b[size_t(k)]));
       }
+    });
   }
   // Valid texels no triangle covers (rounding at chart borders): take the nearest covered
   // neighbour's vertices and weights, growing outward one ring at a time.

@@ -1,4 +1,4 @@
-// From a base mesh to a model bundle (DESIGN.md §2 steps 4-6, seed §3.2.2-3.2.3).
+// From a base mesh to a model bundle (docs/design.md §2 steps 4-6, seed §3.2.2-3.2.3).
 //
 // Charts: region growing on the base into topological disks whose face normals stay within a
 // cone, compact (a few Lloyd rounds), small charts merged into neighbours, "ears" smoothed.

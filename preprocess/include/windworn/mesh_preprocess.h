@@ -1,5 +1,5 @@
-// The general mesh pipeline (DESIGN.md §2, seed §3.2): load and clean a mesh file, wrap it in an
-// outer shell (CGAL alpha_wrap_3), simplify the shell to the base mesh under the seed's two
+// The general mesh pipeline (docs/design.md §2, seed §3.2): load and clean a mesh file, wrap it in
+// an outer shell (CGAL alpha_wrap_3), simplify the shell to the base mesh under the seed's two
 // constraints (QEM edge collapses with a veto filter), validate the base, then hand original and
 // base to the atlas/bake stage (atlas.h) and fill the manifest.
 //

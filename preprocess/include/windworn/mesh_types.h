@@ -51,7 +51,7 @@ struct PreprocessReport {
   HoleFillStats holes;             // hole filling (fillHoles)
   double fill_texel_fraction = 0;  // valid texels whose surface point lies on a fill face
 
-  // Quality (DESIGN.md §3)
+  // Quality (docs/design.md §3)
   double hausdorff_rel = 0;     // displaced surface vs input, relative to the bbox diagonal
   double ray_hit_fraction = 0;  // valid texels whose inward ray hit the input
   double atlas_coverage = 0;    // valid texels / atlas texels

@@ -1,5 +1,5 @@
 // The parametric producer: model bundles for the built-in shapes from their exact analytic
-// parameterizations (DESIGN.md §2, "Parametric producer"). Each shape is one or a few analytic
+// parameterizations (docs/design.md §2, "Parametric producer"). Each shape is one or a few analytic
 // charts laid out in the atlas; a chart's parameterization extends past its border, so gutter
 // texels get the true (unfolded) surface position, and every gutter texel gets a seam entry
 // pointing at its partner inside the chart that owns that surface point. Periodic edges (torus u

@@ -1,8 +1,8 @@
-// The rest surface's derivatives, the model bundle's surface_derivatives map (bundle.h, DESIGN.md
-// §4 "Precision trap"): central differences of S = B - d0 * N_B per texel step, taken in double
-// from S in double and stored as 15 float channels (S_u, S_v, S_uu, S_uv, S_vv, xyz each), so the
-// simulation never forms second differences of absolute float positions. One stencil for every
-// producer (the parametric shapes and the mesh pipeline's atlas stage).
+// The rest surface's derivatives, the model bundle's surface_derivatives map (bundle.h;
+// docs/design.md §4, precision): central differences of S = B - d0 * N_B per texel step, taken in
+// double from S in double and stored as 15 float channels (S_u, S_v, S_uu, S_uv, S_vv, xyz each),
+// so the simulation never forms second differences of absolute float positions. One stencil for
+// every producer (the parametric shapes and the mesh pipeline's atlas stage).
 #pragma once
 
 #include <cstddef>

@@ -1,7 +1,7 @@
 // Rasterization of base-mesh triangles in the atlas: which texel centres a triangle's uvs cover,
 // with their barycentric weights. One rasterizer for every stage that maps texels to base
-// triangles (the export's chart labels, the tests' coverage checks; the host's texel projection
-// and the renderer's texel owners use the same rule).
+// triangles: the export's chart labels, the simulation's texel projection, the renderer's texel
+// owners and the tests' coverage checks.
 //
 // Coordinates are texel-index coordinates: texel (x, y) has its centre at atlas uv
 // ((x + 0.5) / W, (y + 0.5) / H), so a uv maps to uv * size - 0.5 (uvToTexel).
