@@ -312,16 +312,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
 
   // The model's maps, written by the bake as it goes; per texel it keeps S in double for the
   // derivatives, d0 for the gutter fallback, and what the ray found.
-  ModelBundle m;
-  m.width = W;
-  m.height = H;
-  m.gutter = g;
-  m.base_position = PlanarImage(W, H, 3);
-  m.base_normal = PlanarImage(W, H, 3);
-  m.displacement = PlanarImage(W, H, 1);
-  m.original_normal = PlanarImage(W, H, 3);
-  m.surface_derivatives = PlanarImage(W, H, 15);
-  m.material.assign(texels, 0);
+  ModelBundle m = allocateModel(W, H, g);
   m.valid = layout.valid;
   m.seams = layout.seams;
   auto put = [](PlanarImage& img, size_t idx, glm::dvec3 v, int c0 = 0) {

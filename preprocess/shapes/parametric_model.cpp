@@ -212,17 +212,8 @@ ModelBundle makeParametricModel(const ParametricOptions& options) {
   const Atlas atlas = classifyTexels(*shape, W, H, g);
   const size_t texels = size_t(W) * H;
 
-  ModelBundle m;
-  m.width = W;
-  m.height = H;
-  m.gutter = g;
+  ModelBundle m = allocateModel(W, H, g);
   m.max_displacement = float(shape->maxDisplacement());
-  m.base_position = PlanarImage(W, H, 3);
-  m.base_normal = PlanarImage(W, H, 3);
-  m.displacement = PlanarImage(W, H, 1);
-  m.original_normal = PlanarImage(W, H, 3);
-  m.surface_derivatives = PlanarImage(W, H, 15);
-  m.material.assign(texels, 0);
   m.valid = atlas.valid;
 
   std::vector<glm::dvec3> S(texels, glm::dvec3{});  // the surface at valid and gutter texels

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <string>
 
 #include "temp_dir.h"
@@ -48,5 +49,24 @@ inline std::filesystem::path writeText(const std::filesystem::path& file, const 
   std::ofstream(file) << text;
   return file;
 }
+
+/// A suite of CLI tests sharing one temporary directory and a 128² torus model, preprocessed
+/// once for the suite. `Suite` is the test class (CRTP: each suite has its own directory).
+template <class Suite>
+class CliSuite : public ::testing::Test {
+ protected:
+  inline static std::unique_ptr<TempDir> tmp;
+  inline static std::filesystem::path dir, model;
+  static void SetUpTestSuite() {
+    tmp = std::make_unique<TempDir>("cli");
+    dir = tmp->path();
+    model = dir / "model";
+    const CliResult r =
+        runCommand(dir, "preprocess builtin:torus --resolution 128 -o " + model.string());
+    ASSERT_EQ(r.code, 0) << r.log;
+  }
+  static void TearDownTestSuite() { tmp.reset(); }
+  static CliResult run(const std::string& args) { return runCommand(dir, args); }
+};
 
 }  // namespace windworn::test

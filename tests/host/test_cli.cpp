@@ -19,21 +19,8 @@ namespace windworn {
 namespace {
 namespace fs = std::filesystem;
 
-class Cli : public ::testing::Test {
+class Cli : public test::CliSuite<Cli> {
  protected:
-  static std::unique_ptr<test::TempDir> tmp;
-  static fs::path dir, model;
-  static void SetUpTestSuite() {
-    tmp = std::make_unique<test::TempDir>("cli");
-    dir = tmp->path();
-    model = dir / "model";
-    const test::CliResult r =
-        test::runCommand(dir, "preprocess builtin:torus --resolution 128 -o " + model.string());
-    ASSERT_EQ(r.code, 0) << r.log;
-  }
-  static void TearDownTestSuite() { tmp.reset(); }
-
-  static test::CliResult run(const std::string& args) { return test::runCommand(dir, args); }
   /// Runs `prefix EXECUTABLE ARGS` through the shell (environment variables, other front ends).
   static test::CliResult runWith(const std::string& prefix, const std::string& executable,
                                  const std::string& args) {
@@ -43,8 +30,6 @@ class Cli : public ::testing::Test {
     return {code, test::readText(log)};
   }
 };
-std::unique_ptr<test::TempDir> Cli::tmp;
-fs::path Cli::dir, Cli::model;
 
 TEST_F(Cli, SimulateWritesStateProfileAndTrace) {
   const fs::path state = dir / "state-ok";

@@ -16,27 +16,12 @@ namespace windworn {
 namespace {
 namespace fs = std::filesystem;
 
-class CliInput : public ::testing::Test {
+class CliInput : public test::CliSuite<CliInput> {
  protected:
-  static std::unique_ptr<test::TempDir> tmp;
-  static fs::path dir, model;
-  static void SetUpTestSuite() {
-    tmp = std::make_unique<test::TempDir>("cli-input");
-    dir = tmp->path();
-    model = dir / "model";
-    const test::CliResult r =
-        test::runCommand(dir, "preprocess builtin:torus --resolution 128 -o " + model.string());
-    ASSERT_EQ(r.code, 0) << r.log;
-  }
-  static void TearDownTestSuite() { tmp.reset(); }
-
-  static test::CliResult run(const std::string& args) { return test::runCommand(dir, args); }
   static fs::path scene(const std::string& name, const std::string& text) {
     return test::writeText(dir / name, text);
   }
 };
-std::unique_ptr<test::TempDir> CliInput::tmp;
-fs::path CliInput::dir, CliInput::model;
 
 TEST_F(CliInput, BadInputExitsTwoWithOneLineAndWritesNothing) {
   const fs::path out = dir / "never";

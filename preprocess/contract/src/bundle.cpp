@@ -219,6 +219,22 @@ Bounds parseBounds(const nlohmann::json& manifest, const std::string& file) {
   return b;
 }
 
+ModelBundle allocateModel(int width, int height, int gutter) {
+  ModelBundle m;
+  m.width = width;
+  m.height = height;
+  m.gutter = gutter;
+  m.base_position = PlanarImage(width, height, 3);
+  m.base_normal = PlanarImage(width, height, 3);
+  m.displacement = PlanarImage(width, height, 1);
+  m.original_normal = PlanarImage(width, height, 3);
+  m.surface_derivatives = PlanarImage(width, height, 15);
+  const size_t texels = size_t(width) * size_t(height);
+  m.material.assign(texels, 0);
+  m.valid.assign(texels, 0);
+  return m;
+}
+
 bool isStateBundle(const fs::path& dir) {
   return fs::exists(dir / "state.json");
 }

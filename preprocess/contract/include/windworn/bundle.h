@@ -81,6 +81,10 @@ struct ModelBundle {
   double diagonal() const;
 };
 
+/// A model of a width x height atlas with the given gutter: every map allocated and zero, every
+/// texel material 0 and not valid, no seams, no base mesh. The producers fill it in.
+ModelBundle allocateModel(int width, int height, int gutter);
+
 /// The simulation's state on top of a model: written by `windworn simulate`.
 struct StateData {
   nlohmann::json info;  // state.json: step, scene parameters, curvature scale, ...
