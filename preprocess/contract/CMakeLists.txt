@@ -9,6 +9,7 @@ add_library(windworn_contract
   src/map_io.cpp
   src/atomic_file.cpp
   src/checksum.cpp
+  src/obj_file.cpp
   src/surface_derivatives.cpp
 )
 add_library(windworn::contract ALIAS windworn_contract)

@@ -27,6 +27,8 @@
 
 #include "common/file_names.h"
 #include "windworn/error.h"
+#include "windworn/obj_file.h"
+#include "windworn/text_parse.h"
 
 namespace windworn::detail {
 namespace {
@@ -47,154 +49,26 @@ std::string readWholeFile(const fs::path& file) {
   return ss.str();
 }
 
-bool isSpace(char c) {
-  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
-}
-
-/// True when the text holds bytes a text mesh format never has (NUL, most control characters).
-bool looksBinary(std::string_view text) {
-  const size_t n = std::min<size_t>(text.size(), 1 << 16);
-  size_t bad = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const unsigned char c = static_cast<unsigned char>(text[i]);
-    if (c == 0) return true;
-    if (c < 32 && !isSpace(char(c))) ++bad;
-  }
-  return bad > n / 100 + 1;
-}
-
-/// True when some whitespace-separated token of the text parses as NaN or infinity.
-bool hasNonFiniteToken(std::string_view text) {
-  size_t i = 0;
-  while (i < text.size()) {
-    while (i < text.size() && isSpace(text[i])) ++i;
-    size_t j = i;
-    while (j < text.size() && !isSpace(text[j])) ++j;
-    if (j > i) {
-      std::string_view tok = text.substr(i, j - i);
-      if (tok[0] == '+' || tok[0] == '-') tok.remove_prefix(1);
-      if (tok.size() >= 3) {
-        const char a = char(tolower(tok[0])), b = char(tolower(tok[1])), c = char(tolower(tok[2]));
-        if ((a == 'n' && b == 'a' && c == 'n') || (a == 'i' && b == 'n' && c == 'f')) return true;
-      }
-    }
-    i = j;
-  }
-  return false;
-}
-
-bool parseDouble(std::string_view tok, double& v) {
-  if (!tok.empty() && tok[0] == '+') tok.remove_prefix(1);
-  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
-}
-
-bool parseInt(std::string_view tok, long long& v) {
-  if (!tok.empty() && tok[0] == '+') tok.remove_prefix(1);
-  const auto r = std::from_chars(tok.data(), tok.data() + tok.size(), v);
-  return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
-}
-
-/// Splits a line into whitespace-separated tokens.
-void tokenize(std::string_view line, std::vector<std::string_view>& out) {
-  out.clear();
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && isSpace(line[i])) ++i;
-    size_t j = i;
-    while (j < line.size() && !isSpace(line[j])) ++j;
-    if (j > i) out.push_back(line.substr(i, j - i));
-    i = j;
-  }
-}
-
 // ---------------------------------------------------------------------------------------------
-// OBJ: v, f (v, v/vt, v//vn, v/vt/vn, negative indices), usemtl; other statements ignored.
+// OBJ: the contract's parser (windworn/obj_file.h); faces by position, usemtl groups as
+// material ids (faces before the first usemtl in a group "default", when there are groups).
 
 Soup readObj(std::string_view text, const std::string& src) {
-  if (looksBinary(text)) throw InputError(src, "binary data, not a text OBJ file");
+  ObjFile obj = parseObj(text, src);
   Soup s;
-  std::unordered_map<std::string, uint8_t> ids;
-  int current = -1;
-  bool any_material = false;
-  std::vector<std::string_view> tok;
-  size_t pos = 0, line_no = 0;
-  while (pos < text.size()) {
-    size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view line = text.substr(pos, end - pos);
-    pos = end + 1;
-    ++line_no;
-    const size_t hash = line.find('#');
-    if (hash != std::string_view::npos) line = line.substr(0, hash);
-    tokenize(line, tok);
-    if (tok.empty()) continue;
-    const std::string_view kw = tok[0];
-    if (kw == "v") {
-      if (tok.size() < 4)
-        throw InputError(src, fmt::format("line {}: vertex with fewer than 3 coordinates "
-                                          "(truncated file?)",
-                                          line_no));
-      Xyz p;
-      for (int k = 0; k < 3; ++k)
-        if (!parseDouble(tok[size_t(k + 1)], p[size_t(k)]))
-          throw InputError(src, fmt::format("line {}: bad vertex coordinate '{}'", line_no,
-                                            std::string(tok[size_t(k + 1)])));
-      for (double c : p)
-        if (!std::isfinite(c))
-          throw InputError(src,
-                           fmt::format("line {}: non-finite vertex coordinate (NaN/Inf)", line_no));
-      s.points.push_back(p);
-    } else if (kw == "f") {
-      if (tok.size() < 4)
-        throw InputError(src, fmt::format("line {}: face with fewer than 3 vertices "
-                                          "(truncated file?)",
-                                          line_no));
-      std::vector<uint32_t> poly;
-      for (size_t k = 1; k < tok.size(); ++k) {
-        std::string_view t = tok[k];
-        const size_t slash = t.find('/');
-        if (slash != std::string_view::npos) t = t.substr(0, slash);
-        long long idx = 0;
-        if (!parseInt(t, idx) || idx == 0)
-          throw InputError(
-              src, fmt::format("line {}: bad face index '{}'", line_no, std::string(tok[k])));
-        const long long n = static_cast<long long>(s.points.size());
-        const long long zero_based = idx > 0 ? idx - 1 : n + idx;
-        if (zero_based < 0 || zero_based >= n)
-          throw InputError(src, fmt::format("line {}: face index {} out of range (only {} "
-                                            "vertices so far)",
-                                            line_no, idx, n));
-        poly.push_back(uint32_t(zero_based));
-      }
-      s.polygons.push_back(std::move(poly));
-      if (current < 0) {
-        // Faces before the first usemtl get a "default" material once materials appear.
-        auto it = ids.find("default");
-        if (it == ids.end()) {
-          it = ids.emplace("default", uint8_t(s.material_names.size())).first;
-          s.material_names.push_back("default");
-        }
-        current = it->second;
-      }
-      s.material.push_back(uint8_t(current));
-    } else if (kw == "usemtl") {
-      const std::string name = tok.size() > 1 ? std::string(tok[1]) : std::string("default");
-      auto it = ids.find(name);
-      if (it == ids.end()) {
-        if (s.material_names.size() >= 256)
-          throw InputError(src, fmt::format("line {}: more than 256 materials", line_no));
-        it = ids.emplace(name, uint8_t(s.material_names.size())).first;
-        s.material_names.push_back(name);
-      }
-      current = it->second;
-      any_material = true;
-    }
-    // vt, vn, vp, o, g, s, mtllib, l, p, ... carry nothing the pipeline uses.
+  s.points = std::move(obj.positions);
+  s.polygons.reserve(obj.faces.size());
+  for (const auto& face : obj.faces) {
+    std::vector<uint32_t> poly;
+    poly.reserve(face.size());
+    for (const ObjCorner& c : face) poly.push_back(c.v);
+    s.polygons.push_back(std::move(poly));
   }
-  if (!any_material) {
-    s.material.clear();
-    s.material_names.clear();
+  if (!obj.groups.empty()) {
+    if (obj.groups.size() > 256) throw InputError(src, "more than 256 materials");
+    s.material_names = std::move(obj.groups);
+    s.material.reserve(obj.face_group.size());
+    for (const int g : obj.face_group) s.material.push_back(uint8_t(g));
   }
   return s;
 }

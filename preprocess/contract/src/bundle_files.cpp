@@ -6,11 +6,11 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <sstream>
 
 #include <fmt/format.h>
 
 #include "windworn/error.h"
+#include "windworn/obj_file.h"
 
 namespace windworn::detail {
 namespace fs = std::filesystem;
@@ -101,42 +101,29 @@ void writeObj(const fs::path& file, const BaseMesh& mesh) {
 }
 
 BaseMesh readObj(const fs::path& file) {
-  std::ifstream in(file);
+  std::ifstream in(file, std::ios::binary);
   if (!in) throw InputError(file.string(), "cannot open (missing file?)");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const ObjFile obj = parseObj(text, file.string());
   BaseMesh mesh;
-  std::string line;
-  size_t line_no = 0;
-  auto fail = [&](const char* what) {
-    throw InputError(file.string(), fmt::format("line {}: {}", line_no, what));
-  };
-  while (std::getline(in, line)) {
-    ++line_no;
-    std::istringstream ls(line);
-    std::string tag;
-    ls >> tag;
-    if (tag == "v" || tag == "vn") {
-      std::array<float, 3> p{};
-      if (!(ls >> p[0] >> p[1] >> p[2])) fail("bad vertex");
-      (tag == "v" ? mesh.positions : mesh.normals).push_back(p);
-    } else if (tag == "vt") {
-      std::array<float, 2> t{};
-      if (!(ls >> t[0] >> t[1])) fail("bad texture coordinate");
-      mesh.uvs.push_back(t);
-    } else if (tag == "f") {
-      std::array<uint32_t, 3> p{}, t{};
-      for (int k = 0; k < 3; ++k) {
-        std::string corner;
-        if (!(ls >> corner)) fail("face with fewer than 3 corners");
-        unsigned long pi = 0, ti = 0;
-        if (std::sscanf(corner.c_str(), "%lu/%lu", &pi, &ti) != 2) fail("face corner without uv");
-        if (pi == 0 || ti == 0 || pi > mesh.positions.size() || ti > mesh.uvs.size())
-          fail("face index out of range");
-        p[k] = uint32_t(pi - 1);
-        t[k] = uint32_t(ti - 1);
-      }
-      mesh.position_indices.push_back(p);
-      mesh.uv_indices.push_back(t);
+  for (const auto& p : obj.positions)
+    mesh.positions.push_back({float(p[0]), float(p[1]), float(p[2])});
+  for (const auto& t : obj.uvs) mesh.uvs.push_back({float(t[0]), float(t[1])});
+  for (const auto& n : obj.normals) mesh.normals.push_back({float(n[0]), float(n[1]), float(n[2])});
+  for (size_t f = 0; f < obj.faces.size(); ++f) {
+    const auto& face = obj.faces[f];
+    if (face.size() != 3)
+      throw InputError(file.string(),
+                       fmt::format("face {}: a base mesh face is a triangle", f + 1));
+    std::array<uint32_t, 3> p{}, t{};
+    for (size_t k = 0; k < 3; ++k) {
+      if (face[k].vt < 0)
+        throw InputError(file.string(), fmt::format("face {}: a corner without uv", f + 1));
+      p[k] = face[k].v;
+      t[k] = uint32_t(face[k].vt);
     }
+    mesh.position_indices.push_back(p);
+    mesh.uv_indices.push_back(t);
   }
   if (mesh.position_indices.empty()) throw InputError(file.string(), "base mesh has no faces");
   if (!mesh.normals.empty() && mesh.normals.size() != mesh.positions.size())
