@@ -35,8 +35,10 @@ namespace windworn {
 namespace {
 
 using testing::icosphere;
+using testing::len;
 using testing::pixel;
 using testing::surfaceAt;
+using testing::unit;
 using testing::V3;
 
 constexpr double kPi = std::numbers::pi;
@@ -217,7 +219,7 @@ SeamStats expectSeamInvariants(const ModelBundle& m, double tolerance = 2.0) {
     seam_of[e.dst] = int(k);
     EXPECT_FALSE(m.valid[e.dst]) << "seam entry for a valid texel";
     double wsum = 0;
-    V3 rebuilt;
+    V3 rebuilt{};
     int heaviest = 0;
     for (int t = 0; t < 4; ++t) {
       EXPECT_LT(e.src[t], n);

@@ -25,8 +25,10 @@
 namespace windworn {
 namespace {
 
+using testing::len;
 using testing::pixel;
 using testing::surfaceAt;
+using testing::unit;
 using testing::V3;
 
 /// Signed mean curvature (convex > 0 with the outward normal n = normalize(S_u x S_v)) from the
@@ -321,7 +323,7 @@ void expectSeamInvariants(const ParametricOptions& o, const ModelBundle& m, bool
     seam_of[e.dst] = int(k);
     ASSERT_FALSE(m.valid[e.dst]) << "seam entry for a valid texel";
     double sum = 0;
-    V3 rebuilt;
+    V3 rebuilt{};
     for (int t = 0; t < 4; ++t) {
       ASSERT_LT(e.src[t], n);
       ASSERT_GE(e.weight[t], 0.0f);
@@ -443,7 +445,7 @@ TEST_P(EveryShape, BaseMeshIsOrientedClosedAndOutsideTheSurface) {
     for (size_t t = 0; t < mesh.position_indices.size(); ++t) {
       const auto& pi = mesh.position_indices[t];
       const auto& ti = mesh.uv_indices[t];
-      V3 p[3], nrm;
+      V3 p[3], nrm{};
       std::array<float, 2> uv[3];
       for (int k = 0; k < 3; ++k) {
         ASSERT_LT(pi[k], mesh.positions.size());
