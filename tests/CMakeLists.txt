@@ -26,6 +26,9 @@ function(windworn_add_test name)
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)
   endif()
+  if(CMAKE_CXX_FLAGS MATCHES "-fsanitize")
+    math(EXPR ARG_TIMEOUT "${ARG_TIMEOUT} * 6")  # sanitized Debug builds run several times slower
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} windworn::test_support GTest::gtest
                                         GTest::gtest_main windworn::warnings)
