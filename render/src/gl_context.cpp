@@ -63,7 +63,9 @@ void GlContext::finishInit() {
 
 namespace {
 
-/// dlopen handle (RAII).
+/// A dlopen handle. It is never closed: Mesa keeps process-wide state (llvmpipe's threads,
+/// LLVM) that does not survive being unloaded, and what it holds at exit must stay attributable
+/// to its library (the asan preset's LeakSanitizer suppressions match on library names).
 class Library {
  public:
   explicit Library(std::initializer_list<const char*> names) {
@@ -74,9 +76,6 @@ class Library {
         return;
       }
     }
-  }
-  ~Library() {
-    if (handle_) dlclose(handle_);
   }
   Library(const Library&) = delete;
   Library& operator=(const Library&) = delete;
