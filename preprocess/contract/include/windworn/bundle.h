@@ -122,11 +122,13 @@ ModelBundle readModelBundle(const std::filesystem::path& dir);
 /// Reads the state part of a state bundle. Throws InputError on any problem.
 StateData readState(const std::filesystem::path& dir, const ModelBundle& model);
 
-/// Writes a model bundle atomically: into a temporary sibling directory, then renamed onto `dir`
-/// (replacing an existing bundle). Fills manifest checksums, format and atlas fields.
+/// Writes a model bundle atomically: into a temporary sibling directory, then put at `dir` in one
+/// step (commitDirectory; an existing bundle is exchanged and removed). Fills the manifest's
+/// checksums, seal, format, bbox and atlas fields.
 void writeModelBundle(const std::filesystem::path& dir, const ModelBundle& model);
 
 /// Writes a state bundle (model files + state.json + state/*.exr + maps/*.exr) atomically.
+/// InputError when `dir` is the model bundle `model` was read from.
 void writeStateBundle(const std::filesystem::path& dir, const ModelBundle& model,
                       const StateData& state, const std::vector<NamedMap>& extra_maps);
 
