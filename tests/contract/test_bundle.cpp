@@ -124,5 +124,36 @@ TEST_F(Bundle, ChecksumIsStandardFnv1a64) {
   EXPECT_EQ(textChecksum("foobar"), "fnv1a64:85944171f73967e8");
 }
 
+TEST_F(Bundle, ThicknessAndErodedThroughRoundTripAndDefaultWhenAbsent) {
+  ModelBundle m = testing::flatPatch(24);
+  m.thickness.data.assign(m.thickness.data.size(), 0.5f);
+  m.thickness.data[7] = kUnknownThickness;
+  writeModelBundle(dir / "m", m);
+  const ModelBundle back = readModelBundle(dir / "m");
+  EXPECT_EQ(back.thickness.data, m.thickness.data);
+
+  StateData s = someState(24);
+  s.eroded_through = PlanarImage(24, 24, 1, 0.0f);
+  s.eroded_through.data[30] = 1.0f;
+  writeStateBundle(dir / "s", back, s, {});
+  const ModelBundle sm = readModelBundle(dir / "s");
+  EXPECT_EQ(sm.thickness.data, m.thickness.data);  // copied with the model files
+  EXPECT_EQ(readState(dir / "s", sm).eroded_through.data, s.eroded_through.data);
+
+  // Bundles written before the maps existed: unknown thickness, nothing eroded through.
+  std::filesystem::remove(dir / "s/thickness.exr");
+  std::filesystem::remove(dir / "s/state/eroded_through.exr");
+  for (const char* f : {"s/manifest.json", "s/state.json"}) {
+    nlohmann::json j = load(dir / f);
+    j["checksums"].erase(f[2] == 'm' ? "thickness.exr" : "state/eroded_through.exr");
+    saveSealed(dir / f, j);
+  }
+  const ModelBundle old = readModelBundle(dir / "s");
+  for (float t : old.thickness.data) ASSERT_EQ(t, kUnknownThickness);
+  const StateData old_state = readState(dir / "s", old);
+  ASSERT_EQ(old_state.eroded_through.data.size(), size_t(24 * 24));
+  for (float v : old_state.eroded_through.data) ASSERT_EQ(v, 0.0f);
+}
+
 }  // namespace
 }  // namespace windworn

@@ -4,6 +4,7 @@
 // and of manifest.json's and state.json's own canonical form.
 #include "windworn/bundle.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <system_error>
@@ -100,6 +101,10 @@ constexpr MapFile kModelMaps[] = {
 constexpr const char* kModelOtherFiles[] = {"material.png", "valid.png", "seams.bin", "base.obj"};
 constexpr const char* kStateMaps[] = {"state/displacement.exr", "state/offset.exr",
                                       "state/eroded_total.exr", "state/deposited_total.exr"};
+// Optional files: bundles written before they existed read as "no thickness known" and
+// "nothing eroded through".
+constexpr const char* kThicknessFile = "thickness.exr";
+constexpr const char* kErodedThroughFile = "state/eroded_through.exr";
 
 nlohmann::json boundsJson(const Bounds& b) {
   return {{"min", b.min}, {"max", b.max}};
@@ -114,6 +119,12 @@ void writeModelFiles(const fs::path& dir, const ModelBundle& model, nlohmann::js
         image.channels != kModelMaps[i].channels)
       throw Error(fmt::format("model map {} has the wrong size", kModelMaps[i].file));
     writeExr(dir / kModelMaps[i].file, image, channelNames(image.channels));
+  }
+  if (!model.thickness.data.empty()) {
+    if (model.thickness.width != model.width || model.thickness.height != model.height ||
+        model.thickness.channels != 1)
+      throw Error("model map thickness.exr has the wrong size");
+    writeExr(dir / kThicknessFile, model.thickness, {"Y"});
   }
   writeMask(dir / "material.png", model.material, model.width, model.height, false);
   writeMask(dir / "valid.png", model.valid, model.width, model.height, true);
@@ -229,6 +240,8 @@ ModelBundle allocateModel(int width, int height, int gutter) {
   m.displacement = PlanarImage(width, height, 1);
   m.original_normal = PlanarImage(width, height, 3);
   m.surface_derivatives = PlanarImage(width, height, 15);
+  m.thickness = PlanarImage(width, height, 1);
+  std::fill(m.thickness.data.begin(), m.thickness.data.end(), kUnknownThickness);
   const size_t texels = size_t(width) * size_t(height);
   m.material.assign(texels, 0);
   m.valid.assign(texels, 0);
@@ -280,6 +293,15 @@ ModelBundle readModelBundle(const fs::path& dir) {
   }
   for (const char* name : kModelOtherFiles)
     verifyChecksum(dir, checksums, name, manifest_file, version);
+  if (checksums.contains(kThicknessFile)) {
+    verifyChecksum(dir, checksums, kThicknessFile, manifest_file, version);
+    model.thickness = readExr(dir / kThicknessFile, 1);
+    if (model.thickness.width != model.width || model.thickness.height != model.height)
+      throw InputError((dir / kThicknessFile).string(), "size differs from the manifest atlas");
+  } else {
+    model.thickness = PlanarImage(model.width, model.height, 1);
+    std::fill(model.thickness.data.begin(), model.thickness.data.end(), kUnknownThickness);
+  }
   model.material = readMask(dir / "material.png", model.width, model.height, false);
   model.valid = readMask(dir / "valid.png", model.width, model.height, true);
   model.seams = detail::readSeams(dir / "seams.bin", size_t(model.width) * model.height);
@@ -308,6 +330,14 @@ StateData readState(const fs::path& dir, const ModelBundle& model) {
     if (images[i]->width != model.width || images[i]->height != model.height)
       throw InputError((dir / kStateMaps[i]).string(), "size differs from the model atlas");
   }
+  if (checksums.contains(kErodedThroughFile)) {
+    verifyChecksum(dir, checksums, kErodedThroughFile, file, version);
+    state.eroded_through = readExr(dir / kErodedThroughFile, 1);
+    if (state.eroded_through.width != model.width || state.eroded_through.height != model.height)
+      throw InputError((dir / kErodedThroughFile).string(), "size differs from the model atlas");
+  } else {
+    state.eroded_through = PlanarImage(model.width, model.height, 1);
+  }
   return state;
 }
 
@@ -329,6 +359,8 @@ void writeStateBundle(const fs::path& dir, const ModelBundle& model, const State
         fs::copy_file(model.source_dir / name, tmp.path / name);
       for (const MapFile& m : kModelMaps)
         fs::copy_file(model.source_dir / m.file, tmp.path / m.file);
+      if (fs::exists(model.source_dir / kThicknessFile))
+        fs::copy_file(model.source_dir / kThicknessFile, tmp.path / kThicknessFile);
       copied = true;
     }
   }
@@ -344,6 +376,10 @@ void writeStateBundle(const fs::path& dir, const ModelBundle& model, const State
   for (size_t i = 0; i < std::size(kStateMaps); ++i) {
     writeExr(tmp.path / kStateMaps[i], *images[i], {"Y"});
     checksums[kStateMaps[i]] = fileChecksum(tmp.path / kStateMaps[i]);
+  }
+  if (!state.eroded_through.data.empty()) {
+    writeExr(tmp.path / kErodedThroughFile, state.eroded_through, {"Y"});
+    checksums[kErodedThroughFile] = fileChecksum(tmp.path / kErodedThroughFile);
   }
   if (!extra_maps.empty()) {
     fs::create_directory(tmp.path / "maps");

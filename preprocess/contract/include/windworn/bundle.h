@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,10 @@ struct Bounds {
   double diagonal() const;
 };
 
+/// The thickness of texels whose inward ray never leaves the solid (an open part) or of models
+/// without a thickness map: no limit (finite, so that maps stay finite as readers require).
+inline constexpr float kUnknownThickness = std::numeric_limits<float>::max();
+
 /// Everything a model bundle holds. The maps all have the atlas size.
 struct ModelBundle {
   nlohmann::json manifest;  // see docs/bundles.md; typed copies below
@@ -69,6 +74,10 @@ struct ModelBundle {
   PlanarImage
       surface_derivatives;        // 15 ch: S_u, S_v, S_uu, S_uv, S_vv of S = B - d0*N_B, per texel
                                   //   step (central differences computed in double)
+  PlanarImage thickness;          // 1 ch: how thick the solid is under each texel: the distance
+                                  //   from S along -N_B to where that ray leaves the solid;
+                                  //   kUnknownThickness where no exit was found (open parts) or
+                                  //   for bundles written before the map existed
   std::vector<uint8_t> material;  // per texel material id
   std::vector<uint8_t> valid;     // per texel: 1 = simulated chart texel, 0 = gutter/empty
   std::vector<SeamEntry> seams;   // gutter texels and their partners
@@ -94,6 +103,8 @@ struct StateData {
                                 //   --resume is bit-identical)
   PlanarImage eroded_total;     // 1 ch: cumulative material removed (model units, >= 0)
   PlanarImage deposited_total;  // 1 ch: cumulative material deposited (model units, >= 0)
+  PlanarImage eroded_through;   // 1 ch: 1 where the part under the texel is eroded through
+                                //   (its two sides met), else 0; all 0 for older states
 };
 
 /// Extra maps `--dump-maps` writes into a state bundle's maps/ folder (name -> image).
