@@ -14,6 +14,9 @@ set(WINDWORN_KERNEL_FILES
   ${CMAKE_CURRENT_SOURCE_DIR}/smooth_base.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/prolong_from_base.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/refresh_gutters.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shelter_clear.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shelter_splat.cl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shelter_exposure.cl
   ${CMAKE_CURRENT_SOURCE_DIR}/triad.cl
 )
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp)

@@ -69,4 +69,27 @@ inline WwNeighbours ww_neighbours(int x, int y, int width, int height) {
   return o;
 }
 
+/* The displaced position P = B - (d0 + e) N_B at texel i. */
+inline WwVec ww_position(__global const float* base_position, __global const float* base_normal,
+                         __global const float* d0, __global const float* offset, int n, int i) {
+  return ww_sub(ww_load(base_position, n, i),
+                ww_scale(ww_load(base_normal, n, i), d0[i] + offset[i]));
+}
+
+/* The wind view of the sheltering pass: P's depth along the wind (> 0, growing away from the
+ * wind source) and its continuous pixel coordinates in the shelter map. */
+inline float ww_shelter_depth(__constant WwSimParams* p, WwVec pos) {
+  return fmax(
+      p->shelter_depth_offset - (p->wind[0] * pos.x + p->wind[1] * pos.y + p->wind[2] * pos.z),
+      0.0f);
+}
+inline float ww_shelter_x(__constant WwSimParams* p, WwVec pos) {
+  __constant const float* u = p->shelter_u;
+  return (pos.x * u[0] + pos.y * u[1] + pos.z * u[2] + u[3]) * p->shelter_inv_pixel;
+}
+inline float ww_shelter_y(__constant WwSimParams* p, WwVec pos) {
+  __constant const float* v = p->shelter_v;
+  return (pos.x * v[0] + pos.y * v[1] + pos.z * v[2] + v[3]) * p->shelter_inv_pixel;
+}
+
 #endif /* WINDWORN_COMMON_CL */

@@ -27,19 +27,35 @@ typedef struct {
   float r[4];
 } WwMaterial;
 
+#define WW_MODEL_SEED 0    /* the thesis's equations (docs/simulation.md, "Two models") */
+#define WW_MODEL_AEOLIAN 1 /* sheltered directional wind plus weathering */
+
 typedef struct {
-  ww_int width;              /* atlas width, texels */
-  ww_int height;             /* atlas height, texels */
-  ww_int texel_count;        /* width * height */
-  ww_int material_count;     /* entries used in materials[], >= 1 */
-  float wind[4];             /* W_d: unit vector to where the wind comes FROM; [3] unused */
+  ww_int width;          /* atlas width, texels */
+  ww_int height;         /* atlas height, texels */
+  ww_int texel_count;    /* width * height */
+  ww_int material_count; /* entries used in materials[], >= 1 */
+  float wind[4];         /* W_d: unit vector to where the wind comes FROM; [3] unused */
+  /* Wind view for sheltering: pixel (x, y) = ((P . u.xyz + u.w), (P . v.xyz + v.w)) *
+   * shelter_inv_pixel; depth along the wind = shelter_depth_offset - P . W_d (> 0). */
+  float shelter_u[4];
+  float shelter_v[4];
   float basic_wind;          /* basicW, soil units, > Emin / (Emax - Emin) */
-  float erosion_scale;       /* model units per soil unit */
-  float deposition_rate;     /* concave texels: H = -rate * |kappa| * Wt / R(0) */
+  float erosion_scale;       /* model units per soil unit and sub-step (scale * dt / substeps) */
+  float deposition_rate;     /* concave texels: C = -rate * |kappa| / R(0) below -transition */
   float inv_curvature_scale; /* kappa = clamp(H * inv_curvature_scale, -1, 1) */
   float max_displacement;    /* shell depth: d = d0 + offset is kept in [0, max] */
   float smoothing;           /* low-pass blend in [0, 1]: 0 = off, 1 = full 3x3 binomial */
-  float pad[2];
+  float weathering;          /* aeolian: the isotropic part, in units of the full wind */
+  float wind_gain;           /* aeolian: (1 + basicW) / (1 + weathering); seed: 1 */
+  float transition;          /* kappa band [-transition, 0] of the erosion/deposition blend */
+  float shelter_distance;    /* exposure = exp(-depth behind the first surface / this) */
+  float shelter_inv_pixel;   /* 1 / shelter map pixel size, model units */
+  float shelter_depth_offset;
+  ww_int model;        /* WW_MODEL_SEED or WW_MODEL_AEOLIAN */
+  ww_int shelter_size; /* shelter map width = height, pixels (0: no sheltering) */
+  float wind_strength; /* weight of the directional part: 1 = the full wind, 0 = none */
+  ww_int pad;
   WwMaterial materials[WW_MAX_MATERIALS];
 } WwSimParams;
 

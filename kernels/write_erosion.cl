@@ -1,11 +1,76 @@
-/* write_erosion: writes the erosion height into the erosion map in model units,
- * E = erosion_scale * H, on valid texels and 0 elsewhere (seed §3.4 step 2). Gutter texels are
- * filled right after by refresh_gutters, so the low-pass filter sees data across seams. */
+/* write_erosion: the erosion of one sub-step in model units, E = erosion_scale * (h0 * g + h1 *
+ * max(W_d . N g, 0)), for a surface moving along its current normal N with the speed of
+ * erosion_height (docs/simulation.md, "Motion along the normal"). In the frame of the base
+ * shell the surface is the height field d = d0 + e over B; moving it by V along N changes d by
+ * V * g, g = sqrt(1 + |grad d|^2), and W_d . N g = W_d . N_B + w . grad d. Both are evaluated
+ * with one-sided differences chosen so that the scheme is monotone (no new extrema, so no
+ * texel-scale oscillation can grow): Godunov's choice for the isotropic part (its sign flips
+ * between erosion and deposition) and upwinding along the wind's tangential component for the
+ * directional part. The rest surface's tilt against N_B comes from its precomputed
+ * derivatives; only e is differenced. Gutter texels are filled right after by refresh_gutters,
+ * so the low-pass filter sees data across seams. Valid texels get E, the others 0. */
 #include "common.cl"
 
+/* Godunov's one-sided slope for an erosion front (e grows): of the backward slope a and the
+ * forward slope b, the larger magnitude where the surface has a crest (a <= b), zero in a
+ * trough that straddles 0, the smaller magnitude otherwise. Deposition mirrors it. */
+inline float ww_godunov(float a, float b, int eroding) {
+  if (!eroding) { /* the mirror image e -> -e */
+    a = -a;
+    b = -b;
+  }
+  float s;
+  if (a <= b)
+    s = fabs(a) > fabs(b) ? a : b;
+  else if (b <= 0.0f && a >= 0.0f)
+    s = 0.0f;
+  else
+    s = fabs(a) < fabs(b) ? a : b;
+  return eroding ? s : -s;
+}
+
 __kernel void write_erosion(__constant WwSimParams* params, __global const float* height,
-                            __global const uchar* flags, __global float* erosion) {
-  const int i = get_global_id(0);
-  if (i >= params->texel_count) return;
-  erosion[i] = (flags[i] & WW_FLAG_VALID) ? params->erosion_scale * height[i] : 0.0f;
+                            __global const float* offset, __global const float* base_normal,
+                            __global const float* surface_derivatives, __global const uchar* flags,
+                            __global float* erosion) {
+  const int x = get_global_id(0);
+  const int y = get_global_id(1);
+  const int n = params->texel_count;
+  const int i = y * params->width + x;
+  if (!(flags[i] & WW_FLAG_VALID)) {
+    erosion[i] = 0.0f;
+    return;
+  }
+  const WwNeighbours o = ww_neighbours(x, y, params->width, params->height);
+  const WwVec nb = ww_load(base_normal, n, i);
+  const WwVec su = ww_load(surface_derivatives, n, i);
+  const WwVec sv = ww_load(surface_derivatives + 3 * n, n, i);
+  /* Tilt of the rest surface (depth per texel step) and the base frame's tangents. */
+  const float tilt_u = -ww_dot(su, nb), tilt_v = -ww_dot(sv, nb);
+  const WwVec tu = ww_add(su, ww_scale(nb, tilt_u));
+  const WwVec tv = ww_add(sv, ww_scale(nb, tilt_v));
+  const float guu = ww_dot(tu, tu), guv = ww_dot(tu, tv), gvv = ww_dot(tv, tv);
+  const float inv_det = 1.0f / fmax(guu * gvv - guv * guv, 1e-30f);
+  const float e = offset[i];
+  const float au = tilt_u + (e - offset[i + o.w]), bu = tilt_u + (offset[i + o.e] - e);
+  const float av = tilt_v + (e - offset[i + o.s]), bv = tilt_v + (offset[i + o.n] - e);
+  const float h0 = height[i], h1 = height[n + i];
+
+  /* Isotropic part: g from Godunov's slopes. */
+  const int eroding = h0 >= 0.0f;
+  const float pu = ww_godunov(au, bu, eroding), pv = ww_godunov(av, bv, eroding);
+  const float q = (gvv * pu * pu - 2.0f * guv * pu * pv + guu * pv * pv) * inv_det;
+  const float g = sqrt(1.0f + q);
+
+  /* Directional part: W_d . N_B + w . (pu, pv), w = G^-1 (T_u . W, T_v . W); advection with
+   * velocity -h1 w, so the slope comes from the side the information arrives from. */
+  const WwVec wind = ww_vec(params->wind[0], params->wind[1], params->wind[2]);
+  const float tw_u = ww_dot(tu, wind), tw_v = ww_dot(tv, wind);
+  const float wu = (gvv * tw_u - guv * tw_v) * inv_det;
+  const float wv = (guu * tw_v - guv * tw_u) * inv_det;
+  const float su_w = h1 * wu > 0.0f ? bu : au;
+  const float sv_w = h1 * wv > 0.0f ? bv : av;
+  const float facing = fmax(ww_dot(wind, nb) + wu * su_w + wv * sv_w, 0.0f);
+
+  erosion[i] = params->erosion_scale * (h0 * g + h1 * facing);
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include <glm/geometric.hpp>
 #include <glm/vec3.hpp>
@@ -48,29 +49,72 @@ double erosionResistance(const WwMaterial& m, double kappa) {
   return double(m.r[0]) + kappa * (double(m.r[1]) + kappa * double(m.r[2]));
 }
 
-void erosionHeight(const WwSimParams& p, const float* normal, const float* curvature,
+double curvatureResponse(const WwSimParams& p, const WwMaterial& m, double k) {
+  const double t = p.transition, rate = p.deposition_rate, r3 = m.r[3];
+  if (k >= 0.0) return 1.0 / erosionResistance(m, k);
+  if (k > -t) return r3 * (1.0 - (-k) * (1.0 + rate * t) / t);  // the erosion/deposition blend
+  return -rate * -k * r3;
+}
+
+void erosionHeight(const WwSimParams& p, const float* curvature, const float* exposure,
                    const uint8_t* material, const uint8_t* flags, float* height) {
   const size_t n = size_t(p.texel_count);
-  const dvec3 wind = {p.wind[0], p.wind[1], p.wind[2]};
+  const bool aeolian = p.model == WW_MODEL_AEOLIAN;
   for (size_t i = 0; i < n; ++i) {
     if (!isValid(flags, i)) {
-      height[i] = 0.0f;
+      height[i] = height[n + i] = 0.0f;
       continue;
     }
-    const double facing = glm::dot(wind, load(normal, n, i));
-    // Backwind side: only the global wind acts.
-    const double wt = facing > 0.0 ? facing + p.basic_wind : double(p.basic_wind);
     const WwMaterial& m = p.materials[std::min<int>(material[i], p.material_count - 1)];
-    const double k = curvature[i];
-    const double h = k >= 0.0 ? wt / erosionResistance(m, k)
-                              : -double(p.deposition_rate) * -k * wt / erosionResistance(m, 0.0);
-    height[i] = float(h);
+    const double c = curvatureResponse(p, m, curvature[i]);
+    const double iso = aeolian ? double(p.wind_gain) * p.weathering : double(p.basic_wind);
+    const double dir =
+        double(p.wind_strength) * (aeolian ? double(p.wind_gain) * exposure[i] : 1.0);
+    height[i] = float(iso * c);
+    height[n + i] = float(dir * c);
   }
 }
 
-void writeErosion(const WwSimParams& p, const float* height, const uint8_t* flags, float* erosion) {
-  for (size_t i = 0; i < size_t(p.texel_count); ++i)
-    erosion[i] = isValid(flags, i) ? float(double(p.erosion_scale) * height[i]) : 0.0f;
+namespace {
+
+/// Godunov's one-sided slope of an eroding front (see write_erosion.cl), mirrored for deposition.
+double godunov(double a, double b, bool eroding) {
+  if (!eroding) return -godunov(-a, -b, true);  // the mirror image e -> -e
+  if (a <= b) return std::abs(a) > std::abs(b) ? a : b;
+  if (b <= 0.0 && a >= 0.0) return 0.0;
+  return std::abs(a) < std::abs(b) ? a : b;
+}
+
+}  // namespace
+
+void writeErosion(const WwSimParams& p, const float* height, const float* offset,
+                  const float* base_normal, const float* sd, const uint8_t* flags, float* erosion) {
+  const size_t n = size_t(p.texel_count);
+  const size_t w = size_t(p.width);
+  const dvec3 wind = {p.wind[0], p.wind[1], p.wind[2]};
+  for (size_t i = 0; i < n; ++i) {
+    if (!isValid(flags, i)) {
+      erosion[i] = 0.0f;
+      continue;
+    }
+    const dvec3 nb = load(base_normal, n, i), su = load(sd, n, i), sv = load(sd + 3 * n, n, i);
+    const double tilt_u = -glm::dot(su, nb), tilt_v = -glm::dot(sv, nb);
+    const dvec3 tu = su + nb * tilt_u, tv = sv + nb * tilt_v;
+    const double guu = glm::dot(tu, tu), guv = glm::dot(tu, tv), gvv = glm::dot(tv, tv);
+    const double det = guu * gvv - guv * guv;
+    const double e = offset[i];
+    // Backward (a) and forward (b) slopes of d = d0 + e along u and v, depth per texel step.
+    const double au = tilt_u + (e - offset[i - 1]), bu = tilt_u + (offset[i + 1] - e);
+    const double av = tilt_v + (e - offset[i - w]), bv = tilt_v + (offset[i + w] - e);
+    const double h0 = height[i], h1 = height[n + i];
+    const double pu = godunov(au, bu, h0 >= 0), pv = godunov(av, bv, h0 >= 0);
+    const double g = std::sqrt(1.0 + (gvv * pu * pu - 2.0 * guv * pu * pv + guu * pv * pv) / det);
+    const double tw_u = glm::dot(tu, wind), tw_v = glm::dot(tv, wind);
+    const double wu = (gvv * tw_u - guv * tw_v) / det, wv = (guu * tw_v - guv * tw_u) / det;
+    const double facing = std::max(
+        glm::dot(wind, nb) + wu * (h1 * wu > 0 ? bu : au) + wv * (h1 * wv > 0 ? bv : av), 0.0);
+    erosion[i] = float(double(p.erosion_scale) * (h0 * g + h1 * facing));
+  }
 }
 
 void lowpass(const WwSimParams& p, const float* erosion, const uint8_t* flags, float* filtered) {
@@ -97,16 +141,69 @@ void lowpass(const WwSimParams& p, const float* erosion, const uint8_t* flags, f
   }
 }
 
-void addErosion(const WwSimParams& p, const float* filtered, const float* d0, const uint8_t* flags,
-                float* offset, float* eroded_total, float* deposited_total) {
+void addErosion(const WwSimParams& p, const float* filtered, const float* d0,
+                const float* thickness, const uint8_t* flags, float* offset, float* eroded_total,
+                float* deposited_total, float* through) {
   for (size_t i = 0; i < size_t(p.texel_count); ++i) {
-    if (!isValid(flags, i)) continue;
+    if (!isValid(flags, i) || through[i] != 0.0f) continue;
     const float e = offset[i];
-    const float e_new = std::clamp(e + filtered[i], -d0[i], p.max_displacement - d0[i]);
+    const float limit = 0.5f * thickness[i];
+    const float e_max = std::min(p.max_displacement - d0[i], limit);
+    const float e_new = std::clamp(e + filtered[i], -d0[i], std::max(e_max, e));
     const float delta = e_new - e;
     offset[i] = e_new;
     eroded_total[i] += std::max(delta, 0.0f);
     deposited_total[i] += std::max(-delta, 0.0f);
+    if (e_new >= limit) through[i] = 1.0f;
+  }
+}
+
+void shelter(const WwSimParams& p, const float* base_position, const float* base_normal,
+             const float* d0, const float* offset, const float* normal, const uint8_t* flags,
+             float* exposure) {
+  const size_t n = size_t(p.texel_count);
+  const int size = p.shelter_size;
+  const dvec3 wind = {p.wind[0], p.wind[1], p.wind[2]};
+  const dvec3 u = {p.shelter_u[0], p.shelter_u[1], p.shelter_u[2]};
+  const dvec3 v = {p.shelter_v[0], p.shelter_v[1], p.shelter_v[2]};
+  struct View {
+    int x0, y0;
+    float depth;
+  };
+  auto view = [&](size_t i) {
+    const dvec3 pos =
+        load(base_position, n, i) - load(base_normal, n, i) * double(d0[i] + offset[i]);
+    const double px = (glm::dot(pos, u) + p.shelter_u[3]) * p.shelter_inv_pixel;
+    const double py = (glm::dot(pos, v) + p.shelter_v[3]) * p.shelter_inv_pixel;
+    const double z = std::max(double(p.shelter_depth_offset) - glm::dot(pos, wind), 0.0);
+    return View{int(std::floor(px - 0.5)), int(std::floor(py - 0.5)), float(z)};
+  };
+  std::vector<float> depth(size_t(size) * size_t(size), std::numeric_limits<float>::infinity());
+  auto footprint = [&](const View& t, auto&& f) {
+    for (int dy = 0; dy < 2; ++dy)
+      for (int dx = 0; dx < 2; ++dx) {
+        const int x = t.x0 + dx, y = t.y0 + dy;
+        if (x >= 0 && y >= 0 && x < size && y < size)
+          f(depth[size_t(y) * size_t(size) + size_t(x)]);
+      }
+  };
+  for (size_t i = 0; i < n; ++i)
+    if (isValid(flags, i)) {
+      const View t = view(i);
+      footprint(t, [&](float& d) { d = std::min(d, t.depth); });
+    }
+  for (size_t i = 0; i < n; ++i) {
+    if (!isValid(flags, i)) {
+      exposure[i] = 0.0f;
+      continue;
+    }
+    const View t = view(i);
+    float nearest = t.depth;
+    footprint(t, [&](float& d) { nearest = std::min(nearest, d); });
+    const double c = std::max(glm::dot(wind, load(normal, n, i)), 0.05);
+    const double bias = 2.0 * std::sqrt(std::max(1.0 - c * c, 0.0)) / c / p.shelter_inv_pixel;
+    exposure[i] =
+        float(std::exp(-std::max(double(t.depth) - nearest - bias, 0.0) / p.shelter_distance));
   }
 }
 
@@ -209,15 +306,23 @@ void updateGeometry(State& s) {
 
 void step(State& s) {
   const size_t n = size_t(s.params.texel_count);
-  erosionHeight(s.params, s.normal.data(), s.curvature.data(), s.material.data(), s.flags.data(),
-                s.height.data());
-  writeErosion(s.params, s.height.data(), s.flags.data(), s.erosion.data());
-  refreshGutters(s.seams.data(), s.seams.size(), n, 1, s.erosion.data());
-  lowpass(s.params, s.erosion.data(), s.flags.data(), s.filtered.data());
-  addErosion(s.params, s.filtered.data(), s.d0.data(), s.flags.data(), s.offset.data(),
-             s.eroded_total.data(), s.deposited_total.data());
-  refreshGutters(s.seams.data(), s.seams.size(), n, 1, s.offset.data());
-  updateGeometry(s);
+  ++s.step;
+  const bool aeolian = s.params.model == WW_MODEL_AEOLIAN;
+  if (aeolian && s.step > 1 && (s.step - 1) % s.shelter_interval == 0)
+    shelter(s.params, s.base_position.data(), s.base_normal.data(), s.d0.data(), s.offset.data(),
+            s.normal.data(), s.flags.data(), s.exposure.data());
+  for (int sub = 0; sub < s.substeps; ++sub) {
+    erosionHeight(s.params, s.curvature.data(), s.exposure.data(), s.material.data(),
+                  s.flags.data(), s.height.data());
+    writeErosion(s.params, s.height.data(), s.offset.data(), s.base_normal.data(),
+                 s.surface_derivatives.data(), s.flags.data(), s.erosion.data());
+    refreshGutters(s.seams.data(), s.seams.size(), n, 1, s.erosion.data());
+    lowpass(s.params, s.erosion.data(), s.flags.data(), s.filtered.data());
+    addErosion(s.params, s.filtered.data(), s.d0.data(), s.thickness.data(), s.flags.data(),
+               s.offset.data(), s.eroded_total.data(), s.deposited_total.data(), s.through.data());
+    refreshGutters(s.seams.data(), s.seams.size(), n, 1, s.offset.data());
+    if ((sub + 1) % s.geometry_interval == 0 || sub + 1 == s.substeps) updateGeometry(s);
+  }
 }
 
 }  // namespace windworn::reference

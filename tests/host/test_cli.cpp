@@ -45,17 +45,23 @@ TEST_F(Cli, SimulateWritesStateProfileAndTrace) {
     EXPECT_TRUE(fs::exists(state / f)) << f;
   std::ifstream pin(dir / "p.json");
   const nlohmann::json profile = nlohmann::json::parse(pin);
+  std::ifstream sin(state / "state.json");
+  const nlohmann::json info = nlohmann::json::parse(sin);
+  const int substeps = info["substeps_per_step"].get<int>();
+  const int updates = info["curvature_updates_per_step"].get<int>();
+  EXPECT_EQ(info["substeps"].get<int>(), 3 * substeps);
   std::map<std::string, nlohmann::json> kernels;
   for (const auto& k : profile["kernels"]) kernels[k["name"]] = k;
   for (const char* k : {"erosion_height", "write_erosion", "lowpass", "add_erosion",
                         "update_normals", "update_curvature"}) {
     ASSERT_TRUE(kernels.count(k)) << k;
-    EXPECT_EQ(kernels[k]["count"], 3) << k;
+    const bool geometry = k[0] == 'u';  // the curvature follows the surface less often
+    EXPECT_EQ(kernels[k]["count"], 3 * (geometry ? updates : substeps)) << k;
     EXPECT_GT(kernels[k]["total_ms"].get<double>(), 0.0);
     EXPECT_LE(kernels[k]["min_ms"].get<double>(), kernels[k]["mean_ms"].get<double>());
     EXPECT_LE(kernels[k]["mean_ms"].get<double>(), kernels[k]["max_ms"].get<double>());
   }
-  EXPECT_EQ(kernels["refresh_gutters"]["count"], 6);
+  EXPECT_EQ(kernels["refresh_gutters"]["count"], 6 * substeps);
   std::ifstream tin(dir / "t.json");
   const nlohmann::json trace = nlohmann::json::parse(tin);
   size_t launches = 0;

@@ -138,6 +138,7 @@ Scene flatScene(std::array<double, 3> wind_from) {
   s.wind.basic = 3.95;
   s.materials = {MaterialSpec{0, "seed", 42, 100, 0.08}};
   s.simulation.erosion_scale = 1e-4;
+  s.simulation.model = ErosionModel::Seed;
   return s;
 }
 
@@ -163,10 +164,23 @@ TEST(Equations, ZeroWindOnFlatRegionErodesOnlyByBasicWind) {
   EXPECT_NEAR(off.data[centre], 1e-4 * 4.95 / (3.95 / 42.0), 1e-8);
 }
 
+/// H = h0 + h1 * max(W_d . N_d, 0) at texel i from the two planes of "height".
+double erosionHeightAt(const PlanarImage& height, const PlanarImage& normal, const WwSimParams& p,
+                       size_t i, double* facing_out = nullptr) {
+  const size_t n = normal.pixels();
+  const double facing = p.wind[0] * normal.data[i] + p.wind[1] * normal.data[n + i] +
+                        p.wind[2] * normal.data[2 * n + i];
+  if (facing_out) *facing_out = facing;
+  return height.data[i] + height.data[n + i] * std::max(facing, 0.0);
+}
+
 TEST(Equations, BackwindTexelsGetBasicWindOnly) {
   const ModelBundle m = torus(256);
-  Scene scene;  // wind from -x
+  Scene scene;                            // wind from -x; a built-in shape runs the seed's model
+  scene.simulation.erosion_scale = 2e-6;  // one sub-step: "height" is from the curvature read
   Simulation sim(context(), m, scene);
+  ASSERT_EQ(sim.model(), ErosionModel::Seed);
+  ASSERT_EQ(sim.substeps(), 1);
   const PlanarImage normal = sim.readMap("normal");
   const PlanarImage kappa = sim.readMap("curvature");
   sim.step();
@@ -175,12 +189,11 @@ TEST(Equations, BackwindTexelsGetBasicWindOnly) {
   size_t back = 0, front = 0;
   for (size_t i = 0; i < m.valid.size(); ++i) {
     if (!m.valid[i] || kappa.data[i] < 0) continue;
-    const double facing = p.wind[0] * normal.data[i] +
-                          p.wind[1] * normal.data[normal.pixels() + i] +
-                          p.wind[2] * normal.data[2 * normal.pixels() + i];
+    double facing = 0;
+    const double h = erosionHeightAt(height, normal, p, i, &facing);
     const double r = reference::erosionResistance(p.materials[0], kappa.data[i]);
     const double expected = facing < 0 ? p.basic_wind / r : (facing + p.basic_wind) / r;
-    ASSERT_NEAR(height.data[i], expected, 1e-4 * expected);
+    ASSERT_NEAR(h, expected, 1e-4 * expected);
     ++(facing < 0 ? back : front);
   }
   EXPECT_GT(back, 1000u);
@@ -189,22 +202,25 @@ TEST(Equations, BackwindTexelsGetBasicWindOnly) {
 
 TEST(Equations, ConcaveTexelsDeposit) {
   // R < 2r: the inner side of the tube has negative mean curvature.
-  const ModelBundle m = torus(256, 1.0, 0.6);
+  const ModelBundle m = torus(256, 1.0, 0.7);
   Scene scene;
+  scene.simulation.erosion_scale = 2e-6;  // one sub-step: "height" is from the curvature read
   Simulation sim(context(), m, scene);
+  ASSERT_EQ(sim.substeps(), 1);
   sim.step();
   const PlanarImage kappa = sim.readMap("curvature");  // what the next step's H uses
   sim.step();
   const PlanarImage height = sim.readMap("height");
   const PlanarImage offset = sim.readMap("offset");
   const PlanarImage deposited = sim.readMap("deposited_total");
+  const double t = sim.params().transition;
   size_t concave = 0;
   for (size_t i = 0; i < m.valid.size(); ++i) {
     if (!m.valid[i]) continue;
-    if (kappa.data[i] < 0) {
-      ASSERT_LT(height.data[i], 0.0f);
+    if (kappa.data[i] < -t) {
+      ASSERT_LT(height.data[i], 0.0f);  // beyond the blend band: deposition, as in the seed
     }
-    if (kappa.data[i] < -0.2f) {
+    if (kappa.data[i] < -0.4f) {
       EXPECT_LT(offset.data[i], 0.0f);  // the surface grew outward: filled with dust
       EXPECT_GT(deposited.data[i], 0.0f);
       ++concave;
@@ -214,6 +230,151 @@ TEST(Equations, ConcaveTexelsDeposit) {
     }
   }
   EXPECT_GT(concave, 1000u);
+}
+
+TEST(Equations, ErosionAndDepositionMeetContinuouslyAtZeroCurvature) {
+  // No terraces: across the kappa = 0 contours of the torus R < 2r, H changes by no more than
+  // its slope allows between neighbouring texels.
+  const ModelBundle m = torus(256, 1.0, 0.7);
+  Scene scene;
+  scene.simulation.erosion_scale = 2e-6;
+  Simulation sim(context(), m, scene);
+  ASSERT_EQ(sim.substeps(), 1);
+  const PlanarImage kappa = sim.readMap("curvature");
+  sim.step();
+  const PlanarImage height = sim.readMap("height");
+  const double h_flat = sim.params().basic_wind * sim.params().materials[0].r[3];
+  size_t crossings = 0;
+  double worst = 0;
+  for (int y = 0; y + 1 < m.height; ++y)
+    for (int x = 0; x + 1 < m.width; ++x) {
+      const size_t i = size_t(y) * m.width + x;
+      for (size_t j : {i + 1, i + size_t(m.width)}) {
+        if (!m.valid[i] || !m.valid[j]) continue;
+        if ((kappa.data[i] < 0) == (kappa.data[j] < 0)) continue;
+        ++crossings;
+        worst = std::max(worst, double(std::abs(height.data[i] - height.data[j])));
+      }
+    }
+  ASSERT_GT(crossings, 100u);
+  std::printf("largest jump of H across kappa = 0: %.3f of the flat value\n", worst / h_flat);
+  EXPECT_LT(worst, 0.1 * h_flat);  // the seed's switch jumps by the whole flat value
+}
+
+TEST(Sheltering, SurfacesBehindOthersAreShelteredAndTheFrontIsExposed) {
+  // Wind from +x onto the torus: the outer face of the near (+x) tube meets it in the open;
+  // the inner face of the far tube faces the wind too, but behind the near tube.
+  const ModelBundle m = torus(256);
+  Scene scene;
+  scene.wind.from = {1, 0, 0};
+  scene.simulation.model = ErosionModel::Aeolian;
+  Simulation sim(context(), m, scene);
+  const PlanarImage exposure = sim.readMap("exposure");
+  const PlanarImage normal = sim.readMap("normal");
+  const size_t n = normal.pixels();
+  size_t front = 0, hidden = 0, front_open = 0, hidden_sheltered = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!m.valid[i] || normal.data[i] < 0.7) continue;  // faces the wind
+    const std::array<double, 3> p = restPoint(m, i);
+    if (std::abs(p[1]) > 0.3) continue;  // near the x axis
+    if (p[0] > 1.2) {
+      ++front;
+      front_open += exposure.data[i] > 0.9f;
+    } else if (p[0] < -0.4 && p[0] > -0.8) {
+      ++hidden;
+      hidden_sheltered += exposure.data[i] < 0.05f;
+    }
+  }
+  ASSERT_GT(front, 100u);
+  ASSERT_GT(hidden, 100u);
+  EXPECT_GT(double(front_open) / front, 0.95);
+  EXPECT_GT(double(hidden_sheltered) / hidden, 0.95);
+}
+
+TEST(Sheltering, TheAeolianModelErodesTheWindwardSideMoreThanTheLee) {
+  const ModelBundle m = torus(256);
+  Scene scene;
+  scene.wind.from = {-1, 0, 0};
+  scene.simulation.model = ErosionModel::Aeolian;
+  Simulation sim(context(), m, scene);
+  const PlanarImage normal = sim.readMap("normal");
+  for (int s = 0; s < 5; ++s) sim.step();
+  const PlanarImage offset = sim.readMap("offset");
+  double wind = 0, lee = 0;
+  size_t nw = 0, nl = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const double facing = -normal.data[i];
+    const std::array<double, 3> p = restPoint(m, i);
+    if (facing > 0.5 && p[0] < 0) {  // the open windward face of the near tube
+      wind += offset.data[i];
+      ++nw;
+    } else if (facing < -0.5) {
+      lee += offset.data[i];
+      ++nl;
+    }
+  }
+  ASSERT_GT(nw, 100u);
+  ASSERT_GT(nl, 100u);
+  const double ratio = (wind / double(nw)) / (lee / double(nl));
+  std::printf("aeolian torus windward / lee mean depth: %.2f\n", ratio);
+  EXPECT_GT(ratio, 3.0);
+}
+
+TEST(Stability, SmallerTimeStepsGiveTheSameSurface) {
+  const ModelBundle m = torus(256);
+  for (ErosionModel model : {ErosionModel::Seed, ErosionModel::Aeolian}) {
+    Scene a, b;
+    a.simulation.model = b.simulation.model = model;
+    a.wind.from = b.wind.from = {-1, 0.3, 0.2};
+    b.simulation.dt = 0.3;
+    Simulation sa(context(), m, a), sb(context(), m, b);
+    for (int s = 0; s < 6; ++s) sa.step();
+    for (int s = 0; s < 20; ++s) sb.step();
+    const PlanarImage oa = sa.readMap("offset"), ob = sb.readMap("offset");
+    double diff = 0, norm = 0;
+    for (size_t i = 0; i < m.valid.size(); ++i) {
+      if (!m.valid[i]) continue;
+      diff += double(oa.data[i] - ob.data[i]) * double(oa.data[i] - ob.data[i]);
+      norm += double(oa.data[i]) * double(oa.data[i]);
+    }
+    const double nrms = std::sqrt(diff / norm);
+    std::printf("%s: 6 steps of dt 1 vs 20 of dt 0.3: nRMS %.4f (sub-steps %d / %d)\n",
+                modelName(model), nrms, sa.substeps(), sb.substeps());
+    EXPECT_LT(nrms, 0.02);
+  }
+}
+
+TEST(ThinParts, ErosionStopsWhereTheTwoSidesMeetAndMarksTheTexels) {
+  ModelBundle m = torus(128);
+  // A band of the torus made thin: half its thickness is less than a few steps of erosion.
+  const size_t n = size_t(m.width) * m.height;
+  size_t thin = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!m.valid[i]) continue;
+    if (restPoint(m, i)[2] > 0.3) {
+      m.thickness.data[i] = 0.02f;
+      ++thin;
+    }
+  }
+  ASSERT_GT(thin, 100u);
+  Scene scene;
+  scene.simulation.erosion_scale = 5e-5;  // ~0.005 per step
+  Simulation sim(context(), m, scene);
+  for (int s = 0; s < 6; ++s) sim.step();
+  const StateData state = sim.state();
+  size_t through = 0, elsewhere = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!m.valid[i]) continue;
+    EXPECT_LE(state.offset.data[i], 0.5f * m.thickness.data[i]);
+    if (state.eroded_through.data[i] != 0.0f) {
+      ++(m.thickness.data[i] == 0.02f ? through : elsewhere);
+      EXPECT_EQ(state.offset.data[i], 0.01f);
+    }
+  }
+  EXPECT_GT(through, thin / 2);
+  EXPECT_EQ(elsewhere, 0u);
+  EXPECT_EQ(state.info["eroded_through_texels"].get<size_t>(), through);
 }
 
 TEST(Equations, RotatingModelAndWindTogetherLeavesResultsUnchanged) {
@@ -253,13 +414,16 @@ TEST(Determinism, TwoRunsGiveIdenticalMaps) {
   }
 }
 
-TEST(Determinism, ResumeFromAStateBundleEqualsUninterrupted) {
+class Resume : public ::testing::TestWithParam<ErosionModel> {};
+
+TEST_P(Resume, FromAStateBundleEqualsUninterrupted) {
   const test::TempDir dir("resume");
   const ModelBundle m = torus(256);
   writeModelBundle(dir / "model", m);
   const ModelBundle model = readModelBundle(dir / "model");
   Scene scene;
   scene.wind.from = {-0.7, 0.7, 0.1};
+  scene.simulation.model = GetParam();
   Simulation whole(context(), model, scene);
   for (int s = 0; s < 6; ++s) whole.step();
 
@@ -272,16 +436,23 @@ TEST(Determinism, ResumeFromAStateBundleEqualsUninterrupted) {
   Simulation second(context(), reread, scene, &state);
   for (int s = 0; s < 3; ++s) second.step();
   EXPECT_EQ(second.stepIndex(), 6);
-  for (const char* name : {"offset", "eroded_total", "deposited_total", "normal"}) {
+  for (const char* name : {"offset", "eroded_total", "deposited_total", "normal", "exposure"}) {
     const PlanarImage x = whole.readMap(name), y = second.readMap(name);
     EXPECT_EQ(0, std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(float))) << name;
   }
 }
 
-TEST(Simulation, WholeStepMatchesTheScalarReference) {
+INSTANTIATE_TEST_SUITE_P(Models, Resume,
+                         ::testing::Values(ErosionModel::Seed, ErosionModel::Aeolian),
+                         [](const auto& info) { return std::string(modelName(info.param)); });
+
+class WholeStep : public ::testing::TestWithParam<ErosionModel> {};
+
+TEST_P(WholeStep, MatchesTheScalarReference) {
   const ModelBundle m = torus(128);
   Scene scene;
   scene.wind.from = {-1, 0.2, 0.5};
+  scene.simulation.model = GetParam();
   Simulation sim(context(), m, scene);
   reference::State ref = sim.referenceState(m);
   const size_t n = size_t(m.width) * m.height;
@@ -298,6 +469,10 @@ TEST(Simulation, WholeStepMatchesTheScalarReference) {
   ASSERT_GT(peak, 0.0);
   EXPECT_LT(worst, 1e-4 * peak);
 }
+
+INSTANTIATE_TEST_SUITE_P(Models, WholeStep,
+                         ::testing::Values(ErosionModel::Seed, ErosionModel::Aeolian),
+                         [](const auto& info) { return std::string(modelName(info.param)); });
 
 }  // namespace
 }  // namespace windworn

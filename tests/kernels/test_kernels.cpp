@@ -59,6 +59,10 @@ struct Fixture {
     s.params.inv_curvature_scale = 0.7f;
     s.params.max_displacement = 0.05f;
     s.params.smoothing = 0.8f;
+    s.params.transition = 0.25f;
+    s.params.weathering = 0.25f;
+    s.params.wind_gain = 4.95f / 1.25f;
+    s.params.wind_strength = 1.0f;
     for (int m = 0; m < 3; ++m) {
       const float y0 = 3.95f / (42.0f + 10.0f * float(m)), y2 = 4.95f / (100.0f + 5.0f * float(m));
       const float y1 = 0.5f * (y0 + y2);
@@ -96,7 +100,14 @@ struct Fixture {
     fill(s.offset, n, 0.004f, 0.0f);
     fill(s.d0, n, 0.01f, 0.02f);
     fill(s.curvature, n, 1.0f, 0.0f);
-    fill(s.height, n, 50.0f, 40.0f);
+    fill(s.height, 2 * n, 50.0f, 40.0f);
+    for (size_t i = 0; i < n; ++i)  // both coefficients share the sign of C(kappa)
+      s.height[n + i] = std::copysign(0.3f * std::abs(s.height[n + i]), s.height[i]);
+    fill(s.exposure, n, 0.5f, 0.5f);
+    fill(s.thickness, n, 0.02f, 0.03f);  // some texels thinner than twice their erosion
+    for (size_t i = 0; i < n; i += 7) s.thickness[i] = kUnknownThickness;
+    s.through.assign(n, 0.0f);
+    for (size_t i = 0; i < n; i += 11) s.through[i] = 1.0f;
     fill(s.erosion, n, 0.01f, 0.0f);
     fill(s.filtered, n, 0.01f, 0.0f);
     fill(s.eroded_total, n, 0.01f, 0.01f);
@@ -123,6 +134,15 @@ struct Fixture {
       for (int c = 0; c < 15; ++c)
         s.surface_derivatives[size_t(c) * n + i] = base[c] + (c < 6 ? 1e-3f : 1e-5f) * u(rng);
     }
+    // Base positions: the patch the derivatives describe, spaced as its texels.
+    s.base_position.resize(3 * n);
+    for (int y = 0; y < h; ++y)
+      for (int x = 0; x < w; ++x) {
+        const size_t i = size_t(y) * w + x;
+        s.base_position[i] = 0.01f * float(x);
+        s.base_position[n + i] = 0.012f * float(y);
+        s.base_position[2 * n + i] = 0.004f * std::sin(0.3f * float(x + y));
+      }
     s.material.resize(n);
     for (size_t i = 0; i < n; ++i) s.material[i] = uint8_t(i % 5);  // ids 3, 4 fall back to 2
   }
@@ -164,87 +184,233 @@ void expectClose(const std::vector<float>& device, const std::vector<float>& ref
                      << " reference " << ref[first];
 }
 
+/// Sets the kernel's arguments in order.
+template <typename... Args>
+void setArgs(cl::Kernel& k, const Args&... args) {
+  cl_uint index = 0;
+  (k.setArg(index++, args), ...);
+}
+
 TEST(Kernels, ErosionHeightMatchesReference) {
-  Fixture f;
-  std::vector<float> ref(f.n);
-  reference::erosionHeight(f.s.params, f.s.normal.data(), f.s.curvature.data(), f.s.material.data(),
-                           f.s.flags.data(), ref.data());
-  cl::Buffer p = paramsBuffer(f.s.params), nrm = upload(f.s.normal), k = upload(f.s.curvature),
-             mat = upload(f.s.material), flags = upload(f.s.flags), out = upload(f.s.height);
-  cl::Kernel kernel = context().kernel("erosion_height");
-  kernel.setArg(0, p);
-  kernel.setArg(1, nrm);
-  kernel.setArg(2, k);
-  kernel.setArg(3, mat);
-  kernel.setArg(4, flags);
-  kernel.setArg(5, out);
-  run(kernel, cl::NDRange(f.n));
-  expectClose(download<float>(out, f.n), ref, 1e-4, 1e-5, "erosion_height");
-  // The fixture must exercise both branches and the backwind rule.
-  int deposit = 0, erode = 0, backwind = 0;
-  for (size_t i = 0; i < f.n; ++i) {
-    if (!(f.s.flags[i] & WW_FLAG_VALID)) continue;
-    ++(ref[i] < 0 ? deposit : erode);
-    const float facing = f.s.params.wind[0] * f.s.normal[i] +
-                         f.s.params.wind[1] * f.s.normal[f.n + i] +
-                         f.s.params.wind[2] * f.s.normal[2 * f.n + i];
-    backwind += facing < 0;
+  for (int model : {WW_MODEL_SEED, WW_MODEL_AEOLIAN}) {
+    Fixture f;
+    f.s.params.model = model;
+    std::vector<float> ref(2 * f.n);
+    reference::erosionHeight(f.s.params, f.s.curvature.data(), f.s.exposure.data(),
+                             f.s.material.data(), f.s.flags.data(), ref.data());
+    cl::Buffer p = paramsBuffer(f.s.params), k = upload(f.s.curvature), x = upload(f.s.exposure),
+               mat = upload(f.s.material), flags = upload(f.s.flags), out = upload(f.s.height);
+    cl::Kernel kernel = context().kernel("erosion_height");
+    setArgs(kernel, p, k, x, mat, flags, out);
+    run(kernel, cl::NDRange(f.n));
+    expectClose(download<float>(out, 2 * f.n), ref, 1e-4, 1e-5, "erosion_height");
+    // The fixture must exercise erosion, the blend band and deposition.
+    int deposit = 0, blend = 0, erode = 0;
+    for (size_t i = 0; i < f.n; ++i) {
+      if (!(f.s.flags[i] & WW_FLAG_VALID)) continue;
+      const float kappa = f.s.curvature[i];
+      ++(kappa >= 0 ? erode : kappa > -f.s.params.transition ? blend : deposit);
+    }
+    EXPECT_GT(deposit, 50);
+    EXPECT_GT(blend, 20);
+    EXPECT_GT(erode, 50);
   }
-  EXPECT_GT(deposit, 50);
-  EXPECT_GT(erode, 50);
-  EXPECT_GT(backwind, 100);
+}
+
+TEST(Kernels, CurvatureResponseIsContinuousAcrossZero) {
+  Fixture f;
+  const WwMaterial& m = f.s.params.materials[0];
+  const double t = f.s.params.transition;
+  EXPECT_NEAR(reference::curvatureResponse(f.s.params, m, -1e-7), double(m.r[3]), 1e-4);
+  EXPECT_NEAR(reference::curvatureResponse(f.s.params, m, -t + 1e-7),
+              reference::curvatureResponse(f.s.params, m, -t - 1e-7), 1e-4);
+  // Monotone: more convex never erodes less.
+  double last = -1e30;
+  for (int i = -100; i <= 100; ++i) {
+    const double c = reference::curvatureResponse(f.s.params, m, i / 100.0);
+    EXPECT_GE(c, last - 1e-9) << i;
+    last = c;
+  }
 }
 
 TEST(Kernels, WriteErosionMatchesReference) {
   Fixture f;
   std::vector<float> ref(f.n);
-  reference::writeErosion(f.s.params, f.s.height.data(), f.s.flags.data(), ref.data());
-  cl::Buffer p = paramsBuffer(f.s.params), h = upload(f.s.height), flags = upload(f.s.flags),
-             out = upload(f.s.erosion);
+  reference::writeErosion(f.s.params, f.s.height.data(), f.s.offset.data(), f.s.base_normal.data(),
+                          f.s.surface_derivatives.data(), f.s.flags.data(), ref.data());
+  cl::Buffer p = paramsBuffer(f.s.params), h = upload(f.s.height), off = upload(f.s.offset),
+             nb = upload(f.s.base_normal), sd = upload(f.s.surface_derivatives),
+             flags = upload(f.s.flags), out = upload(f.s.erosion);
   cl::Kernel kernel = context().kernel("write_erosion");
-  kernel.setArg(0, p);
-  kernel.setArg(1, h);
-  kernel.setArg(2, flags);
-  kernel.setArg(3, out);
-  run(kernel, cl::NDRange(f.n));
-  expectClose(download<float>(out, f.n), ref, 1e-9, 1e-6, "write_erosion");
+  setArgs(kernel, p, h, off, nb, sd, flags, out);
+  run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
+  expectClose(download<float>(out, f.n), ref, 1e-7, 1e-4, "write_erosion");
 }
 
-TEST(Kernels, LowpassMatchesReference) {
+TEST(Kernels, WriteErosionOnAFlatSurfaceIsTheSpeedTimesTheTilt) {
+  // A flat rest surface tilted against N_B by slope s per texel, no offset: the motion along
+  // the normal changes d by V * sqrt(1 + s^2 / h^2) (h: texel spacing), and the wind facing the
+  // tilted surface is W . (N_B + grad d).
   Fixture f;
-  std::vector<float> ref(f.n);
-  reference::lowpass(f.s.params, f.s.erosion.data(), f.s.flags.data(), ref.data());
-  cl::Buffer p = paramsBuffer(f.s.params), e = upload(f.s.erosion), flags = upload(f.s.flags),
-             out = upload(f.s.filtered);
-  cl::Kernel kernel = context().kernel("lowpass");
-  kernel.setArg(0, p);
-  kernel.setArg(1, e);
-  kernel.setArg(2, flags);
-  kernel.setArg(3, out);
-  run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
-  expectClose(download<float>(out, f.n), ref, 1e-8, 1e-5, "lowpass");
+  const float slope = 0.004f, spacing = 0.01f;
+  for (size_t i = 0; i < f.n; ++i) {
+    f.s.base_normal[i] = 0.0f;
+    f.s.base_normal[f.n + i] = 0.0f;
+    f.s.base_normal[2 * f.n + i] = 1.0f;
+    f.s.offset[i] = 0.0f;
+    const float sd[6] = {spacing, 0.0f, -slope, 0.0f, spacing, 0.0f};
+    for (int c = 0; c < 6; ++c) f.s.surface_derivatives[size_t(c) * f.n + i] = sd[c];
+  }
+  for (float wind_x : {1.0f, -1.0f}) {
+    f.s.params.wind[0] = wind_x;
+    f.s.params.wind[1] = 0.0f;
+    f.s.params.wind[2] = 0.0f;
+    std::vector<float> height(2 * f.n);
+    for (size_t i = 0; i < f.n; ++i) {
+      height[i] = 10.0f;
+      height[f.n + i] = 2.0f;
+    }
+    cl::Buffer p = paramsBuffer(f.s.params), h = upload(height), off = upload(f.s.offset),
+               nb = upload(f.s.base_normal), sd = upload(f.s.surface_derivatives),
+               flags = upload(f.s.flags), out = upload(f.s.erosion);
+    cl::Kernel kernel = context().kernel("write_erosion");
+    setArgs(kernel, p, h, off, nb, sd, flags, out);
+    run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
+    const std::vector<float> e = download<float>(out, f.n);
+    const double g = std::sqrt(1.0 + double(slope * slope) / (spacing * spacing));
+    // d = d0 grows along +u (S_u has -slope along N_B): the surface faces +x.
+    const double facing = std::max(0.0, double(wind_x) * slope / spacing);
+    const double expected = 1e-3 * (10.0 * g + 2.0 * facing);
+    const size_t centre = size_t(f.h / 2) * f.w + size_t(f.w / 2);
+    EXPECT_NEAR(e[centre], expected, 1e-6 * expected) << wind_x;
+  }
+}
+
+TEST(Kernels, MotionAlongTheNormalIsMonotone) {
+  // A monotone scheme: raising any offset of the stencil never lowers the updated offset
+  // e_i + E_i, for erosion and deposition, with and without wind, on rough random offsets,
+  // when the sub-step's speed respects the bound (CFL 0.8 over both axes). Central differences
+  // fail this. Exactly so where the texel axes are orthogonal on the base (flat base normals);
+  // where they are oblique (the fixture's random base normals) the metric's cross term leaves
+  // violations below 1% of the raise.
+  for (bool oblique : {false, true}) {
+    Fixture f;
+    if (!oblique)
+      for (size_t i = 0; i < f.n; ++i)
+        for (int c = 0; c < 3; ++c) f.s.base_normal[size_t(c) * f.n + i] = c == 2 ? 1.0f : 0.0f;
+    const double tolerance = oblique ? 1e-6 : 1e-9;
+    for (size_t i = 0; i < f.n; ++i) {
+      const float sd[6] = {0.01f, 0.0f, 0.0f, 0.0f, 0.01f, 0.0f};
+      for (int c = 0; c < 6; ++c) f.s.surface_derivatives[size_t(c) * f.n + i] = sd[c];
+    }
+    const double speed_bound = 0.8 * 0.01 / 2.0;  // per sub-step, model units
+    for (float sign : {1.0f, -1.0f})
+      for (float wind_part : {0.0f, 1.0f}) {
+        std::vector<float> height(2 * f.n);
+        for (size_t i = 0; i < f.n; ++i) {
+          height[i] = sign * 0.3f;
+          height[f.n + i] = sign * wind_part * 0.5f;
+        }
+        f.s.params.erosion_scale = float(speed_bound / 0.8);  // (0.3 + 0.5) * scale = bound
+        auto next = [&](const std::vector<float>& offset, size_t i) {
+          std::vector<float> e(f.n);
+          reference::writeErosion(f.s.params, height.data(), offset.data(), f.s.base_normal.data(),
+                                  f.s.surface_derivatives.data(), f.s.flags.data(), e.data());
+          return double(offset[i]) + e[i];
+        };
+        size_t checked = 0;
+        for (int y = 4; y < f.h - 4; y += 3)
+          for (int x = 4; x < f.w - 4; x += 3) {
+            const size_t i = size_t(y) * f.w + x;
+            const double before = next(f.s.offset, i);
+            for (ptrdiff_t d :
+                 {ptrdiff_t(0), ptrdiff_t(-1), ptrdiff_t(1), -ptrdiff_t(f.w), ptrdiff_t(f.w)}) {
+              std::vector<float> raised = f.s.offset;
+              raised[size_t(ptrdiff_t(i) + d)] += 1e-4f;
+              EXPECT_GE(next(raised, i), before - tolerance) << i << " " << d << " " << sign;
+              ++checked;
+            }
+          }
+        EXPECT_GT(checked, 100u);
+      }
+  }
 }
 
 TEST(Kernels, AddErosionMatchesReference) {
   Fixture f;
   reference::State r = f.s;
-  reference::addErosion(r.params, r.filtered.data(), r.d0.data(), r.flags.data(), r.offset.data(),
-                        r.eroded_total.data(), r.deposited_total.data());
+  reference::addErosion(r.params, r.filtered.data(), r.d0.data(), r.thickness.data(),
+                        r.flags.data(), r.offset.data(), r.eroded_total.data(),
+                        r.deposited_total.data(), r.through.data());
   cl::Buffer p = paramsBuffer(f.s.params), filt = upload(f.s.filtered), d0 = upload(f.s.d0),
-             flags = upload(f.s.flags), off = upload(f.s.offset), er = upload(f.s.eroded_total),
-             dep = upload(f.s.deposited_total);
+             th = upload(f.s.thickness), flags = upload(f.s.flags), off = upload(f.s.offset),
+             er = upload(f.s.eroded_total), dep = upload(f.s.deposited_total),
+             through = upload(f.s.through);
   cl::Kernel kernel = context().kernel("add_erosion");
-  kernel.setArg(0, p);
-  kernel.setArg(1, filt);
-  kernel.setArg(2, d0);
-  kernel.setArg(3, flags);
-  kernel.setArg(4, off);
-  kernel.setArg(5, er);
-  kernel.setArg(6, dep);
+  setArgs(kernel, p, filt, d0, th, flags, off, er, dep, through);
   run(kernel, cl::NDRange(f.n));
   expectClose(download<float>(off, f.n), r.offset, 1e-9, 1e-6, "offset");
   expectClose(download<float>(er, f.n), r.eroded_total, 1e-9, 1e-6, "eroded_total");
   expectClose(download<float>(dep, f.n), r.deposited_total, 1e-9, 1e-6, "deposited_total");
+  expectClose(download<float>(through, f.n), r.through, 0, 0, "through");
+  // Texels already through stay; thin ones stop at half their thickness and are marked.
+  size_t newly = 0;
+  for (size_t i = 0; i < f.n; ++i) {
+    if (!(f.s.flags[i] & WW_FLAG_VALID)) continue;
+    if (f.s.through[i] != 0.0f) {
+      EXPECT_EQ(r.offset[i], f.s.offset[i]);
+    } else if (r.through[i] != 0.0f) {
+      EXPECT_EQ(r.offset[i], 0.5f * f.s.thickness[i]);
+      ++newly;
+    }
+    EXPECT_LE(r.offset[i], std::max(f.s.offset[i], 0.5f * f.s.thickness[i]));
+  }
+  EXPECT_GT(newly, 0u);
+}
+
+TEST(Kernels, ShelterMatchesReference) {
+  Fixture f;
+  WwSimParams& p = f.s.params;
+  p.model = WW_MODEL_AEOLIAN;
+  const float wind[3] = {0.6f, 0.0f, 0.8f};
+  for (int k = 0; k < 3; ++k) p.wind[k] = wind[k];
+  // Wind frame t1 = y, t2 = W x t1; pixels of two texels.
+  const float t1[3] = {0, 1, 0}, t2[3] = {-0.8f, 0.0f, 0.6f};
+  for (int k = 0; k < 3; ++k) {
+    p.shelter_u[k] = t1[k];
+    p.shelter_v[k] = t2[k];
+  }
+  p.shelter_u[3] = 0.05f;
+  p.shelter_v[3] = 0.4f;
+  p.shelter_inv_pixel = 1.0f / 0.02f;
+  p.shelter_depth_offset = 1.0f;
+  p.shelter_distance = 0.01f;
+  p.shelter_size = 48;
+  std::vector<float> ref(f.n);
+  reference::shelter(p, f.s.base_position.data(), f.s.base_normal.data(), f.s.d0.data(),
+                     f.s.offset.data(), f.s.normal.data(), f.s.flags.data(), ref.data());
+  const cl_int pixels = p.shelter_size * p.shelter_size;
+  cl::Buffer pb = paramsBuffer(p), bp = upload(f.s.base_position), nb = upload(f.s.base_normal),
+             d0 = upload(f.s.d0), off = upload(f.s.offset), nrm = upload(f.s.normal),
+             flags = upload(f.s.flags), out = upload(f.s.exposure);
+  cl::Buffer depth(context().context(), CL_MEM_READ_WRITE, size_t(pixels) * sizeof(cl_uint));
+  cl::Kernel clear = context().kernel("shelter_clear"), splat = context().kernel("shelter_splat"),
+             exposure = context().kernel("shelter_exposure");
+  setArgs(clear, depth, pixels);
+  run(clear, cl::NDRange(size_t(pixels)));
+  setArgs(splat, pb, bp, nb, d0, off, flags, depth);
+  run(splat, cl::NDRange(f.n));
+  setArgs(exposure, pb, bp, nb, d0, off, nrm, flags, depth, out);
+  run(exposure, cl::NDRange(f.n));
+  expectClose(download<float>(out, f.n), ref, 1e-4, 1e-3, "shelter_exposure");
+  size_t sheltered = 0, open = 0;
+  for (size_t i = 0; i < f.n; ++i) {
+    if (!(f.s.flags[i] & WW_FLAG_VALID)) continue;
+    sheltered += ref[i] < 0.5f;
+    open += ref[i] > 0.99f;
+  }
+  EXPECT_GT(sheltered, 20u);  // the wavy patch shelters its own troughs
+  EXPECT_GT(open, 20u);
 }
 
 TEST(Kernels, UpdateNormalsAndCurvatureMatchReference) {

@@ -140,48 +140,54 @@ int runBench(const BenchOptions& options) {
     popt.shape = "torus";
     popt.resolution = size;
     const ModelBundle model = makeParametricModel(popt);
-    Scene scene;
-    Simulation sim(cl, model, scene);
-    sim.step();  // warm-up: first launches build and JIT the work-group functions
-    sim.step();
-    sim.resetProfile();
-    for (int s = 0; s < steps; ++s) sim.step();
-    const nlohmann::json profile = sim.profileJson();
-    const double step_ms = profile["step_ms"]["mean"].get<double>();
-    const double triad_gbps = triadBandwidth(cl, triad_elements, options.quick ? 3 : 5);
-    const double bytes = sim.bytesPerStep();
-    const double limit_ms = bytes / (triad_gbps * 1e9) * 1e3;
+    // Both physics on the same model and device: the aeolian step includes its sheltering pass.
+    for (ErosionModel physics : {ErosionModel::Seed, ErosionModel::Aeolian}) {
+      Scene scene;
+      scene.simulation.model = physics;
+      Simulation sim(cl, model, scene);
+      sim.step();  // warm-up: first launches build and JIT the work-group functions
+      sim.step();
+      sim.resetProfile();
+      for (int s = 0; s < steps; ++s) sim.step();
+      const nlohmann::json profile = sim.profileJson();
+      const double step_ms = profile["step_ms"]["mean"].get<double>();
+      const double triad_gbps = triadBandwidth(cl, triad_elements, options.quick ? 3 : 5);
+      const double bytes = sim.bytesPerStep();
+      const double limit_ms = bytes / (triad_gbps * 1e9) * 1e3;
 
-    // The scalar reference for the same step (single thread, double where the kernels use
-    // float); fewer repetitions at the large sizes.
-    reference::State ref = sim.referenceState(model);
-    const int ref_steps = size >= 2048 || options.quick ? 1 : 2;
-    const auto t0 = std::chrono::steady_clock::now();
-    for (int s = 0; s < ref_steps; ++s) reference::step(ref);
-    const double ref_ms =
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
-        ref_steps;
+      // The scalar reference for the same step (single thread, double where the kernels use
+      // float); fewer repetitions at the large sizes.
+      reference::State ref = sim.referenceState(model);
+      const int ref_steps = size >= 2048 || options.quick ? 1 : 2;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int s = 0; s < ref_steps; ++s) reference::step(ref);
+      const double ref_ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() /
+          ref_steps;
 
-    nlohmann::json line;
-    line["bench"] = "simulation";
-    line["device"] = info.device;
-    line["atlas"] = size;
-    line["texels"] = size_t(size) * size;
-    line["steps_timed"] = steps;
-    line["step_ms"] = step_ms;
-    line["step_ms_min"] = profile["step_ms"]["min"];
-    nlohmann::json kernels;
-    for (const auto& k : profile["kernels"]) kernels[k["name"].get<std::string>()] = k["mean_ms"];
-    line["kernel_ms"] = kernels;
-    line["bytes_per_step"] = bytes;
-    line["smoothing_iterations"] = sim.smoothingIterations();
-    line["achieved_gbps"] = bytes / (step_ms * 1e-3) * 1e-9;
-    line["triad_gbps"] = triad_gbps;
-    line["bandwidth_limit_ms"] = limit_ms;
-    line["ratio_to_bandwidth_limit"] = step_ms / limit_ms;
-    line["reference_ms_per_step"] = ref_ms;
-    line["speedup_vs_reference"] = ref_ms / step_ms;
-    std::cout << line.dump() << std::endl;
+      nlohmann::json line;
+      line["bench"] = "simulation";
+      line["model"] = modelName(physics);
+      line["substeps"] = sim.substeps();
+      line["device"] = info.device;
+      line["atlas"] = size;
+      line["texels"] = size_t(size) * size;
+      line["steps_timed"] = steps;
+      line["step_ms"] = step_ms;
+      line["step_ms_min"] = profile["step_ms"]["min"];
+      nlohmann::json kernels;
+      for (const auto& k : profile["kernels"]) kernels[k["name"].get<std::string>()] = k["mean_ms"];
+      line["kernel_ms"] = kernels;
+      line["bytes_per_step"] = bytes;
+      line["smoothing_iterations"] = sim.smoothingIterations();
+      line["achieved_gbps"] = bytes / (step_ms * 1e-3) * 1e-9;
+      line["triad_gbps"] = triad_gbps;
+      line["bandwidth_limit_ms"] = limit_ms;
+      line["ratio_to_bandwidth_limit"] = step_ms / limit_ms;
+      line["reference_ms_per_step"] = ref_ms;
+      line["speedup_vs_reference"] = ref_ms / step_ms;
+      std::cout << line.dump() << std::endl;
+    }
   }
   // Rendering: relief vs the tessellated reference on the torus after 10 real erosion steps,
   // at two atlas resolutions, and a 36-frame turntable with PNG encoding.

@@ -160,15 +160,14 @@ BaseProjection buildBaseProjection(const ModelBundle& model) {
   return out;
 }
 
-int stableSmoothingIterations(double diffusion, const BaseProjection& projection) {
-  // A Gaussian kernel of variance s2 keeps the explicit diffusion update with coefficient D
-  // stable iff D < e * s2 / 2 (the worst mode, k^2 = 2 / s2, of D k^2 exp(-k^2 s2 / 2) < 2). We
-  // ask for twice the variance. The restriction/prolongation pair contributes about h^2 / 6 of
-  // the shortest edges; each smoother iteration adds `iteration_variance`.
-  const double needed = 4.0 * diffusion / std::exp(1.0);
-  const double remaining = needed - projection.iteration_variance / 3.0;
+int smoothingIterations(double variance, const BaseProjection& projection) {
+  // The restriction/prolongation pair contributes about h^2 / 6 of the shortest edges, a third
+  // of one iteration's variance; each smoother iteration adds `iteration_variance`.
+  if (!(projection.iteration_variance > 0)) return 0;
+  const double remaining = variance - projection.iteration_variance / 3.0;
   if (remaining <= 0) return 0;
-  return std::min(256, int(std::ceil(remaining / projection.iteration_variance)));
+  return int(std::min<double>(kMaxSmoothingIterations,
+                              std::ceil(remaining / projection.iteration_variance)));
 }
 
 }  // namespace windworn

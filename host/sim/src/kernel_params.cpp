@@ -20,9 +20,11 @@ std::array<double, 2> emediumBounds(double e_min, double e_max, double basic_win
 }
 
 ResolvedParams resolveParams(const Scene& scene, int width, int height, double diagonal,
-                             double max_displacement, double curvature_scale) {
+                             double max_displacement, double curvature_scale, bool builtin_shape) {
   ResolvedParams out;
   WwSimParams& p = out.params;
+  out.model = resolvedModel(scene, builtin_shape);
+  p.model = out.model == ErosionModel::Aeolian ? WW_MODEL_AEOLIAN : WW_MODEL_SEED;
   p.width = width;
   p.height = height;
   p.texel_count = width * height;
@@ -82,7 +84,15 @@ ResolvedParams resolveParams(const Scene& scene, int width, int height, double d
 
   const SimulationSpec& sim = scene.simulation;
   out.erosion_scale = sim.erosion_scale ? *sim.erosion_scale : kAutoErosionScale * diagonal;
-  p.erosion_scale = float(out.erosion_scale);
+  p.erosion_scale = float(out.erosion_scale * sim.dt);
+  p.transition = float(sim.transition);
+  // Aeolian: weathering w plus the sheltered directional wind, scaled so that a texel with
+  // kappa = 1 facing the wind in the open loses Emax as in the seed (docs/simulation.md).
+  p.weathering = float(scene.wind.weathering);
+  p.wind_strength = float(scene.wind.strength);
+  p.wind_gain = out.model == ErosionModel::Aeolian
+                    ? float((1.0 + basic) / (1.0 + scene.wind.weathering))
+                    : 1.0f;
   p.deposition_rate = float(sim.deposition_rate);
   p.inv_curvature_scale = float(1.0 / curvature_scale);
   p.max_displacement = float(max_displacement);

@@ -37,6 +37,20 @@ void validate(const Scene& s, const SceneReporter& r) {
     r.fail("simulation.curvature_percentile", "must be in (0, 1]");
   if (!(sim.smoothing >= 0 && sim.smoothing <= 1))
     r.fail("simulation.smoothing", "must be in [0, 1]");
+  if (!(sim.dt > 0 && sim.dt <= 100)) r.fail("simulation.dt", "must be in (0, 100]");
+  if (sim.feature_size && !(std::isfinite(*sim.feature_size) && *sim.feature_size > 0))
+    r.fail("simulation.feature_size", "must be > 0 or \"auto\"");
+  if (!(sim.transition > 0 && sim.transition <= 1))
+    r.fail("simulation.transition", "must be in (0, 1]");
+  if (!(s.wind.strength >= 0 && s.wind.strength <= 10))
+    r.fail("wind.strength", "must be in [0, 10]");
+  if (!(s.wind.weathering > 0 && s.wind.weathering <= 10))
+    r.fail("wind.weathering", "must be in (0, 10]");
+  if (s.wind.shelter_distance &&
+      !(std::isfinite(*s.wind.shelter_distance) && *s.wind.shelter_distance > 0))
+    r.fail("wind.shelter_distance", "must be > 0 or \"auto\"");
+  if (s.wind.shelter_interval < 1 || s.wind.shelter_interval > 1000)
+    r.fail("wind.shelter_interval", "must be in [1, 1000]");
   if (s.mesh.any()) {
     MeshPreprocessOptions o;
     applyMeshSpec(s.mesh, o);
@@ -64,6 +78,15 @@ void validate(const Scene& s, const SceneReporter& r) {
 
 }  // namespace
 
+ErosionModel resolvedModel(const Scene& scene, bool builtin_shape) {
+  if (scene.simulation.model) return *scene.simulation.model;
+  return builtin_shape ? ErosionModel::Seed : ErosionModel::Aeolian;
+}
+
+const char* modelName(ErosionModel model) {
+  return model == ErosionModel::Seed ? "seed" : "aeolian";
+}
+
 void applyMeshSpec(const MeshSpec& mesh, MeshPreprocessOptions& o) {
   if (mesh.base_faces) o.base_faces = *mesh.base_faces;
   if (mesh.alpha) o.alpha_rel = *mesh.alpha;
@@ -83,9 +106,18 @@ std::string sceneToJson(const Scene& s) {
   j["resolution"] = s.resolution;
   j["wind"]["from"] = s.wind.from;
   j["wind"]["basic"] = s.wind.basic ? nlohmann::json(*s.wind.basic) : nlohmann::json("auto");
+  j["wind"]["strength"] = s.wind.strength;
+  j["wind"]["weathering"] = s.wind.weathering;
+  j["wind"]["shelter_distance"] =
+      s.wind.shelter_distance ? nlohmann::json(*s.wind.shelter_distance) : "auto";
+  j["wind"]["shelter_interval"] = s.wind.shelter_interval;
   const SimulationSpec& sim = s.simulation;
   j["simulation"] = {
       {"steps", sim.steps},
+      {"model", sim.model ? modelName(*sim.model) : "auto"},
+      {"dt", sim.dt},
+      {"feature_size", sim.feature_size ? nlohmann::json(*sim.feature_size) : "auto"},
+      {"transition", sim.transition},
       {"erosion_scale", sim.erosion_scale ? nlohmann::json(*sim.erosion_scale) : "auto"},
       {"deposition_rate", sim.deposition_rate},
       {"curvature_scale", sim.curvature_scale ? nlohmann::json(*sim.curvature_scale) : "auto"},
@@ -125,7 +157,29 @@ Scene sceneFromJson(const std::string& text, const fs::path& origin) {
       return v.get<double>();
     };
     s.wind.basic = opt(j.at("wind").at("basic"));
+    // Scenes stored before a field existed take its default.
+    const nlohmann::json& wind = j.at("wind");
+    if (wind.contains("strength")) s.wind.strength = wind.at("strength").get<double>();
+    if (wind.contains("weathering")) s.wind.weathering = wind.at("weathering").get<double>();
+    if (wind.contains("shelter_distance"))
+      s.wind.shelter_distance = opt(wind.at("shelter_distance"));
+    if (wind.contains("shelter_interval"))
+      s.wind.shelter_interval = wind.at("shelter_interval").get<int>();
     const nlohmann::json& sim = j.at("simulation");
+    if (sim.contains("model")) {
+      const std::string m = sim.at("model").get<std::string>();
+      if (m == "seed")
+        s.simulation.model = ErosionModel::Seed;
+      else if (m == "aeolian")
+        s.simulation.model = ErosionModel::Aeolian;
+      else if (m != "auto")
+        r.fail("simulation.model", "must be \"seed\", \"aeolian\" or \"auto\"");
+    } else {
+      s.simulation.model = ErosionModel::Seed;  // stored before the aeolian model existed
+    }
+    if (sim.contains("dt")) s.simulation.dt = sim.at("dt").get<double>();
+    if (sim.contains("feature_size")) s.simulation.feature_size = opt(sim.at("feature_size"));
+    if (sim.contains("transition")) s.simulation.transition = sim.at("transition").get<double>();
     s.simulation.steps = sim.at("steps").get<int>();
     s.simulation.erosion_scale = opt(sim.at("erosion_scale"));
     s.simulation.deposition_rate = sim.at("deposition_rate").get<double>();

@@ -72,23 +72,44 @@ Scene readScene(const fs::path& file) {
   if (auto n = root.get("wind")) {
     const toml::table* t = n->as_table();
     if (!t) r.fail("wind", "must be a table");
-    checkKeys(*t, {"from", "basic"}, "wind.", r);
+    checkKeys(*t,
+              {"from", "basic", "strength", "weathering", "shelter_distance", "shelter_interval"},
+              "wind.", r);
     if (auto f = t->get("from")) {
       const toml::array* a = f->as_array();
       if (!a || a->size() != 3) r.fail("wind.from", "must be an array of 3 numbers");
       for (size_t k = 0; k < 3; ++k) s.wind.from[k] = number(*a->get(k), "wind.from", r);
     }
     if (auto b = t->get("basic")) s.wind.basic = numberOrAuto(*b, "wind.basic", r);
+    if (auto v = t->get("strength")) s.wind.strength = number(*v, "wind.strength", r);
+    if (auto v = t->get("weathering")) s.wind.weathering = number(*v, "wind.weathering", r);
+    if (auto v = t->get("shelter_distance"))
+      s.wind.shelter_distance = numberOrAuto(*v, "wind.shelter_distance", r);
+    if (auto v = t->get("shelter_interval"))
+      s.wind.shelter_interval = integer(*v, "wind.shelter_interval", r);
   }
   if (auto n = root.get("simulation")) {
     const toml::table* t = n->as_table();
     if (!t) r.fail("simulation", "must be a table");
     checkKeys(*t,
-              {"steps", "erosion_scale", "deposition_rate", "curvature_scale",
-               "curvature_percentile", "smoothing"},
+              {"steps", "model", "dt", "feature_size", "transition", "erosion_scale",
+               "deposition_rate", "curvature_scale", "curvature_percentile", "smoothing"},
               "simulation.", r);
     SimulationSpec& sim = s.simulation;
     if (auto v = t->get("steps")) sim.steps = integer(*v, "simulation.steps", r);
+    if (auto v = t->get("model")) {
+      const std::optional<std::string> m = v->value<std::string>();
+      if (m == "seed")
+        sim.model = ErosionModel::Seed;
+      else if (m == "aeolian")
+        sim.model = ErosionModel::Aeolian;
+      else if (m != "auto")
+        r.fail("simulation.model", "must be \"seed\", \"aeolian\" or \"auto\"");
+    }
+    if (auto v = t->get("dt")) sim.dt = number(*v, "simulation.dt", r);
+    if (auto v = t->get("feature_size"))
+      sim.feature_size = numberOrAuto(*v, "simulation.feature_size", r);
+    if (auto v = t->get("transition")) sim.transition = number(*v, "simulation.transition", r);
     if (auto v = t->get("erosion_scale"))
       sim.erosion_scale = numberOrAuto(*v, "simulation.erosion_scale", r);
     if (auto v = t->get("deposition_rate"))

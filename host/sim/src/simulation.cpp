@@ -8,6 +8,8 @@
 #include <cstddef>
 
 #include <fmt/format.h>
+#include <glm/geometric.hpp>
+#include <glm/vec3.hpp>
 
 #include "windworn/error.h"
 #include "windworn/kernel_params.h"
@@ -15,9 +17,11 @@
 namespace windworn {
 
 static_assert(sizeof(WwMaterial) == 16);
-static_assert(sizeof(WwSimParams) == 64 + 16 * WW_MAX_MATERIALS);
+static_assert(sizeof(WwSimParams) == 128 + 16 * WW_MAX_MATERIALS);
 static_assert(offsetof(WwSimParams, wind) == 16);
-static_assert(offsetof(WwSimParams, materials) == 64);
+static_assert(offsetof(WwSimParams, shelter_u) == 32 && offsetof(WwSimParams, shelter_v) == 48);
+static_assert(offsetof(WwSimParams, basic_wind) == 64 && offsetof(WwSimParams, model) == 112);
+static_assert(offsetof(WwSimParams, materials) == 128);
 // SeamEntry is uploaded as it is: the layout of the kernels' WwSeam (windworn_shared.h).
 static_assert(sizeof(SeamEntry) == 36 && offsetof(SeamEntry, src) == 4 &&
               offsetof(SeamEntry, weight) == 20);
@@ -42,11 +46,21 @@ double curvaturePercentile(const std::vector<float>& vertex_curvature, double pe
   return v > 1e-9 / diagonal ? v : 1.0 / diagonal;
 }
 
+/// The wind terms' largest values (soil units): the isotropic part and the directional part at
+/// full exposure, for the kernels' model.
+double isotropicWind(const WwSimParams& p) {
+  return p.model == WW_MODEL_AEOLIAN ? double(p.wind_gain) * p.weathering : double(p.basic_wind);
+}
+double directionalWind(const WwSimParams& p) {
+  return double(p.wind_strength) * (p.model == WW_MODEL_AEOLIAN ? double(p.wind_gain) : 1.0);
+}
+
 /// The steepest slope of H(kappa) over [-1, 1] for any material, soil units per unit kappa,
-/// with the strongest wind (Wt = 1 + basicW).
+/// with the strongest wind (the curvature response C of erosion_height).
 double steepestErosionSlope(const WwSimParams& p) {
   double slope = 0;
-  const double wt = 1.0 + p.basic_wind;
+  const double wt = isotropicWind(p) + directionalWind(p);
+  const double t = p.transition;
   for (int m = 0; m < p.material_count; ++m) {
     const WwMaterial& mat = p.materials[m];
     for (int i = 0; i <= 100; ++i) {
@@ -55,9 +69,41 @@ double steepestErosionSlope(const WwSimParams& p) {
       const double dr = double(mat.r[1]) + 2.0 * k * double(mat.r[2]);
       slope = std::max(slope, wt * std::abs(dr) / (r * r));
     }
+    slope = std::max(slope, wt * double(mat.r[3]) * (1.0 + double(p.deposition_rate) * t) / t);
     slope = std::max(slope, double(p.deposition_rate) * wt * double(mat.r[3]));
   }
   return slope;
+}
+
+/// The largest erosion or deposition speed, soil units per step.
+double fastestErosion(const WwSimParams& p) {
+  double c = 0;
+  for (int m = 0; m < p.material_count; ++m) {
+    const WwMaterial& mat = p.materials[m];
+    c = std::max({c, 1.0 / reference::erosionResistance(mat, 1.0), double(mat.r[3]),
+                  double(p.deposition_rate) * double(mat.r[3])});
+  }
+  return c * (isotropicWind(p) + directionalWind(p));
+}
+
+/// The texel spacing (model units, |S_u| and |S_v|) at quantile q over the valid texels.
+double texelSpacing(const ModelBundle& model, double q) {
+  const size_t n = size_t(model.width) * size_t(model.height);
+  const std::vector<float>& sd = model.surface_derivatives.data;
+  std::vector<double> h;
+  h.reserve(2 * n);
+  for (size_t i = 0; i < n; ++i) {
+    if (!model.valid[i]) continue;
+    for (size_t c : {size_t(0), size_t(3)}) {
+      const double x = sd[c * n + i], y = sd[(c + 1) * n + i], z = sd[(c + 2) * n + i];
+      const double len = std::sqrt(x * x + y * y + z * z);
+      if (len > 0 && std::isfinite(len)) h.push_back(len);
+    }
+  }
+  if (h.empty()) return model.diagonal() / std::max(model.width, model.height);
+  const size_t k = std::min(h.size() - 1, size_t(q * double(h.size() - 1)));
+  std::nth_element(h.begin(), h.begin() + ptrdiff_t(k), h.end());
+  return h[k];
 }
 
 }  // namespace
@@ -80,25 +126,41 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     upload(name, z.data(), floats * sizeof(float));
   };
   projection_ = buildBaseProjection(model);
+  const double diagonal = model.diagonal();
   try {
     const std::vector<uint8_t> flags = simulationFlags(model);
     upload("flags", flags.data(), flags.size());
     upload("material", model.material.data(), model.material.size());
     upload("d0", model.displacement.data.data(), texels_ * sizeof(float));
+    upload("base_position", model.base_position.data.data(), 3 * texels_ * sizeof(float));
     upload("base_normal", model.base_normal.data.data(), 3 * texels_ * sizeof(float));
     upload("surface_derivatives", model.surface_derivatives.data.data(),
            15 * texels_ * sizeof(float));
+    if (model.thickness.data.size() == texels_) {
+      upload("thickness", model.thickness.data.data(), texels_ * sizeof(float));
+    } else {
+      const std::vector<float> unknown(texels_, kUnknownThickness);
+      upload("thickness", unknown.data(), texels_ * sizeof(float));
+    }
     if (resume) {
       upload("offset", resume->offset.data.data(), texels_ * sizeof(float));
       upload("eroded_total", resume->eroded_total.data.data(), texels_ * sizeof(float));
       upload("deposited_total", resume->deposited_total.data.data(), texels_ * sizeof(float));
+      if (resume->eroded_through.data.size() == texels_)
+        upload("through", resume->eroded_through.data.data(), texels_ * sizeof(float));
+      else
+        zeros("through", texels_);
       step_ = resume->step;
     } else {
       zeros("offset", texels_);
       zeros("eroded_total", texels_);
       zeros("deposited_total", texels_);
+      zeros("through", texels_);
     }
     zeros("normal", 3 * texels_);
+    zeros("height", 2 * texels_);
+    const std::vector<float> ones(texels_, 1.0f);
+    upload("exposure", ones.data(), texels_ * sizeof(float));
     const BaseProjection& bp = projection_;
     auto upload_vec = [&](const std::string& name, const auto& v) {
       upload(name, v.data(), std::max<size_t>(1, v.size()) * sizeof(v[0]));
@@ -113,59 +175,150 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     upload_vec("adjacency_weights", bp.adjacency_weights);
     zeros("vertex_a", bp.vertex_count);
     zeros("vertex_b", bp.vertex_count);
-    for (const char* name : {"mean_curvature", "curvature", "height", "erosion", "filtered"})
+    for (const char* name : {"mean_curvature", "curvature", "erosion", "filtered"})
       zeros(name, texels_);
     const size_t seam_bytes = std::max<size_t>(1, model.seams.size()) * sizeof(SeamEntry);
     seams_buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY, seam_bytes);
     if (!model.seams.empty())
       cl_.queue().enqueueWriteBuffer(seams_buffer_, CL_TRUE, 0,
                                      model.seams.size() * sizeof(SeamEntry), model.seams.data());
-    for (const char* k : {"erosion_height", "write_erosion", "lowpass", "add_erosion",
-                          "update_normals", "update_curvature", "restrict_to_base", "smooth_base",
-                          "prolong_from_base", "refresh_gutters"})
+    for (const char* k :
+         {"erosion_height", "write_erosion", "lowpass", "add_erosion", "update_normals",
+          "update_curvature", "restrict_to_base", "smooth_base", "prolong_from_base",
+          "refresh_gutters", "shelter_clear", "shelter_splat", "shelter_exposure"})
       kernels_[k] = cl_.kernel(k);
 
-    // Initial geometry: normals and curvature of the current surface. The curvature scale is
-    // fixed once per run (stored in the state, so resumed runs normalize identically).
-    const double diagonal = model.diagonal();
+    // Curvature at the feature size: the restriction to the base mesh plus as many smoother
+    // iterations as make the kernel's variance (feature_size / 2)^2 (docs/simulation.md).
+    feature_size_ = scene.simulation.feature_size ? *scene.simulation.feature_size
+                                                  : kAutoFeatureSize * diagonal;
+    smoothing_iterations_ =
+        windworn::smoothingIterations(0.25 * feature_size_ * feature_size_, projection_);
+    const double kernel_variance =
+        projection_.iteration_variance * (smoothing_iterations_ + 1.0 / 3.0);
+
+    // The curvature scale is fixed once per run (stored in the state, so resumed runs normalize
+    // identically); "auto" measures it on the initial surface at the feature size.
     double scale = 1.0;
     if (resume && resume->info.contains("curvature_scale"))
       scale = resume->info["curvature_scale"].get<double>();
     else if (scene.simulation.curvature_scale)
       scale = *scene.simulation.curvature_scale;
-    // The curvature scale comes from the base-scale curvature before smoothing (the smoother
-    // iterations depend on it through the stability bound).
     ResolvedParams resolved =
-        resolveParams(scene, width_, height_, diagonal, model.max_displacement, scale);
+        resolveParams(scene, width_, height_, diagonal, model.max_displacement, scale,
+                      model.manifest.contains("shape"));
     params_ = resolved.params;
+    model_ = resolved.model;
+    erosion_scale_ = resolved.erosion_scale;
     warnings_ = resolved.warnings;
     params_buffer_ =
         cl::Buffer(ctx, CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, sizeof params_, &params_);
     refresh(buffer("offset"), 1);
     if (!resume && !scene.simulation.curvature_scale) {
-      smoothing_iterations_ = 0;
       updateGeometry();
       std::vector<float> vertex(projection_.vertex_count);
-      cl_.queue().enqueueReadBuffer(buffer("vertex_a"), CL_TRUE, 0, vertex.size() * sizeof(float),
-                                    vertex.data());
+      const bool in_b = smoothing_iterations_ % 2 == 1;
+      cl_.queue().enqueueReadBuffer(buffer(in_b ? "vertex_b" : "vertex_a"), CL_TRUE, 0,
+                                    vertex.size() * sizeof(float), vertex.data());
       scale = curvaturePercentile(vertex, scene.simulation.curvature_percentile, diagonal);
       params_.inv_curvature_scale = float(1.0 / scale);
-      cl_.queue().enqueueWriteBuffer(params_buffer_, CL_TRUE, 0, sizeof params_, &params_);
     }
-    // Stability: the curvature feedback is a diffusion with coefficient
-    // D = erosion_scale * max |dH/dkappa| / (2 * curvature_scale) (mean curvature changes by
-    // half the Laplacian of a normal offset); the base-scale smoothing must be at least that
-    // wide (docs/simulation.md, "Stability").
-    diffusion_ = double(params_.erosion_scale) * steepestErosionSlope(params_) / (2.0 * scale);
-    smoothing_iterations_ = stableSmoothingIterations(diffusion_, projection_);
-    updateGeometry();
     curvature_scale_ = scale;
+
+    // Sub-steps (docs/simulation.md, "Stability"): the monotone update needs the erosion of a
+    // sub-step below the texel spacing (CFL), and the curvature feedback, a diffusion with
+    // coefficient D = erosion * max |dH/dkappa| / (2 * curvature_scale) per step, needs
+    // D * dt_sub < e/2 * the variance of the curvature kernel (asked with a factor 2).
+    const double per_step = erosion_scale_ * scene.simulation.dt;
+    diffusion_ = per_step * steepestErosionSlope(params_) / (2.0 * scale);
+    const double spacing = texelSpacing(model, 0.02);
+    const double cfl = per_step * fastestErosion(params_) * 2.0 / spacing / kCflNumber;
+    const double feedback = 4.0 * diffusion_ / (std::exp(1.0) * kernel_variance);
+    substeps_ =
+        int(std::clamp(std::ceil(std::max({cfl, feedback, 1.0})), 1.0, double(kMaxSubsteps)));
+    if (std::max(cfl, feedback) > kMaxSubsteps)
+      warnings_.push_back(fmt::format(
+          "the erosion per step needs {:.0f} sub-steps to stay stable; capped at {} (lower "
+          "simulation.dt or erosion_scale, or raise feature_size)",
+          std::ceil(std::max(cfl, feedback)), kMaxSubsteps));
+    params_.erosion_scale = float(per_step / substeps_);
+    // The curvature (and the normals) follow the surface as often as the feedback bound asks;
+    // the monotone update itself needs only the offsets.
+    const int updates = int(std::clamp(std::ceil(feedback), 1.0, double(substeps_)));
+    geometry_interval_ = std::max(1, substeps_ / updates);
+
+    shelter_interval_ = scene.wind.shelter_interval;
+    shelter_distance_ = scene.wind.shelter_distance ? *scene.wind.shelter_distance
+                                                    : kAutoShelterDistance * diagonal;
+    if (model_ == ErosionModel::Aeolian) setUpShelter(model, diagonal);
+    cl_.queue().enqueueWriteBuffer(params_buffer_, CL_TRUE, 0, sizeof params_, &params_);
+    updateGeometry();
+    if (model_ == ErosionModel::Aeolian) shelter();
     cl_.queue().finish();
     pending_.clear();
     record_ = true;
   } catch (const cl::Error& e) {
     throw Error("setting up the simulation: " + describeClError(e));
   }
+}
+
+void Simulation::setUpShelter(const ModelBundle& model, double diagonal) {
+  // An orthonormal wind frame (t1, t2, W) and the map over the shell's bounding box seen along W.
+  const glm::dvec3 w(params_.wind[0], params_.wind[1], params_.wind[2]);
+  const glm::dvec3 a =
+      std::abs(w.x) <= std::abs(w.y) && std::abs(w.x) <= std::abs(w.z)
+          ? glm::dvec3(1, 0, 0)
+          : (std::abs(w.y) <= std::abs(w.z) ? glm::dvec3(0, 1, 0) : glm::dvec3(0, 0, 1));
+  const glm::dvec3 t1 = glm::normalize(glm::cross(w, a));
+  const glm::dvec3 t2 = glm::cross(w, t1);
+  const double grow = double(model.max_displacement) + 0.01 * diagonal;
+  double lo1 = 1e300, hi1 = -1e300, lo2 = 1e300, hi2 = -1e300, front = -1e300;
+  for (int c = 0; c < 8; ++c) {
+    const glm::dvec3 corner(
+        (c & 1 ? model.bbox.max[0] : model.bbox.min[0]) + (c & 1 ? grow : -grow),
+        (c & 2 ? model.bbox.max[1] : model.bbox.min[1]) + (c & 2 ? grow : -grow),
+        (c & 4 ? model.bbox.max[2] : model.bbox.min[2]) + (c & 4 ? grow : -grow));
+    lo1 = std::min(lo1, glm::dot(corner, t1));
+    hi1 = std::max(hi1, glm::dot(corner, t1));
+    lo2 = std::min(lo2, glm::dot(corner, t2));
+    hi2 = std::max(hi2, glm::dot(corner, t2));
+    front = std::max(front, glm::dot(corner, w));
+  }
+  // Pixels of an eighth of the feature size, never finer than the texels (no holes between
+  // the splats), so the map does not change with the atlas resolution.
+  double pixel = std::max(feature_size_ / 8.0, 1.5 * texelSpacing(model, 0.9));
+  const double extent = std::max(hi1 - lo1, hi2 - lo2);
+  int size = int(std::ceil(extent / pixel)) + 2;
+  if (size > kMaxShelterSize) {
+    size = kMaxShelterSize;
+    pixel = extent / (size - 2);
+  }
+  size = std::max(size, 4);
+  for (int k = 0; k < 3; ++k) {
+    params_.shelter_u[k] = float(t1[k]);
+    params_.shelter_v[k] = float(t2[k]);
+  }
+  params_.shelter_u[3] = float(pixel - lo1);
+  params_.shelter_v[3] = float(pixel - lo2);
+  params_.shelter_inv_pixel = float(1.0 / pixel);
+  params_.shelter_depth_offset = float(front + 0.01 * diagonal);
+  params_.shelter_distance = float(shelter_distance_);
+  params_.shelter_size = size;
+  shelter_pixel_ = pixel;
+  const size_t pixels = size_t(size) * size_t(size);
+  buffers_["shelter_depth"] =
+      cl::Buffer(cl_.context(), CL_MEM_READ_WRITE, pixels * sizeof(cl_uint));
+}
+
+void Simulation::shelter() {
+  const cl_int pixels = params_.shelter_size * params_.shelter_size;
+  const cl::NDRange texels{texels_};
+  launch("shelter_clear", cl::NDRange(size_t(pixels)), buffer("shelter_depth"), pixels);
+  launch("shelter_splat", texels, params_buffer_, buffer("base_position"), buffer("base_normal"),
+         buffer("d0"), buffer("offset"), buffer("flags"), buffer("shelter_depth"));
+  launch("shelter_exposure", texels, params_buffer_, buffer("base_position"), buffer("base_normal"),
+         buffer("d0"), buffer("offset"), buffer("normal"), buffer("flags"), buffer("shelter_depth"),
+         buffer("exposure"));
 }
 
 cl::Buffer& Simulation::buffer(const std::string& name) {
@@ -224,16 +377,23 @@ void Simulation::step() {
   ++step_;  // every launch of this step is tagged with its 1-based index
   try {
     const cl::NDRange texels{texels_}, grid{size_t(width_), size_t(height_)};
-    launch("erosion_height", texels, params_buffer_, buffer("normal"), buffer("curvature"),
-           buffer("material"), buffer("flags"), buffer("height"));
-    launch("write_erosion", texels, params_buffer_, buffer("height"), buffer("flags"),
-           buffer("erosion"));
-    refresh(buffer("erosion"), 1);
-    launch("lowpass", grid, params_buffer_, buffer("erosion"), buffer("flags"), buffer("filtered"));
-    launch("add_erosion", texels, params_buffer_, buffer("filtered"), buffer("d0"), buffer("flags"),
-           buffer("offset"), buffer("eroded_total"), buffer("deposited_total"));
-    refresh(buffer("offset"), 1);
-    updateGeometry();
+    if (model_ == ErosionModel::Aeolian && step_ > 1 && (step_ - 1) % shelter_interval_ == 0)
+      shelter();
+    for (int sub = 0; sub < substeps_; ++sub) {
+      launch("erosion_height", texels, params_buffer_, buffer("curvature"), buffer("exposure"),
+             buffer("material"), buffer("flags"), buffer("height"));
+      launch("write_erosion", grid, params_buffer_, buffer("height"), buffer("offset"),
+             buffer("base_normal"), buffer("surface_derivatives"), buffer("flags"),
+             buffer("erosion"));
+      refresh(buffer("erosion"), 1);
+      launch("lowpass", grid, params_buffer_, buffer("erosion"), buffer("flags"),
+             buffer("filtered"));
+      launch("add_erosion", texels, params_buffer_, buffer("filtered"), buffer("d0"),
+             buffer("thickness"), buffer("flags"), buffer("offset"), buffer("eroded_total"),
+             buffer("deposited_total"), buffer("through"));
+      refresh(buffer("offset"), 1);
+      if ((sub + 1) % geometry_interval_ == 0 || sub + 1 == substeps_) updateGeometry();
+    }
     // Keep the event list short on long runs: resolve timings every few steps.
     if (pending_.size() > 256) collectTimings();
   } catch (const cl::Error& e) {
@@ -242,7 +402,7 @@ void Simulation::step() {
 }
 
 PlanarImage Simulation::readMap(const std::string& name) const {
-  const int channels = name == "normal" ? 3 : 1;
+  const int channels = name == "normal" ? 3 : name == "height" ? 2 : 1;
   PlanarImage image(width_, height_, channels);
   try {
     cl_.queue().enqueueReadBuffer(buffer(name), CL_TRUE, 0, image.data.size() * sizeof(float),
@@ -259,6 +419,9 @@ StateData Simulation::state() const {
   s.offset = readMap("offset");
   s.eroded_total = readMap("eroded_total");
   s.deposited_total = readMap("deposited_total");
+  s.eroded_through = readMap("through");
+  size_t through = 0;
+  for (float v : s.eroded_through.data) through += v != 0.0f;
   std::vector<float> d0(texels_);
   cl_.queue().enqueueReadBuffer(buffer("d0"), CL_TRUE, 0, texels_ * sizeof(float), d0.data());
   s.displacement = PlanarImage(width_, height_, 1);
@@ -267,9 +430,25 @@ StateData Simulation::state() const {
   s.info["curvature_scale"] = curvature_scale_;
   s.info["smoothing_iterations"] = smoothing_iterations_;
   s.info["feedback_diffusion"] = diffusion_;
-  s.info["resolved"] = {{"basic_wind", params_.basic_wind},
-                        {"erosion_scale", params_.erosion_scale},
-                        {"wind_from_unit", {params_.wind[0], params_.wind[1], params_.wind[2]}}};
+  s.info["substeps_per_step"] = substeps_;
+  s.info["curvature_updates_per_step"] = (substeps_ + geometry_interval_ - 1) / geometry_interval_;
+  s.info["substeps"] = int64_t(step_) * substeps_;
+  s.info["eroded_through_texels"] = through;
+  nlohmann::json resolved = {
+      {"model", modelName(model_)},
+      {"basic_wind", params_.basic_wind},
+      {"erosion_scale", erosion_scale_},
+      {"dt", scene_.simulation.dt},
+      {"feature_size", feature_size_},
+      {"transition", params_.transition},
+      {"wind_from_unit", {params_.wind[0], params_.wind[1], params_.wind[2]}}};
+  if (model_ == ErosionModel::Aeolian) {
+    resolved["weathering"] = params_.weathering;
+    resolved["shelter_distance"] = shelter_distance_;
+    resolved["shelter_interval"] = shelter_interval_;
+    resolved["shelter_map"] = {{"size", params_.shelter_size}, {"pixel", shelter_pixel_}};
+  }
+  s.info["resolved"] = resolved;
   s.info["warnings"] = warnings_;
   return s;
 }
@@ -281,6 +460,7 @@ std::vector<NamedMap> Simulation::dumpMaps() const {
   maps.push_back({"normal", readMap("normal")});
   maps.push_back({"mean_curvature", readMap("mean_curvature")});
   maps.push_back({"curvature", readMap("curvature")});
+  if (model_ == ErosionModel::Aeolian) maps.push_back({"exposure", readMap("exposure")});
   return maps;
 }
 
@@ -289,15 +469,24 @@ reference::State Simulation::referenceState(const ModelBundle& model) const {
   s.params = params_;
   s.offset.assign(texels_, 0.0f);
   s.d0 = model.displacement.data;
+  s.base_position = model.base_position.data;
   s.base_normal = model.base_normal.data;
   s.surface_derivatives = model.surface_derivatives.data;
+  s.thickness = model.thickness.data.size() == texels_
+                    ? model.thickness.data
+                    : std::vector<float>(texels_, kUnknownThickness);
   s.normal.assign(3 * texels_, 0.0f);
-  for (auto* v : {&s.mean_curvature, &s.curvature, &s.height, &s.erosion, &s.filtered,
-                  &s.eroded_total, &s.deposited_total})
+  s.height.assign(2 * texels_, 0.0f);
+  s.exposure.assign(texels_, 1.0f);
+  for (auto* v : {&s.mean_curvature, &s.curvature, &s.erosion, &s.filtered, &s.eroded_total,
+                  &s.deposited_total, &s.through})
     v->assign(texels_, 0.0f);
   s.material = model.material;
   s.flags = simulationFlags(model);
   s.seams = model.seams;
+  s.substeps = substeps_;
+  s.geometry_interval = geometry_interval_;
+  s.shelter_interval = shelter_interval_;
   s.vertex_count = projection_.vertex_count;
   s.smoothing_iterations = smoothing_iterations_;
   s.smoothing_lambda = kSmoothingLambda;
@@ -310,6 +499,9 @@ reference::State Simulation::referenceState(const ModelBundle& model) const {
   s.adjacency = projection_.adjacency;
   s.adjacency_weights = projection_.adjacency_weights;
   reference::updateGeometry(s);
+  if (model_ == ErosionModel::Aeolian)
+    reference::shelter(s.params, s.base_position.data(), s.base_normal.data(), s.d0.data(),
+                       s.offset.data(), s.normal.data(), s.flags.data(), s.exposure.data());
   return s;
 }
 

@@ -15,15 +15,17 @@ struct KernelTraffic {
   const char* name;
   double bytes_per_texel;
 };
+// Per sub-step.
 constexpr KernelTraffic kTraffic[] = {
-    // normal(12) + curvature(4) + material(1) + flags(1) -> height(4)
-    {"erosion_height", 22},
-    // height(4) + flags(1) -> erosion(4)
-    {"write_erosion", 9},
+    // curvature(4) + exposure(4) + material(1) + flags(1) -> height(8)
+    {"erosion_height", 18},
+    // height(8) + offset(4) + base_normal(12) + S_u,S_v(24) + flags(1) -> erosion(4)
+    {"write_erosion", 53},
     // erosion(4) + flags(1) -> filtered(4)
     {"lowpass", 9},
-    // filtered(4) + d0(4) + flags(1) + offset(4 rw) + two totals(8 rw) -> 12 written
-    {"add_erosion", 33},
+    // filtered(4) + d0(4) + thickness(4) + flags(1) + through(4) + offset(4 rw) + two totals
+    // (8 rw) -> 12 written
+    {"add_erosion", 41},
     // offset(4) + base_normal(12) + S_u,S_v(24) + flags(1) -> normal(12)
     {"update_normals", 53},
     // offset(4) + base_normal(12) + S derivatives(60) + normal(12) + flags(1) -> H(4)
@@ -33,6 +35,10 @@ constexpr KernelTraffic kTraffic[] = {
     // 3 vertex ids + 3 weights (24) + flags(1) + vertex values (cached) -> kappa(4)
     {"prolong_from_base", 29},
 };
+// Per sheltering pass: splat and exposure each read B(12) + N_B(12) + d0(4) + offset(4) +
+// flags(1); exposure also normal(12) and writes exposure(4). The shelter map is small and
+// cached.
+constexpr double kShelterBytesPerTexel = 33 + 49;
 
 }  // namespace
 
@@ -74,6 +80,9 @@ double Simulation::bytesPerStep() const {
   for (const KernelTraffic& k : kTraffic) bytes += k.bytes_per_texel * double(texels_);
   // Two refreshes: the entry (36 bytes) + 4 taps read + 1 written.
   bytes += 2.0 * double(seam_count_) * (36.0 + 5.0 * 4.0);
+  bytes *= substeps_;
+  if (model_ == ErosionModel::Aeolian)
+    bytes += kShelterBytesPerTexel * double(texels_) / shelter_interval_;
   // The base-mesh smoother works on a few thousand vertices that stay in cache: not counted.
   return bytes;
 }

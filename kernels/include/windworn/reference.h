@@ -13,12 +13,20 @@
 
 namespace windworn::reference {
 
-void erosionHeight(const WwSimParams& p, const float* normal, const float* curvature,
+/// `height` has two planes: the isotropic and the directional coefficient.
+void erosionHeight(const WwSimParams& p, const float* curvature, const float* exposure,
                    const uint8_t* material, const uint8_t* flags, float* height);
-void writeErosion(const WwSimParams& p, const float* height, const uint8_t* flags, float* erosion);
+void writeErosion(const WwSimParams& p, const float* height, const float* offset,
+                  const float* base_normal, const float* surface_derivatives, const uint8_t* flags,
+                  float* erosion);
 void lowpass(const WwSimParams& p, const float* erosion, const uint8_t* flags, float* filtered);
-void addErosion(const WwSimParams& p, const float* filtered, const float* d0, const uint8_t* flags,
-                float* offset, float* eroded_total, float* deposited_total);
+void addErosion(const WwSimParams& p, const float* filtered, const float* d0,
+                const float* thickness, const uint8_t* flags, float* offset, float* eroded_total,
+                float* deposited_total, float* through);
+/// shelter_splat into a fresh depth map, then shelter_exposure.
+void shelter(const WwSimParams& p, const float* base_position, const float* base_normal,
+             const float* d0, const float* offset, const float* normal, const uint8_t* flags,
+             float* exposure);
 void updateNormals(const WwSimParams& p, const float* offset, const float* base_normal,
                    const float* surface_derivatives, const uint8_t* flags, float* normal);
 void updateCurvature(const WwSimParams& p, const float* offset, const float* base_normal,
@@ -37,12 +45,16 @@ void refreshGutters(const SeamEntry* seams, size_t seam_count, size_t texel_coun
 
 /// R(kappa) of a material for kappa in [0, 1].
 double erosionResistance(const WwMaterial& m, double kappa);
+/// The curvature response C(kappa) of erosion_height for kappa in [-1, 1].
+double curvatureResponse(const WwSimParams& p, const WwMaterial& m, double kappa);
 
 /// Host mirror of the device state, for whole-step references (tests, bench).
 struct State {
   WwSimParams params{};
-  std::vector<float> offset, d0, base_normal, surface_derivatives, normal, mean_curvature,
-      curvature, height, erosion, filtered, eroded_total, deposited_total;
+  std::vector<float> offset, d0, base_position, base_normal, surface_derivatives, thickness, normal,
+      mean_curvature, curvature, height, erosion, filtered, eroded_total, deposited_total, through,
+      exposure;
+  int step = 0, substeps = 1, geometry_interval = 1, shelter_interval = 1;
   std::vector<uint8_t> material, flags;
   std::vector<SeamEntry> seams;
   // Base-scale curvature (see host/sim/include/windworn/base_projection.h).
@@ -56,7 +68,8 @@ struct State {
 
 /// update_normals, update_curvature and the base-scale curvature on the current offset.
 void updateGeometry(State& s);
-/// One whole step in the device's order (the six kernels and both gutter refreshes).
+/// One whole step in the device's order (sheltering, then per sub-step the six kernels, both
+/// gutter refreshes and the curvature update).
 void step(State& s);
 
 }  // namespace windworn::reference

@@ -41,9 +41,13 @@ BaseProjection buildBaseProjection(const ModelBundle& model);
 
 inline constexpr float kSmoothingLambda = 0.5f;  // Jacobi step of the base smoother
 
-/// Smoother iterations that keep the explicit erosion update stable: the diffusion coefficient
-/// of the curvature feedback, `diffusion` (model units^2 per step), must not exceed e/2 times
-/// the variance of the whole smoothing kernel (see docs/simulation.md). At most 256.
-int stableSmoothingIterations(double diffusion, const BaseProjection& projection);
+/// Smoother iterations after which the restriction/prolongation pair and the smoother together
+/// average with a kernel of at least `variance` (model units^2). At most kMaxSmoothingIterations.
+int smoothingIterations(double variance, const BaseProjection& projection);
+inline constexpr int kMaxSmoothingIterations = 2048;
+
+inline constexpr double kCflNumber = 0.8;     // of the texel spacing per sub-step
+inline constexpr int kMaxSubsteps = 64;       // per step
+inline constexpr int kMaxShelterSize = 2048;  // shelter map pixels per side
 
 }  // namespace windworn

@@ -16,11 +16,15 @@ namespace windworn {
 struct ResolvedParams {
   WwSimParams params{};
   std::vector<std::string> warnings;
-  double basic_wind = 0, erosion_scale = 0;
-  std::vector<double> e_medium;  // per material entry, after correction
+  ErosionModel model = ErosionModel::Seed;
+  double basic_wind = 0, erosion_scale = 0;  // erosion_scale per step (params: per sub-step)
+  std::vector<double> e_medium;              // per material entry, after correction
 };
+/// `builtin_shape` picks the "auto" model. The sub-step split and the sheltering view are the
+/// simulation's (params.erosion_scale is set for one sub-step per step here).
 ResolvedParams resolveParams(const Scene& scene, int width, int height, double diagonal,
-                             double max_displacement, double curvature_scale);
+                             double max_displacement, double curvature_scale,
+                             bool builtin_shape = true);
 
 /// The monotonicity interval of Emedium for (Emin, Emax, basicW): R is monotonic on [0, 1] iff
 /// Emedium lies in [(y0 + 3 y2)/4, (3 y0 + y2)/4].

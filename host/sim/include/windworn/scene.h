@@ -28,10 +28,29 @@ struct WindSpec {
                                                   // source ball), any non-zero length
   std::optional<double> basic = 3.95;             // basicW, > Emin/(Emax-Emin); empty = "auto";
                                                   //   default: the seed's figure 3.2 value
+  double strength = 1.0;     // weight of the directional part of the erosion, [0, 10]: 1 =
+                             //   the model's own, 0 = no wind (curvature-driven erosion only)
+  double weathering = 0.25;  // aeolian model: the isotropic part of the erosion, in units of
+                             //   the full wind facing a texel, (0, 10]
+  std::optional<double> shelter_distance;  // aeolian model: model units over which shelter
+                                           //   grows behind a surface, > 0; empty = "auto":
+                                           //   kAutoShelterDistance * bbox diagonal
+  int shelter_interval = 1;  // aeolian model: steps between sheltering updates, [1, 1000]
 };
+
+/// The simulation's physics: "seed" (the thesis's equations) or "aeolian" (sheltered wind and
+/// weathering), docs/simulation.md "Two models".
+enum class ErosionModel { Seed, Aeolian };
 
 struct SimulationSpec {
   int steps = 10;                         // erosion steps, [0, 100000]
+  std::optional<ErosionModel> model;      // empty = "auto": seed for built-in shapes, aeolian
+                                          //   for mesh files and model bundles
+  double dt = 1.0;                        // time per step in seed steps of erosion, (0, 100]
+  std::optional<double> feature_size;     // model units: the length scale of the curvature
+                                          //   that drives erosion, > 0; empty = "auto":
+                                          //   kAutoFeatureSize * bbox diagonal
+  double transition = 0.25;               // kappa band of the erosion/deposition blend, (0, 1]
   std::optional<double> erosion_scale;    // model units per soil unit; empty = "auto":
                                           //   kAutoErosionScale * bbox diagonal
   double deposition_rate = 0.5;           // concave texels: H = -rate*|kappa|*Wt/R(0), [0, 10]
@@ -41,7 +60,9 @@ struct SimulationSpec {
   double smoothing = 1.0;                 // low-pass blend, [0, 1]
 };
 
-inline constexpr double kAutoErosionScale = 2.0e-5;  // of the bbox diagonal per soil unit
+inline constexpr double kAutoErosionScale = 2.0e-5;   // of the bbox diagonal per soil unit
+inline constexpr double kAutoFeatureSize = 0.04;      // of the bbox diagonal
+inline constexpr double kAutoShelterDistance = 0.05;  // of the bbox diagonal
 
 /// How a mesh-file model is preprocessed: the `windworn preprocess MESH` flags of the same
 /// names (ranges there; empty = that flag's default). Ignored for built-ins and bundles.
@@ -68,6 +89,11 @@ struct Scene {
   std::vector<MaterialSpec> materials = {  // default: the seed's figure 3.2 material
       MaterialSpec{0, "sandstone", 42.0, 100.0, 0.08}};
 };
+
+/// The model a scene runs: its own, or the "auto" choice: seed for a built-in shape's model
+/// (`builtin_shape`), aeolian for models of mesh files.
+ErosionModel resolvedModel(const Scene& scene, bool builtin_shape);
+const char* modelName(ErosionModel model);
 
 /// Sets the fields of `options` that `mesh` sets.
 void applyMeshSpec(const MeshSpec& mesh, MeshPreprocessOptions& options);

@@ -35,8 +35,9 @@ class Simulation {
   Simulation(OpenClContext& cl, const ModelBundle& model, const Scene& scene,
              const StateData* resume = nullptr);
 
-  /// Runs one step: erosion_height, write_erosion, refresh, lowpass, add_erosion, refresh,
-  /// update_normals, update_curvature.
+  /// Runs one step: the sheltering pass (aeolian model, every shelter_interval steps), then per
+  /// sub-step erosion_height, write_erosion, refresh, lowpass, add_erosion, refresh,
+  /// update_normals, update_curvature and the curvature at the feature size.
   void step();
   int stepIndex() const { return step_; }
 
@@ -45,14 +46,21 @@ class Simulation {
   /// The maps `--dump-maps` writes: displacement, erosion, normal, mean_curvature, curvature.
   std::vector<NamedMap> dumpMaps() const;
   /// Reads back one device map by name ("offset", "normal", "mean_curvature", "curvature",
-  /// "height", "erosion", "filtered", "eroded_total", "deposited_total").
+  /// "height" (2 planes: isotropic and directional coefficient), "erosion", "filtered",
+  /// "eroded_total", "deposited_total", "through", "exposure", "thickness").
   PlanarImage readMap(const std::string& name) const;
 
   const std::vector<std::string>& warnings() const { return warnings_; }
   double curvatureScale() const { return curvature_scale_; }
   const WwSimParams& params() const { return params_; }
-  /// Base-mesh smoother iterations per curvature update (from the stability bound).
+  /// Base-mesh smoother iterations per curvature update (from the feature size).
   int smoothingIterations() const { return smoothing_iterations_; }
+  /// Sub-steps per step (from the stability bounds), sub-steps between curvature updates, and
+  /// the physics run.
+  int substeps() const { return substeps_; }
+  int geometryInterval() const { return geometry_interval_; }
+  ErosionModel model() const { return model_; }
+  double featureSize() const { return feature_size_; }
   /// Diffusion coefficient of the curvature feedback, model units^2 per step.
   double feedbackDiffusion() const { return diffusion_; }
   const BaseProjection& projection() const { return projection_; }
@@ -66,9 +74,10 @@ class Simulation {
   nlohmann::json profileJson() const;
   /// Chrome trace-event JSON (opens in Perfetto / chrome://tracing).
   nlohmann::json traceJson() const;
-  /// Bytes the per-texel kernels and the refreshes read and write per step, counting each
-  /// buffer element once per texel touched (the memory traffic that bounds a step). The base
-  /// smoother's few-thousand-vertex buffers stay in cache and are not counted.
+  /// Bytes the per-texel kernels and the refreshes read and write per step (all sub-steps, the
+  /// sheltering pass amortized over its interval), counting each buffer element once per texel
+  /// touched (the memory traffic that bounds a step). The base smoother's few-thousand-vertex
+  /// buffers and the shelter map stay in cache and are not counted.
   double bytesPerStep() const;
   /// Drops collected timings (bench warm-up).
   void resetProfile();
@@ -97,6 +106,8 @@ class Simulation {
   }
   void refresh(cl::Buffer& map, cl_uint channels);
   void updateGeometry();  // update_normals, update_curvature, base-scale curvature
+  void setUpShelter(const ModelBundle& model, double diagonal);
+  void shelter();  // shelter_clear, shelter_splat, shelter_exposure
   void restrictCurvature();
   void collectTimings() const;
 
@@ -108,6 +119,13 @@ class Simulation {
   double curvature_scale_ = 1.0;
   double diffusion_ = 0.0;
   int smoothing_iterations_ = 0;
+  int substeps_ = 1;
+  int geometry_interval_ = 1;  // sub-steps between curvature updates
+  ErosionModel model_ = ErosionModel::Seed;
+  double erosion_scale_ = 0;  // model units per soil unit (per step, dt = 1)
+  double feature_size_ = 0;
+  double shelter_distance_ = 0, shelter_pixel_ = 0;
+  int shelter_interval_ = 1;
   BaseProjection projection_;
   Scene scene_;
   WwSimParams params_{};
