@@ -125,8 +125,8 @@ TEST_F(Bundle, ChecksumIsStandardFnv1a64) {
 }
 
 TEST_F(Bundle, ThicknessAndErodedThroughRoundTripAndDefaultWhenAbsent) {
-  ModelBundle m = testing::flatPatch(24);
-  m.thickness.data.assign(m.thickness.data.size(), 0.5f);
+  ModelBundle m = testing::flatPatch(24);  // a model without a thickness map: give it one
+  m.thickness = PlanarImage(24, 24, 1, 0.5f);
   m.thickness.data[7] = kUnknownThickness;
   writeModelBundle(dir / "m", m);
   const ModelBundle back = readModelBundle(dir / "m");
