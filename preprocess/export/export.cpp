@@ -168,8 +168,13 @@ class SurfaceField {
   void setJump(double jump) { jump_ = jump; }
 
   uint8_t material(double u, double v, uint32_t chart) const {
-    const size_t i = nearest(u * W_ - 0.5, v * H_ - 0.5, chart, true);
+    const size_t i = nearestValid(u, v, chart);
     return i == SIZE_MAX || material_->empty() ? 0 : (*material_)[i];
+  }
+
+  /// The valid texel of `chart` nearest to atlas uv (SIZE_MAX when none is near).
+  size_t nearestValid(double u, double v, uint32_t chart) const {
+    return nearest(u * W_ - 0.5, v * H_ - 0.5, chart, true);
   }
 
  private:
@@ -212,12 +217,21 @@ void appendRaw(std::string& s, const void* p, size_t n) {
 }  // namespace
 
 SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displacement,
-                             const ExportOptions& options) {
+                             const ExportOptions& options, const PlanarImage* eroded_through) {
   const PlanarImage& d = displacement ? *displacement : model.displacement;
   const int W = model.width, H = model.height;
   if (W <= 0 || H <= 0 || d.width != W || d.height != H || d.channels < 1)
     throw InputError("", fmt::format("displacement map {}x{} does not match the atlas {}x{}",
                                      d.width, d.height, W, H));
+  if (eroded_through &&
+      (eroded_through->width != W || eroded_through->height != H || eroded_through->channels < 1))
+    throw InputError("", fmt::format("eroded-through map {}x{} does not match the atlas {}x{}",
+                                     eroded_through->width, eroded_through->height, W, H));
+  // Holes only where a valid texel is marked: without one the surface is the unmasked one.
+  const float* holes = nullptr;
+  if (eroded_through)
+    for (size_t i = 0; i < model.valid.size() && !holes; ++i)
+      if (model.valid[i] && eroded_through->plane(0)[i] > 0.5f) holes = eroded_through->plane(0);
   if (!(options.density > 0 && options.density <= 4))
     throw InputError("", fmt::format("export density {} outside (0, 4]", options.density));
   const BaseMesh& bm = model.base_mesh;
@@ -293,8 +307,10 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
   std::vector<glm::dvec3> sum(next, glm::dvec3{0, 0, 0}), base_point(next, glm::dvec3{0, 0, 0});
   std::vector<uint32_t> count(next, 0);
   SurfaceMesh out;
+  std::vector<uint8_t> drop;  // per output face, with `holes`: over an eroded-through texel
 
   std::vector<uint32_t> grid;
+  std::vector<std::array<double, 2>> grid_uv;  // with `holes`: the uv of each grid point's vertex
   for (size_t f = 0; f < nfaces; ++f) {
     const uint32_t c[3] = {corner(f, 0), corner(f, 1), corner(f, 2)};
     const std::array<double, 2> uv[3] = {uvOf(f, 0), uvOf(f, 1), uvOf(f, 2)};
@@ -307,6 +323,11 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
     // Grid point (i, j): weights (m - i - j, i, j) / m on corners (0, 1, 2).
     auto idx = [&](int i, int j) { return size_t(j) * size_t(m + 1) + size_t(i); };
     grid.assign(size_t(m + 1) * size_t(m + 1), UINT32_MAX);
+    if (holes) grid_uv.assign(grid.size(), {0.0, 0.0});
+    auto uvAt = [&](double w0, double w1, double w2) {
+      return std::array<double, 2>{w0 * uv[0][0] + w1 * uv[1][0] + w2 * uv[2][0],
+                                   w0 * uv[0][1] + w1 * uv[1][1] + w2 * uv[2][1]};
+    };
     auto addSample = [&](uint32_t vid, double w0, double w1, double w2) {
       base_point[vid] = ((w0 * pos3(f, 0)) + (w1 * pos3(f, 1))) + (w2 * pos3(f, 2));
       const double u = w0 * uv[0][0] + w1 * uv[1][0] + w2 * uv[2][0];
@@ -324,6 +345,7 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
     for (int k = 0; k < 3; ++k) {
       const int i = k == 1 ? m : 0, j = k == 2 ? m : 0;
       grid[idx(i, j)] = c[k];
+      if (holes) grid_uv[idx(i, j)] = uv[k];
       addSample(c[k], k == 0, k == 1, k == 2);
     }
     // Edges: corner k -> corner k+1; the grid's m steps snap onto the edge's own subdivision.
@@ -353,6 +375,13 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
         else
           j = m - s;  // corner 2 -> 0: (0, m - s)
         grid[idx(i, j)] = ids[size_t(snapped)];
+        if (holes) {
+          const double t = double(snapped) / segs;
+          double w[3] = {0, 0, 0};
+          w[k] = 1 - t;
+          w[(k + 1) % 3] = t;
+          grid_uv[idx(i, j)] = uvAt(w[0], w[1], w[2]);
+        }
       }
     }
     // Interior.
@@ -363,19 +392,29 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
         base_point.push_back(glm::dvec3{0, 0, 0});
         count.push_back(0);
         grid[idx(i, j)] = vid;
+        if (holes) grid_uv[idx(i, j)] = uvAt(double(m - i - j) / m, double(i) / m, double(j) / m);
         addSample(vid, double(m - i - j) / m, double(i) / m, double(j) / m);
       }
     const uint8_t mat = field.material((uv[0][0] + uv[1][0] + uv[2][0]) / 3.0,
                                        (uv[0][1] + uv[1][1] + uv[2][1]) / 3.0, face_chart[f]);
-    auto emit = [&](uint32_t a, uint32_t b, uint32_t cc) {
+    // A face between grid points ga, gb, gc; with `holes`, marked when the valid texel nearest
+    // to its uv centroid is eroded through.
+    auto emit = [&](size_t ga, size_t gb, size_t gc) {
+      const uint32_t a = grid[ga], b = grid[gb], cc = grid[gc];
       if (a == b || b == cc || cc == a) return;
       out.faces.push_back({a, b, cc});
       out.face_material.push_back(mat);
+      if (holes) {
+        const size_t t = field.nearestValid(
+            (grid_uv[ga][0] + grid_uv[gb][0] + grid_uv[gc][0]) / 3.0,
+            (grid_uv[ga][1] + grid_uv[gb][1] + grid_uv[gc][1]) / 3.0, face_chart[f]);
+        drop.push_back(t != SIZE_MAX && holes[t] > 0.5f);
+      }
     };
     for (int j = 0; j < m; ++j)
       for (int i = 0; i + j < m; ++i) {
-        emit(grid[idx(i, j)], grid[idx(i + 1, j)], grid[idx(i, j + 1)]);
-        if (i + j + 2 <= m) emit(grid[idx(i + 1, j)], grid[idx(i + 1, j + 1)], grid[idx(i, j + 1)]);
+        emit(idx(i, j), idx(i + 1, j), idx(i, j + 1));
+        if (i + j + 2 <= m) emit(idx(i + 1, j), idx(i + 1, j + 1), idx(i, j + 1));
       }
   }
 
@@ -422,18 +461,43 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
       if (change == 0) break;
     }
   }
-  // Normals.
+  // Normals: area-weighted over the kept faces; a vertex only dropped faces used keeps the
+  // normal of the whole surface.
   std::vector<glm::dvec3> n(out.positions.size(), glm::dvec3{0, 0, 0});
-  for (const auto& t : out.faces) {
+  std::vector<glm::dvec3> n_all;
+  std::vector<uint8_t> kept_use;
+  if (holes) {
+    n_all.assign(out.positions.size(), glm::dvec3{0, 0, 0});
+    kept_use.assign(out.positions.size(), 0);
+  }
+  for (size_t f = 0; f < out.faces.size(); ++f) {
+    const auto& t = out.faces[f];
     const glm::dvec3 a = toDvec3(out.positions[t[0]]);
     const glm::dvec3 c =
         glm::cross(toDvec3(out.positions[t[1]]) - a, toDvec3(out.positions[t[2]]) - a);
-    for (uint32_t v : t) n[v] = n[v] + c;
+    for (uint32_t v : t) {
+      if (holes) n_all[v] = n_all[v] + c;
+      if (holes && drop[f]) continue;
+      n[v] = n[v] + c;
+      if (holes) kept_use[v] = 1;
+    }
   }
   out.normals.resize(n.size());
   for (size_t i = 0; i < n.size(); ++i) {
-    const glm::dvec3 u = normalizeOrZero(n[i]);
+    const glm::dvec3 u = normalizeOrZero(!holes || kept_use[i] ? n[i] : n_all[i]);
     out.normals[i] = {float(u[0]), float(u[1]), float(u[2])};
+  }
+  // The holes: drop the marked faces, keeping the order of the others.
+  if (holes) {
+    size_t kept = 0;
+    for (size_t f = 0; f < out.faces.size(); ++f)
+      if (!drop[f]) {
+        out.faces[kept] = out.faces[f];
+        out.face_material[kept] = out.face_material[f];
+        ++kept;
+      }
+    out.faces.resize(kept);
+    out.face_material.resize(kept);
   }
   return out;
 }
@@ -495,12 +559,13 @@ void writeSurface(const SurfaceMesh& mesh, const std::filesystem::path& file) {
 }
 
 void exportSurface(const ModelBundle& model, const PlanarImage* displacement,
-                   const std::filesystem::path& file, const ExportOptions& options) {
+                   const std::filesystem::path& file, const ExportOptions& options,
+                   const PlanarImage* eroded_through) {
   const std::string ext = lowerExtension(file);
   if (ext != ".ply" && ext != ".obj")
     throw InputError(file.string(), fmt::format("unknown output format '{}' (use .ply or .obj)",
                                                 ext.empty() ? std::string("no extension") : ext));
-  writeSurface(displacedSurface(model, displacement, options), file);
+  writeSurface(displacedSurface(model, displacement, options, eroded_through), file);
 }
 
 void exportSurface(const std::filesystem::path& bundle, const std::filesystem::path& file,
@@ -508,7 +573,7 @@ void exportSurface(const std::filesystem::path& bundle, const std::filesystem::p
   const ModelBundle model = readModelBundle(bundle);
   if (isStateBundle(bundle)) {
     const StateData state = readState(bundle, model);
-    exportSurface(model, &state.displacement, file, options);
+    exportSurface(model, &state.displacement, file, options, &state.eroded_through);
   } else {
     exportSurface(model, nullptr, file, options);
   }

@@ -15,7 +15,8 @@ Subcommand addExportCommand(CLI::App& app) {
     ExportOptions options;
   };
   auto f = std::make_shared<Flags>();
-  CLI::App* cmd = app.add_subcommand("export", "Write the (eroded) surface as a mesh");
+  CLI::App* cmd = app.add_subcommand(
+      "export", "Write the (eroded) surface as a mesh, with holes where eroded through");
   cmd->add_option("input", f->input, "Model or state bundle")->required();
   cmd->add_option("-o,--output", f->output, "Output mesh (.ply or .obj)")->required();
   cmd->add_option("--density", f->options.density, "Vertices per texel along base edges (0, 4]")

@@ -7,6 +7,11 @@
 // tessellated on a barycentric grid whose edge points are snapped to a per-edge subdivision
 // shared by both triangles of the edge, so the output is welded across every seam (one vertex
 // per surface point, watertight when the base is) and needs no vertex merging afterwards.
+//
+// A state's parts that are eroded through (StateData::eroded_through, docs/bundles.md) show as
+// holes: the faces over those texels are dropped and nothing else changes (same vertices in the
+// same order, unreferenced ones included), so a state without such texels exports exactly as
+// before.
 #pragma once
 
 #include <array>
@@ -33,9 +38,13 @@ struct SurfaceMesh {
 };
 
 /// The displaced surface of `model` with displacement `displacement` (1 channel, atlas size;
-/// nullptr = the model's own d0, the un-eroded surface).
+/// nullptr = the model's own d0, the un-eroded surface). With `eroded_through` (1 channel, atlas
+/// size), every face whose uv centroid's nearest valid texel of its chart is above 0.5 there is
+/// left out; the vertices are those of the surface without the mask, in the same order, and the
+/// normals of vertices no kept face uses stay those of the whole surface.
 SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displacement = nullptr,
-                             const ExportOptions& options = {});
+                             const ExportOptions& options = {},
+                             const PlanarImage* eroded_through = nullptr);
 
 /// Writes `mesh` as binary little-endian PLY (x y z nx ny nz floats, faces with a uchar
 /// `material` property) or OBJ (v, vn, f v//vn, `usemtl material_K` groups), chosen by the
@@ -45,10 +54,12 @@ void writeSurface(const SurfaceMesh& mesh, const std::filesystem::path& file);
 
 /// displacedSurface + writeSurface.
 void exportSurface(const ModelBundle& model, const PlanarImage* displacement,
-                   const std::filesystem::path& file, const ExportOptions& options = {});
+                   const std::filesystem::path& file, const ExportOptions& options = {},
+                   const PlanarImage* eroded_through = nullptr);
 
 /// Reads a model or state bundle directory and exports its surface (a state's current
-/// displacement, a model's d0). InputError for unreadable bundles or bad output names.
+/// displacement with holes where it is eroded through, a model's d0). InputError for unreadable
+/// bundles or bad output names.
 void exportSurface(const std::filesystem::path& bundle, const std::filesystem::path& file,
                    const ExportOptions& options = {});
 

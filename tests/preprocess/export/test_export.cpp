@@ -3,19 +3,22 @@
 // directions of the Hausdorff distance tiny), are welded (no two vertices at one point, also
 // across seams) and watertight with the right Euler characteristic, have outward unit normals;
 // PLY and OBJ files round-trip through the loader (materials too); bundles on disk (model and
-// state) export the state's displacement.
+// state) export the state's displacement; a state's eroded-through texels become holes (exactly
+// the faces over them dropped, nothing else changed) and a state without any exports unchanged.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <map>
 #include <numbers>
 #include <unordered_map>
 #include <vector>
 
 #include "temp_dir.h"
+#include "test_models.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
 #include "windworn/export.h"
@@ -256,6 +259,147 @@ TEST_F(ExportTest, BundlesOnDiskExportTheirDisplacement) {
   }
   EXPECT_NEAR(lo, -0.05, 2e-3);
   EXPECT_NEAR(hi, -0.05, 2e-3);
+}
+
+/// The bytes of a file.
+std::string fileBytes(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST_F(ExportTest, ErodedThroughTexelsBecomeHoles) {
+  // The flat patch: texel (x, y) sits at (x, y) * texel in 3D, so the texel a face lies over is
+  // its 3D centroid divided by the texel size, rounded (valid texels are 2 .. size - 3).
+  const int size = 32;
+  const double texel = 0.01;
+  const ModelBundle m = testing::flatPatch(size, texel);
+  const SurfaceMesh full = displacedSurface(m);
+  PlanarImage through(size, size, 1, 0.0f);
+  // Nothing marked (and a mark on a gutter texel only): the surface without the mask.
+  through.at(0, 0, 5) = 1.0f;
+  const SurfaceMesh unmarked = displacedSurface(m, nullptr, {}, &through);
+  EXPECT_EQ(unmarked.positions, full.positions);
+  EXPECT_EQ(unmarked.normals, full.normals);
+  EXPECT_EQ(unmarked.faces, full.faces);
+  EXPECT_EQ(unmarked.face_material, full.face_material);
+
+  auto marked = [](int x, int y) {
+    return (x >= 10 && x <= 13 && y >= 9 && y <= 12) || (x == 20 && y == 20);
+  };
+  for (int y = 0; y < size; ++y)
+    for (int x = 0; x < size; ++x) through.at(0, x, y) = marked(x, y) ? 0.9f : 0.4f;
+  const SurfaceMesh holed = displacedSurface(m, nullptr, {}, &through);
+  // Same vertices in the same order; the kept faces are the full list minus the dropped ones,
+  // in order.
+  ASSERT_EQ(holed.positions, full.positions);
+  ASSERT_EQ(holed.face_material.size(), holed.faces.size());
+  size_t k = 0, dropped = 0, checked = 0, mismatched = 0;
+  std::vector<uint8_t> used(full.positions.size(), 0);
+  for (const auto& f : full.faces) {
+    const bool kept = k < holed.faces.size() && holed.faces[k] == f;
+    if (kept) {
+      ++k;
+      for (uint32_t v : f) used[v] = 1;
+    } else {
+      ++dropped;
+    }
+    double tx = 0, ty = 0;
+    for (uint32_t v : f) {
+      tx += full.positions[v][0] / (3 * texel);
+      ty += full.positions[v][1] / (3 * texel);
+    }
+    const bool tie =
+        std::abs(tx - std::floor(tx) - 0.5) < 1e-3 || std::abs(ty - std::floor(ty) - 0.5) < 1e-3;
+    if (tie) continue;
+    ++checked;
+    const int x = std::clamp(int(std::lround(tx)), 2, size - 3);
+    const int y = std::clamp(int(std::lround(ty)), 2, size - 3);
+    if (marked(x, y) == kept) ++mismatched;
+  }
+  EXPECT_EQ(k, holed.faces.size());  // nothing reordered or added
+  EXPECT_EQ(mismatched, 0u) << "of " << checked << " faces";
+  EXPECT_GT(checked, full.faces.size() * 3 / 4);  // ties at a texel border are skipped
+  // 17 texels' worth of faces (the surface spans size² texels).
+  const double faces_per_texel = double(full.faces.size()) / (size * size);
+  EXPECT_GT(double(dropped), 0.6 * 17 * faces_per_texel);
+  EXPECT_LT(double(dropped), 1.4 * 17 * faces_per_texel);
+  EXPECT_EQ(full.faces.size() - holed.faces.size(), dropped);
+  // Kept vertices have the normals of the kept faces (here all +z); those only dropped faces
+  // used keep the whole surface's normal.
+  size_t unused = 0;
+  for (size_t i = 0; i < holed.normals.size(); ++i) {
+    EXPECT_NEAR(holed.normals[i][2], 1.0f, 1e-5f);
+    if (!used[i]) {
+      ++unused;
+      EXPECT_EQ(holed.normals[i], full.normals[i]);
+    }
+  }
+  EXPECT_GT(unused, 0u);  // the 4x4 block's inner vertices
+  // The holes are open: their rims are boundary edges, and the outer border is one too.
+  const Topology t_full = topology(full.faces, full.positions.size());
+  const Topology t_holed = topology(holed.faces, holed.positions.size());
+  EXPECT_GT(t_holed.bad_edges, t_full.bad_edges);
+  // A mask of the wrong size is refused.
+  const PlanarImage small(8, 8, 1, 1.0f);
+  EXPECT_THROW(displacedSurface(m, nullptr, {}, &small), InputError);
+}
+
+TEST_F(ExportTest, StatesExportTheirHolesAndOnlyThem) {
+  const ModelBundle& m = *torus_;
+  const fs::path model_dir = dir_ / "holes-model";
+  writeModelBundle(model_dir, m);
+  StateData state;
+  state.step = 1;
+  state.info = {{"step", 1}};
+  state.displacement = m.displacement;
+  for (float& d : state.displacement.data) d += 0.01f;
+  state.offset = PlanarImage(m.width, m.height, 1, 0.01f);
+  state.eroded_total = PlanarImage(m.width, m.height, 1, 0.01f);
+  state.deposited_total = PlanarImage(m.width, m.height, 1, 0.0f);
+  state.eroded_through = PlanarImage(m.width, m.height, 1, 0.0f);
+  const fs::path plain_dir = dir_ / "plain-state";
+  writeStateBundle(plain_dir, m, state, {});
+
+  // No texel eroded through: byte for byte the export without a mask (PLY and OBJ).
+  for (const char* ext : {".ply", ".obj"}) {
+    SCOPED_TRACE(ext);
+    const fs::path from_bundle = dir_ / (std::string("plain") + ext);
+    const fs::path unmasked = dir_ / (std::string("unmasked") + ext);
+    exportSurface(plain_dir, from_bundle);
+    writeSurface(displacedSurface(m, &state.displacement), unmasked);
+    EXPECT_EQ(fileBytes(from_bundle), fileBytes(unmasked));
+  }
+
+  // A patch of valid texels eroded through: the state's export drops faces, the model's not.
+  size_t marks = 0;
+  for (int y = 100; y < 140 && marks < 60; ++y)
+    for (int x = 100; x < 140 && marks < 60; ++x)
+      if (m.valid[size_t(y) * m.width + x]) {
+        state.eroded_through.at(0, x, y) = 1.0f;
+        ++marks;
+      }
+  ASSERT_EQ(marks, 60u);
+  const fs::path holed_dir = dir_ / "holed-state";
+  writeStateBundle(holed_dir, m, state, {});
+  const fs::path holed_ply = dir_ / "holed.ply";
+  exportSurface(holed_dir, holed_ply);
+  const SurfaceMesh full = displacedSurface(m, &state.displacement);
+  const SurfaceMesh holed = displacedSurface(m, &state.displacement, {}, &state.eroded_through);
+  EXPECT_EQ(holed.positions, full.positions);
+  EXPECT_GT(full.faces.size() - holed.faces.size(), marks);
+  EXPECT_LT(full.faces.size() - holed.faces.size(), 4 * marks);
+  const fs::path expected_ply = dir_ / "expected-holed.ply";
+  writeSurface(holed, expected_ply);
+  EXPECT_EQ(fileBytes(holed_ply), fileBytes(expected_ply));
+  // The hole's rim is open; away from it the torus stays closed.
+  EXPECT_GT(topology(holed.faces, holed.positions.size()).bad_edges, 0u);
+  EXPECT_EQ(topology(full.faces, full.positions.size()).bad_edges, 0u);
+
+  const fs::path model_ply = dir_ / "holes-model.ply";
+  const fs::path direct_ply = dir_ / "holes-direct.ply";
+  exportSurface(model_dir, model_ply);
+  writeSurface(displacedSurface(m), direct_ply);
+  EXPECT_EQ(fileBytes(model_ply), fileBytes(direct_ply));
 }
 
 TEST_F(ExportTest, BadOutputNames) {
