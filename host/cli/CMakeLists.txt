@@ -1,13 +1,16 @@
 # windworn::cli — the command line on CLI11: one source file per subcommand (run, preprocess,
-# export, simulate, render, info, bench), the argument helpers they share, and the pieces
-# `windworn run` reuses (model sources, per-step frames, the turntable video); the `windworn`
-# executable is a thin main() on top.
+# export, stats, simulate, render, info, bench), the argument helpers they share, and the pieces
+# `windworn run` reuses (model sources, per-step frames, the turntable video), and the figures
+# `windworn stats` prints (state_stats, callable without the CLI); the `windworn` executable is a
+# thin main() on top.
 add_library(windworn_cli
   src/cli.cpp
   src/arguments.cpp
   src/run.cpp
   src/preprocess.cpp
   src/export.cpp
+  src/stats.cpp
+  src/state_stats.cpp
   src/simulate.cpp
   src/render.cpp
   src/info.cpp

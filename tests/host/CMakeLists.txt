@@ -1,6 +1,7 @@
 # Host tests, one executable per label: scenes and their kernel parameters, the CLI's refusals
-# of bad input and the turntable video need no device (unit); the simulation and the CLI runs
-# that simulate use PoCL (opencl); `windworn render` as a library call renders (gl).
+# of bad input, the turntable video and `windworn stats` need no device (unit); the simulation
+# and the CLI runs that simulate use PoCL (opencl); `windworn render` as a library call renders
+# (gl).
 windworn_add_test(test_scene LABEL unit
   SOURCES test_scene.cpp
   LIBS windworn::sim)
@@ -10,6 +11,10 @@ windworn_add_test(test_cli_input LABEL unit
 windworn_add_test(test_turntable_video LABEL unit
   SOURCES test_turntable_video.cpp
   LIBS windworn::cli)
+# The figures of `windworn stats` on states built in the test, and the command on them.
+windworn_add_test(test_state_stats LABEL unit
+  SOURCES test_state_stats.cpp
+  LIBS windworn::cli windworn::preprocess)
 windworn_add_test(test_simulation LABEL opencl
   SOURCES test_simulation.cpp
   LIBS windworn::sim windworn::preprocess)

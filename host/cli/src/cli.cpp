@@ -18,11 +18,14 @@ int runCli(int argc, char** argv, const CliHooks& hooks) {
   CLI::App app{"windworn: wind erosion simulation on meshes (OpenCL on PoCL)", "windworn"};
   app.require_subcommand(1);
   app.set_version_flag("--version", std::string(WINDWORN_VERSION));
-  const std::vector<Subcommand> subcommands = {
-      addRunCommand(app),    addPreprocessCommand(app),
-      addExportCommand(app), addSimulateCommand(app, hooks),
-      addRenderCommand(app), addInfoCommand(app),
-      addBenchCommand(app)};
+  const std::vector<Subcommand> subcommands = {addRunCommand(app),
+                                               addPreprocessCommand(app),
+                                               addExportCommand(app),
+                                               addStatsCommand(app),
+                                               addSimulateCommand(app, hooks),
+                                               addRenderCommand(app),
+                                               addInfoCommand(app),
+                                               addBenchCommand(app)};
 
   try {
     app.parse(argc, argv);

@@ -19,6 +19,7 @@ struct Subcommand {
 Subcommand addRunCommand(CLI::App& app);
 Subcommand addPreprocessCommand(CLI::App& app);
 Subcommand addExportCommand(CLI::App& app);
+Subcommand addStatsCommand(CLI::App& app);
 Subcommand addSimulateCommand(CLI::App& app, const CliHooks& hooks);
 Subcommand addRenderCommand(CLI::App& app);
 Subcommand addInfoCommand(CLI::App& app);
