@@ -1,10 +1,11 @@
 /* shelter_exposure: how exposed each texel is to the wind (docs/simulation.md, "Sheltering"):
- * the distance delta along the wind between the texel and the surface nearest the wind source
- * at its place in the wind-view depth map (the minimum over the same 2 x 2 pixels shelter_splat
- * wrote), exposure = exp(-max(delta - bias, 0) / shelter_distance). The bias is the depth the
- * texel's own tilted surface spans across the footprint (two pixels times tan of the angle
- * between N_d and W_d), so a surface facing the wind does not shelter itself. Surfaces behind
- * others (lee sides, hollows behind their upwind rims) get exposure towards 0. */
+ * per pixel of a small window around the texel's place in the wind-view depth map, the distance
+ * delta along the wind between the texel and the surface nearest the wind source there, and
+ * exposure = the tent-weighted mean of exp(-max(delta - bias, 0) / shelter_distance). The bias is
+ * the depth the texel's own tilted surface spans out to that pixel (its distance plus one, in
+ * pixels, times tan of the angle between N_d and W_d), so a surface facing the wind does not
+ * shelter itself. Surfaces behind others (lee sides, hollows behind their upwind rims) get
+ * exposure towards 0, and a shadow's edge fades over about three pixels. */
 #include "common.cl"
 
 __kernel void shelter_exposure(__constant WwSimParams* params, __global const float* base_position,
@@ -23,16 +24,26 @@ __kernel void shelter_exposure(__constant WwSimParams* params, __global const fl
   const float px = ww_shelter_x(params, pos), py = ww_shelter_y(params, pos);
   const float z = ww_shelter_depth(params, pos);
   const int s = params->shelter_size;
-  const int x0 = (int)floor(px - 0.5f), y0 = (int)floor(py - 0.5f);
-  float nearest = z;
-  for (int dy = 0; dy < 2; ++dy)
-    for (int dx = 0; dx < 2; ++dx) {
-      const int x = x0 + dx, y = y0 + dy;
-      if (x >= 0 && y >= 0 && x < s && y < s) nearest = fmin(nearest, as_float(depth[y * s + x]));
-    }
   const float c = fmax(params->wind[0] * normal[i] + params->wind[1] * normal[n + i] +
                            params->wind[2] * normal[2 * n + i],
                        0.05f);
-  const float bias = 2.0f * sqrt(fmax(1.0f - c * c, 0.0f)) / c / params->shelter_inv_pixel;
-  exposure[i] = exp(-fmax(z - nearest - bias, 0.0f) / params->shelter_distance);
+  /* The depth the texel's own surface spans per pixel of distance (tan of its angle to W_d). */
+  const float slope = sqrt(fmax(1.0f - c * c, 0.0f)) / c / params->shelter_inv_pixel;
+  /* A 6 x 6 tent-weighted window of pixels around the projection: the shadow of an edge
+   * fades over about three pixels (half the feature size) instead of stepping. */
+  const int x0 = (int)floor(px - 0.5f) - 2, y0 = (int)floor(py - 0.5f) - 2;
+  const float fx = px - 0.5f - floor(px - 0.5f), fy = py - 0.5f - floor(py - 0.5f);
+  float sum = 0.0f, weight = 0.0f;
+  for (int dy = 0; dy < 6; ++dy)
+    for (int dx = 0; dx < 6; ++dx) {
+      const int x = x0 + dx, y = y0 + dy;
+      const float ox = (float)(dx - 2) - fx, oy = (float)(dy - 2) - fy; /* pixel - point */
+      const float w = fmax(3.0f - fabs(ox), 0.0f) * fmax(3.0f - fabs(oy), 0.0f);
+      float nearest = z;
+      if (x >= 0 && y >= 0 && x < s && y < s) nearest = fmin(z, as_float(depth[y * s + x]));
+      const float bias = (1.0f + sqrt(ox * ox + oy * oy)) * slope;
+      sum += w * exp(-fmax(z - nearest - bias, 0.0f) / params->shelter_distance);
+      weight += w;
+    }
+  exposure[i] = sum / weight;
 }

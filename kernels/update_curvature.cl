@@ -2,8 +2,9 @@
  * fundamental forms (docs/design.md §4): E, F, G from P_u, P_v and L, M, N from P_uu, P_uv, P_vv
  * against the normal, H = -(E N - 2 F M + G L) / (2 (E G - F^2)), the sign chosen so that convex
  * is positive with outward normals. Exact for non-conformal (area-preserving) maps. This is the
- * texel-scale curvature; the erosion uses it measured at the base-mesh scale (restrict_to_base,
- * smooth_base, prolong_from_base). Valid texels get H; others are left untouched. */
+ * texel-scale curvature, clamped to |H| <= 1 / texel spacing; the erosion uses it averaged at the
+ * feature size (restrict_to_base, smooth_base, prolong_from_base). Valid texels get H; others
+ * are left untouched. */
 #include "common.cl"
 
 __kernel void update_curvature(__constant WwSimParams* params, __global const float* offset,
@@ -35,6 +36,11 @@ __kernel void update_curvature(__constant WwSimParams* params, __global const fl
   const WwVec nrm = ww_load(normal, n, i);
   const float e = ww_dot(pu, pu), f = ww_dot(pu, pv), g = ww_dot(pv, pv);
   const float l = ww_dot(puu, nrm), m = ww_dot(puv, nrm), nn = ww_dot(pvv, nrm);
-  const float h = -(e * nn - 2.0f * f * m + g * l) / (2.0f * (e * g - f * f));
-  if (flags[i] & WW_FLAG_VALID) mean_curvature[i] = h;
+  const float det = e * g - f * f;
+  const float h = -(e * nn - 2.0f * f * m + g * l) / (2.0f * det);
+  /* A radius below the texel spacing is not resolved: |H| is kept below 1 / spacing, so that
+   * one spiked texel (a bake outlier, a crease) cannot dominate the average at the feature
+   * size. */
+  const float limit = 8.0f * rsqrt(sqrt(fmax(det, 1e-30f)));
+  if (flags[i] & WW_FLAG_VALID) mean_curvature[i] = clamp(h, -limit, limit);
 }

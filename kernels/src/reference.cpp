@@ -99,10 +99,12 @@ void writeErosion(const WwSimParams& p, const float* height, const float* offset
     }
     const dvec3 nb = load(base_normal, n, i), su = load(sd, n, i), sv = load(sd + 3 * n, n, i);
     const double tilt_u = -glm::dot(su, nb), tilt_v = -glm::dot(sv, nb);
-    const dvec3 tu = su + nb * tilt_u, tv = sv + nb * tilt_v;
+    const double e = offset[i];
+    const dvec3 nbu = (load(base_normal, n, i + 1) - load(base_normal, n, i - 1)) * 0.5;
+    const dvec3 nbv = (load(base_normal, n, i + w) - load(base_normal, n, i - w)) * 0.5;
+    const dvec3 tu = su + nb * tilt_u - nbu * e, tv = sv + nb * tilt_v - nbv * e;
     const double guu = glm::dot(tu, tu), guv = glm::dot(tu, tv), gvv = glm::dot(tv, tv);
     const double det = guu * gvv - guv * guv;
-    const double e = offset[i];
     // Backward (a) and forward (b) slopes of d = d0 + e along u and v, depth per texel step.
     const double au = tilt_u + (e - offset[i - 1]), bu = tilt_u + (offset[i + 1] - e);
     const double av = tilt_v + (e - offset[i - w]), bv = tilt_v + (offset[i + w] - e);
@@ -197,13 +199,28 @@ void shelter(const WwSimParams& p, const float* base_position, const float* base
       exposure[i] = 0.0f;
       continue;
     }
-    const View t = view(i);
-    float nearest = t.depth;
-    footprint(t, [&](float& d) { nearest = std::min(nearest, d); });
+    const dvec3 pos =
+        load(base_position, n, i) - load(base_normal, n, i) * double(d0[i] + offset[i]);
+    const double px = (glm::dot(pos, u) + p.shelter_u[3]) * p.shelter_inv_pixel;
+    const double py = (glm::dot(pos, v) + p.shelter_v[3]) * p.shelter_inv_pixel;
+    const double z = std::max(double(p.shelter_depth_offset) - glm::dot(pos, wind), 0.0);
     const double c = std::max(glm::dot(wind, load(normal, n, i)), 0.05);
-    const double bias = 2.0 * std::sqrt(std::max(1.0 - c * c, 0.0)) / c / p.shelter_inv_pixel;
-    exposure[i] =
-        float(std::exp(-std::max(double(t.depth) - nearest - bias, 0.0) / p.shelter_distance));
+    const double slope = std::sqrt(std::max(1.0 - c * c, 0.0)) / c / p.shelter_inv_pixel;
+    const double bx = std::floor(px - 0.5), by = std::floor(py - 0.5);
+    double sum = 0, weight = 0;
+    for (int dy = 0; dy < 6; ++dy)
+      for (int dx = 0; dx < 6; ++dx) {
+        const int x = int(bx) - 2 + dx, y = int(by) - 2 + dy;
+        const double ox = (dx - 2) - (px - 0.5 - bx), oy = (dy - 2) - (py - 0.5 - by);
+        const double w = std::max(3.0 - std::abs(ox), 0.0) * std::max(3.0 - std::abs(oy), 0.0);
+        double nearest = z;
+        if (x >= 0 && y >= 0 && x < size && y < size)
+          nearest = std::min(z, double(depth[size_t(y) * size_t(size) + size_t(x)]));
+        const double bias = (1.0 + std::sqrt(ox * ox + oy * oy)) * slope;
+        sum += w * std::exp(-std::max(z - nearest - bias, 0.0) / p.shelter_distance);
+        weight += w;
+      }
+    exposure[i] = float(sum / weight);
   }
 }
 
@@ -229,8 +246,10 @@ void updateCurvature(const WwSimParams& p, const float* offset, const float* bas
     const dvec3 nrm = load(normal, n, i);
     const double e = glm::dot(d.pu, d.pu), f = glm::dot(d.pu, d.pv), g = glm::dot(d.pv, d.pv);
     const double l = glm::dot(d.puu, nrm), m = glm::dot(d.puv, nrm), nn = glm::dot(d.pvv, nrm);
-    const double h = -(e * nn - 2.0 * f * m + g * l) / (2.0 * (e * g - f * f));
-    mean_curvature[i] = float(h);
+    const double det = e * g - f * f;
+    const double h = -(e * nn - 2.0 * f * m + g * l) / (2.0 * det);
+    const double limit = 8.0 / std::sqrt(std::sqrt(std::max(det, 1e-30)));  // 8 / spacing
+    mean_curvature[i] = float(std::clamp(h, -limit, limit));
   }
 }
 

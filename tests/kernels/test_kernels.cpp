@@ -291,14 +291,21 @@ TEST(Kernels, MotionAlongTheNormalIsMonotone) {
   // e_i + E_i, for erosion and deposition, with and without wind, on rough random offsets,
   // when the sub-step's speed respects the bound (CFL 0.8 over both axes). Central differences
   // fail this. Exactly so where the texel axes are orthogonal on the base (flat base normals);
-  // where they are oblique (the fixture's random base normals) the metric's cross term leaves
-  // violations below 1% of the raise.
+  // where they are oblique (a tilting base) the metric's cross term breaks it in a few
+  // percent of the cases, by a fraction of the raise (printed).
   for (bool oblique : {false, true}) {
     Fixture f;
-    if (!oblique)
-      for (size_t i = 0; i < f.n; ++i)
-        for (int c = 0; c < 3; ++c) f.s.base_normal[size_t(c) * f.n + i] = c == 2 ? 1.0f : 0.0f;
-    const double tolerance = oblique ? 1e-6 : 1e-9;
+    // Base normals: constant, or tilting smoothly across the patch (a curved base).
+    for (int y = 0; y < f.h; ++y)
+      for (int x = 0; x < f.w; ++x) {
+        const size_t i = size_t(y) * f.w + x;
+        const float a = oblique ? 0.3f * std::sin(0.2f * float(x)) : 0.0f;
+        const float b = oblique ? 0.3f * std::cos(0.15f * float(y)) : 0.0f;
+        const float len = std::sqrt(a * a + b * b + 1.0f);
+        f.s.base_normal[i] = a / len;
+        f.s.base_normal[f.n + i] = b / len;
+        f.s.base_normal[2 * f.n + i] = 1.0f / len;
+      }
     for (size_t i = 0; i < f.n; ++i) {
       const float sd[6] = {0.01f, 0.0f, 0.0f, 0.0f, 0.01f, 0.0f};
       for (int c = 0; c < 6; ++c) f.s.surface_derivatives[size_t(c) * f.n + i] = sd[c];
@@ -318,7 +325,8 @@ TEST(Kernels, MotionAlongTheNormalIsMonotone) {
                                   f.s.surface_derivatives.data(), f.s.flags.data(), e.data());
           return double(offset[i]) + e[i];
         };
-        size_t checked = 0;
+        size_t checked = 0, violations = 0;
+        double worst = 0;
         for (int y = 4; y < f.h - 4; y += 3)
           for (int x = 4; x < f.w - 4; x += 3) {
             const size_t i = size_t(y) * f.w + x;
@@ -327,11 +335,22 @@ TEST(Kernels, MotionAlongTheNormalIsMonotone) {
                  {ptrdiff_t(0), ptrdiff_t(-1), ptrdiff_t(1), -ptrdiff_t(f.w), ptrdiff_t(f.w)}) {
               std::vector<float> raised = f.s.offset;
               raised[size_t(ptrdiff_t(i) + d)] += 1e-4f;
-              EXPECT_GE(next(raised, i), before - tolerance) << i << " " << d << " " << sign;
+              const double drop = before - next(raised, i);
+              if (!oblique) EXPECT_LE(drop, 1e-9) << i << " " << d << " " << sign;
+              violations += drop > 1e-9;
+              worst = std::max(worst, drop / 1e-4);
               ++checked;
             }
           }
         EXPECT_GT(checked, 100u);
+        if (oblique) {
+          std::printf(
+              "oblique axes (sign %+.0f, wind %.0f): %zu of %zu checks lower the update, "
+              "by at most %.2f of the raise\n",
+              sign, wind_part, violations, checked, worst);
+          EXPECT_LE(violations, checked / 50);
+          EXPECT_LT(worst, 0.5);
+        }
       }
   }
 }

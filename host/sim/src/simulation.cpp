@@ -284,9 +284,9 @@ void Simulation::setUpShelter(const ModelBundle& model, double diagonal) {
     hi2 = std::max(hi2, glm::dot(corner, t2));
     front = std::max(front, glm::dot(corner, w));
   }
-  // Pixels of an eighth of the feature size, never finer than the texels (no holes between
+  // Pixels of a sixth of the feature size, never finer than the texels (no holes between
   // the splats), so the map does not change with the atlas resolution.
-  double pixel = std::max(feature_size_ / 8.0, 1.5 * texelSpacing(model, 0.9));
+  double pixel = std::max(feature_size_ / 6.0, 1.5 * texelSpacing(model, 0.9));
   const double extent = std::max(hi1 - lo1, hi2 - lo2);
   int size = int(std::ceil(extent / pixel)) + 2;
   if (size > kMaxShelterSize) {
