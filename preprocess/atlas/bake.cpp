@@ -1,14 +1,19 @@
-// The original mesh's ray and distance queries for the bake (docs/design.md §2 step 6): a CGAL AABB
-// tree over its triangles (Epick). The only translation unit of the atlas stages that includes
-// CGAL. The tree and its distance-acceleration KD-tree are built up front, so the const
-// queries run concurrently from the bake's worker threads.
+// The original mesh's ray and distance queries for the bake (docs/design.md §2 step 7) and the
+// thickness map (docs/bundles.md): a CGAL AABB tree over its triangles (Epick). The only
+// translation unit of the atlas stages that includes CGAL. The tree and its
+// distance-acceleration KD-tree are built up front, so the const queries run concurrently from
+// the bake's worker threads.
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
 
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "atlas/internal.h"
@@ -32,11 +37,89 @@ glm::dvec3 toDvec3(const K::Point_3& p) {
   return {p.x(), p.y(), p.z()};
 }
 
+/// Traversal traits for the first crossing of origin + t * dir with t > min_t: the tree's
+/// traversal with priority (AABB_tree::traversal_with_priority, as CGAL's Hausdorff distance
+/// uses it: the nearer child box first, boxes beyond the best crossing so far pruned), slab
+/// tests of the boxes and Moller-Trumbore tests of the triangles in double. Several times
+/// cheaper than first_intersection's exact constructions for rays that run through the solid,
+/// past many boxes, before they meet the surface.
+class NearestCrossing {
+ public:
+  using Priority = double;
+  struct Query {};  // the ray lives in the traits
+
+  NearestCrossing(const std::vector<std::array<glm::dvec3, 3>>& corner_edges,
+                  const Triangles& triangles, glm::dvec3 origin, glm::dvec3 dir, double min_t)
+      : corner_edges_(corner_edges),
+        first_(triangles.begin()),
+        origin_(origin),
+        dir_(dir),
+        inv_(1.0 / dir.x, 1.0 / dir.y, 1.0 / dir.z),
+        min_t_(min_t) {}
+
+  bool found() const { return face_ >= 0; }
+  double t() const { return best_t_; }
+  uint32_t face() const { return uint32_t(face_); }
+
+  bool go_further() const { return true; }
+  void intersection(const Query&, const Primitive& primitive) {
+    const size_t f = size_t(primitive.id() - first_);
+    const auto& [a, e1, e2] = corner_edges_[f];
+    const glm::dvec3 p = glm::cross(dir_, e2);
+    const double det = glm::dot(e1, p);
+    if (!(std::abs(det) > 0)) return;  // the ray runs in the triangle's plane
+    const double inv_det = 1.0 / det;
+    const glm::dvec3 s = origin_ - a;
+    // Barycentric tests a hair wide, so a ray through an edge or a corner is never lost to
+    // rounding between the faces that share it.
+    constexpr double kSlack = 1e-10;
+    const double u = glm::dot(s, p) * inv_det;
+    if (u < -kSlack || u > 1 + kSlack) return;
+    const glm::dvec3 q = glm::cross(s, e1);
+    const double v = glm::dot(dir_, q) * inv_det;
+    if (v < -kSlack || u + v > 1 + kSlack) return;
+    const double t = glm::dot(e2, q) * inv_det;
+    if (t > min_t_ && t < best_t_) {
+      best_t_ = t;
+      face_ = int64_t(f);
+    }
+  }
+  template <class Node>
+  bool do_intersect(const Query& query, const Node& node) const {
+    return do_intersect_with_priority(query, node).first;
+  }
+  template <class Node>
+  std::pair<bool, double> do_intersect_with_priority(const Query&, const Node& node) const {
+    const CGAL::Bbox_3& b = node.bbox();
+    double t0 = min_t_, t1 = best_t_;
+    auto slab = [&](int k, double lo, double hi) {
+      if (dir_[k] == 0) return origin_[k] >= lo && origin_[k] <= hi;
+      const double a = (lo - origin_[k]) * inv_[k], c = (hi - origin_[k]) * inv_[k];
+      t0 = std::max(t0, std::min(a, c));
+      t1 = std::min(t1, std::max(a, c));
+      return true;
+    };
+    const bool in =
+        slab(0, b.xmin(), b.xmax()) && slab(1, b.ymin(), b.ymax()) && slab(2, b.zmin(), b.zmax());
+    // Widened by far more than the rounding, so it never drops the box of a crossing.
+    return {in && t0 <= t1 + 1e-12 * std::abs(t1), -t0};  // the nearer box first
+  }
+
+ private:
+  const std::vector<std::array<glm::dvec3, 3>>& corner_edges_;
+  Triangles::const_iterator first_;
+  glm::dvec3 origin_, dir_, inv_;
+  double min_t_;
+  double best_t_ = std::numeric_limits<double>::infinity();
+  int64_t face_ = -1;
+};
+
 }  // namespace
 
 struct OriginalMesh::Impl {
   Triangles triangles;
-  std::vector<glm::dvec3> normal;  // unnormalized face normals (CCW, outward)
+  std::vector<glm::dvec3> normal;                       // unnormalized face normals (CCW, outward)
+  std::vector<std::array<glm::dvec3, 3>> corner_edges;  // a, b - a, c - a (exitAlong)
   std::vector<uint8_t> two_sided;
   Tree tree;
 
@@ -76,6 +159,7 @@ OriginalMesh::OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided)
                      c = toDvec3(mesh.positions[f[2]]);
     impl_->triangles.emplace_back(toPoint(a), toPoint(b), toPoint(c));
     impl_->normal.push_back(glm::cross(b - a, c - a));
+    impl_->corner_edges.push_back({a, b - a, c - a});
   }
   if (impl_->triangles.empty()) throw Error("original mesh has no faces");
   impl_->tree.insert(impl_->triangles.cbegin(), impl_->triangles.cend());
@@ -168,6 +252,18 @@ OriginalMesh::Query OriginalMesh::closestOnRay(glm::dvec3 origin, glm::dvec3 dir
   q.face = uint32_t(cp.second - impl_->triangles.begin());
   q.t = t;
   return q;
+}
+
+OriginalMesh::Thickness OriginalMesh::exitAlong(glm::dvec3 start, glm::dvec3 dir,
+                                                double epsilon) const {
+  NearestCrossing crossing(impl_->corner_edges, impl_->triangles, start, dir, epsilon);
+  impl_->tree.traversal_with_priority(NearestCrossing::Query{}, crossing);
+  Thickness r;
+  if (!crossing.found()) return r;
+  r.crossing =
+      glm::dot(impl_->normal[crossing.face()], dir) > 0 ? Crossing::kExit : Crossing::kEntry;
+  r.t = crossing.t();
+  return r;
 }
 
 double OriginalMesh::distance(glm::dvec3 p, glm::dvec3* closest) const {

@@ -4,8 +4,9 @@
 //   charts.cpp        buildBaseTopology, segmentCharts, buildChartMesh
 //   parameterize.cpp  parameterizeChart (mean-value on a circle + Yoshizawa reweighting)
 //   pack.cpp          packAtlas (density search, skyline packing, texel classes, seams)
-//   bake.cpp          OriginalMesh (CGAL AABB tree: rays with fallbacks, distances)
-//   model.cpp         buildDisplacedModel: the bake loop, derivatives, metrics, bundle
+//   bake.cpp          OriginalMesh (CGAL AABB tree: rays with fallbacks, distances, exits)
+//   model.cpp         buildDisplacedModel: the bake loop, thickness, derivatives, metrics,
+//                     bundle
 #pragma once
 
 #include <algorithm>
@@ -171,6 +172,19 @@ class OriginalMesh {
   Query closestOnRay(glm::dvec3 origin, glm::dvec3 dir) const;
   /// Distance from p to the mesh, and the closest point.
   double distance(glm::dvec3 p, glm::dvec3* closest = nullptr) const;
+
+  /// Where the ray start + t * dir (dir unit) leaves the solid the mesh bounds: the thickness
+  /// under a texel (docs/bundles.md, thickness.exr). Crossings with t <= `epsilon` are ignored,
+  /// so the ray never meets the surface at `start` again; the first one beyond is an exit when
+  /// its face's outward normal points along dir.
+  enum class Crossing : uint8_t { kExit, kEntry, kEscape };
+  struct Thickness {
+    Crossing crossing = Crossing::kEscape;
+    double t = 0;  // kExit: distance from `start` to the exit (> epsilon)
+  };
+  /// kEntry: the first crossing enters the solid (the ray started outside it: `start` off the
+  /// surface, the back of an open sheet); kEscape: no crossing at all.
+  Thickness exitAlong(glm::dvec3 start, glm::dvec3 dir, double epsilon) const;
 
  private:
   struct Impl;

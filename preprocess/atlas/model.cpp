@@ -1,5 +1,6 @@
 // buildDisplacedModel (atlas.h): charts -> parameterization -> packing and seams -> bake ->
-// derivatives and metrics -> the model bundle, mirroring the parametric producer's maps.
+// thickness -> derivatives and metrics -> the model bundle, mirroring the parametric producer's
+// maps.
 //
 // Bake: every valid texel's base point B (barycentric in its base triangle, double) and
 // N_B = normalizeOrZero(interpolated vertex normals) cast the ray B - t N_B against the original
@@ -11,6 +12,8 @@
 // S is kept in double for the surface derivatives (central differences per texel step).
 // The original may carry hole fills (fillHoles): they are surface like the rest, and
 // fill_texel_fraction says how many valid texels landed on one.
+// Thickness: from S along -N_B to where that ray leaves the original (OriginalMesh::exitAlong),
+// for valid and gutter texels; unknown where the ray escapes or first enters the solid.
 // Metrics: ray_hit_fraction (valid texels with a front-facing inward hit, or a hit on either
 // side of an open sheet), heightfield violations (grazing hits off rims; back-face hits on a
 // closed original), atlas coverage, and the
@@ -31,6 +34,7 @@
 #include <fmt/format.h>
 
 #include "atlas/internal.h"
+#include "common/thickness.h"
 #include "mesh/mesh_topology.h"
 #include "windworn/atlas.h"
 #include "windworn/error.h"
@@ -444,6 +448,45 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   endStage("bake", fmt::format("{} valid texels, hit fraction {:.5f}, {} violations, {} spikes",
                                valid_count, hit_fraction, violations, spikes.size()));
 
+  // Thickness (docs/bundles.md, thickness.exr): every texel with surface data casts from S
+  // along -N_B (the stored base normal) to where the ray leaves the original. A ray whose first
+  // crossing enters the solid started outside it (S off the original, the back of an open
+  // sheet) and one that escapes found no exit: both stay kUnknownThickness.
+  const double thickness_epsilon = kThicknessEpsilonRel * diagonal;
+  std::vector<uint8_t> crossing(texels, uint8_t(OriginalMesh::Crossing::kEscape));
+  parallelFor((H + rows_per_task - 1) / rows_per_task,
+              [&](int task) {
+                for (int y = task * rows_per_task; y < std::min(H, (task + 1) * rows_per_task); ++y)
+                  for (int x = 0; x < W; ++x) {
+                    const size_t idx = size_t(y) * W + x;
+                    if (layout.chart_of[idx] < 0) continue;
+                    const glm::dvec3 nb =
+                        normalizeOrZero({m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx],
+                                         m.base_normal.plane(2)[idx]});
+                    if (glm::length(nb) == 0) continue;
+                    const OriginalMesh::Thickness e =
+                        mesh.exitAlong(surface[idx], -1.0 * nb, thickness_epsilon);
+                    crossing[idx] = uint8_t(e.crossing);
+                    if (e.crossing == OriginalMesh::Crossing::kExit)
+                      m.thickness.plane(0)[idx] = float(e.t);
+                  }
+              },
+              1, workers);
+  size_t escaped = 0, entered = 0;
+  for (size_t idx = 0; idx < texels; ++idx) {
+    if (!layout.valid[idx]) continue;
+    escaped += crossing[idx] == uint8_t(OriginalMesh::Crossing::kEscape);
+    entered += crossing[idx] == uint8_t(OriginalMesh::Crossing::kEntry);
+  }
+  nlohmann::json thickness = thicknessSummary(m.thickness, layout.valid, diagonal);
+  thickness["escaped"] = escaped;
+  thickness["entered"] = entered;
+  endStage("thickness",
+           fmt::format("unknown fraction {:.5f} ({} escaped, {} entered), median {:.4f} of the "
+                       "diagonal",
+                       thickness["unknown_fraction"].get<double>(), escaped, entered,
+                       thickness.value("median_rel", 0.0)));
+
   // Surface derivatives: central differences of S in double at valid texels; every neighbour
   // is a valid or gutter texel of the same chart.
   std::vector<uint32_t> inverted(size_t(H), 0);
@@ -609,6 +652,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
       {"misses", {{"outward", outward}, {"closest_point", closest}, {"back_face", back}}},
       {"inverted_texels", inverted_texels},
       {"fill_texel_fraction", fill_fraction},
+      {"thickness", thickness},
       {"original_closed", closed}};
   nlohmann::json sec = nlohmann::json::object();
   for (const auto& [name, s] : seconds) sec[name] = s;

@@ -17,7 +17,10 @@
 // hit face's material. Gutter texels cast their own ray from the unfolded base point, so S
 // continues across the seam exactly (d0 = the partner taps' bilinear d0 when that ray fails).
 // Misses (no front-facing hit) fall back to an outward hit within 1% of the diagonal (d0 = 0),
-// else to the point of the inward ray closest to the original.
+// else to the point of the inward ray closest to the original. Thickness (docs/bundles.md): the
+// ray from S along -N_B, started 1e-5 of the diagonal inside, to its first crossing of the
+// original; an exit (the face's normal along the ray) gives the thickness, an entry (the ray
+// started outside the solid) or no crossing leaves kUnknownThickness.
 //
 // Quality (manifest "quality", PreprocessReport): ray_hit_fraction = valid texels with a
 // front-facing inward hit (on open components, whose back is surface too, a hit on either side
@@ -27,7 +30,8 @@
 // hausdorff_rel = max of both one-sided distances between the displaced surface P = B - d0 N_B
 // at the texels (float maps; texel quads for original -> displaced) and the original, over the
 // bbox diagonal; plus stretch, texel density, seam statistics and inverted_texels (valid texels
-// whose S_u x S_v does not face N_B: rays crossing before they hit).
+// whose S_u x S_v does not face N_B: rays crossing before they hit); thickness {unknown_fraction,
+// median_rel, min_rel, escaped, entered} over the valid texels.
 //
 // The result is a complete ModelBundle (bundle.h): every map, the seam table, the surface
 // derivatives, the base mesh with atlas uvs and the manifest (without checksums, which
@@ -77,9 +81,9 @@ struct AtlasOptions {
 /// `original` may have holes and defects; its face materials become the material map.
 /// Fills `report` (when given): hausdorff_rel, ray_hit_fraction, atlas_coverage,
 /// heightfield_violations, charts, base_faces, and appends its stages to `seconds`
-/// ("charts", "parameterize", "pack", "bake", "metrics"). Throws InputError on bad options and
-/// Error when the base breaks its contract (non-manifold edges, degenerate triangles) or the
-/// charts cannot be packed.
+/// ("charts", "parameterize", "pack", "bake", "thickness", "metrics"). Throws InputError on bad
+/// options and Error when the base breaks its contract (non-manifold edges, degenerate
+/// triangles) or the charts cannot be packed.
 ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
                                 const AtlasOptions& options, PreprocessReport* report = nullptr);
 

@@ -5,7 +5,9 @@
 // table invariants (valid taps, unit weights, partner reproduces the gutter's surface point),
 // stencil closure, S = B - d0 N_B on the original, outward S_u x S_v, the base mesh's uvs and
 // welding, quality at 1024^2 (hit fraction, Hausdorff, height-field violations), seams
-// invisible to the curvature of a sphere, materials, holes, determinism and bad input.
+// invisible to the curvature of a sphere, materials, holes, determinism and bad input. Thickness:
+// the sphere's chords, the tube diameter of the torus, the box exits of a cube read from an OFF
+// file (the edge length at face centres), unknown where rays escape through a hole.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -28,6 +30,7 @@
 #include "windworn/atlas.h"
 #include "windworn/bundle.h"
 #include "windworn/error.h"
+#include "windworn/mesh_preprocess.h"
 #include "windworn/mesh_types.h"
 #include "windworn/uv_raster.h"
 
@@ -440,6 +443,99 @@ void printReport(const char* name, const Built& b) {
   std::printf(" (total %.2f)\n", b.seconds);
 }
 
+// Thickness (docs/bundles.md): the ray from S along -N_B to where it leaves the original.
+
+/// Texels with surface data (valid or seam-fed).
+std::vector<uint8_t> dataTexels(const ModelBundle& m) {
+  std::vector<uint8_t> data(m.valid.begin(), m.valid.end());
+  for (const SeamEntry& e : m.seams) data[e.dst] = 1;
+  return data;
+}
+
+/// Every thickness finite and >= 0; at data texels either unknown or at least the ray's start
+/// offset (1e-5 of the diagonal), elsewhere unknown. Returns the unknown valid texels.
+size_t expectThicknessSane(const ModelBundle& m) {
+  const double diagonal = m.diagonal();
+  const std::vector<uint8_t> data = dataTexels(m);
+  size_t bad = 0, stray = 0, unknown = 0, valid = 0;
+  for (size_t i = 0; i < data.size(); ++i) {
+    const float t = m.thickness.plane(0)[i];
+    bad += !std::isfinite(t) || !(t >= 0.0f);
+    if (!data[i]) {
+      stray += t != kUnknownThickness;
+      continue;
+    }
+    if (m.valid[i]) {
+      ++valid;
+      unknown += t == kUnknownThickness;
+    }
+    if (t != kUnknownThickness) bad += !(t >= 0.99e-5 * diagonal);
+  }
+  EXPECT_EQ(bad, 0u) << "thickness not finite, negative or below the start offset";
+  EXPECT_EQ(stray, 0u) << "texels without surface data with a thickness";
+  const auto& q = m.manifest["quality"]["thickness"];
+  EXPECT_NEAR(q["unknown_fraction"].get<double>(), double(unknown) / double(valid), 1e-12);
+  return unknown;
+}
+
+/// Where the ray p + t d (|d| = 1) leaves the sphere of radius 1 about the origin.
+double sphereExit(V3 p, V3 d) {
+  const double b = dot(p, d), c = dot(p, p) - 1.0;
+  return -b + std::sqrt(std::max(0.0, b * b - c));
+}
+
+/// A unit cube [-0.5, 0.5]^3 as an OFF file: each face a 4 x 4 grid of quads (so the bake has
+/// more than 12 triangles to choose from), counter-clockwise seen from outside.
+std::string cubeOff() {
+  constexpr int n = 4;
+  std::vector<V3> points;
+  std::vector<std::array<int, 4>> quads;
+  for (int axis = 0; axis < 3; ++axis)
+    for (const double side : {-0.5, 0.5}) {
+      const int a = (axis + 1) % 3, c = (axis + 2) % 3;
+      const int first = int(points.size());
+      for (int j = 0; j <= n; ++j)
+        for (int i = 0; i <= n; ++i) {
+          V3 p{};
+          p[axis] = side;
+          p[a] = -0.5 + double(i) / n;
+          p[c] = -0.5 + double(j) / n;
+          points.push_back(p);
+        }
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const int v = first + j * (n + 1) + i;
+          // (a, c, axis) is right-handed: a x c = +axis, so a -> c is counter-clockwise from +axis.
+          if (side > 0)
+            quads.push_back({v, v + 1, v + n + 2, v + n + 1});
+          else
+            quads.push_back({v, v + n + 1, v + n + 2, v + 1});
+        }
+    }
+  std::string s =
+      "OFF\n" + std::to_string(points.size()) + " " + std::to_string(quads.size()) + " 0\n";
+  char buf[128];
+  for (const V3& p : points) {
+    std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g\n", p.x, p.y, p.z);
+    s += buf;
+  }
+  for (const auto& q : quads)
+    s += "4 " + std::to_string(q[0]) + " " + std::to_string(q[1]) + " " + std::to_string(q[2]) +
+         " " + std::to_string(q[3]) + "\n";
+  return s;
+}
+
+/// Where the ray p + t d (p inside) leaves the box [-0.5, 0.5]^3 (slabs).
+double boxExit(V3 p, V3 d) {
+  double t = 1e300;
+  for (int k = 0; k < 3; ++k)
+    if (std::abs(d[k]) > 1e-12) t = std::min(t, ((d[k] > 0 ? 0.5 : -0.5) - p[k]) / d[k]);
+  return t;
+}
+double cubeRadius(V3 n) {
+  return 0.5 / std::max({std::abs(n.x), std::abs(n.y), std::abs(n.z)});
+}
+
 const Built& sphere1024() {
   static const Built b = build(icosphere(6, 1.0),
                                starBase(
@@ -526,9 +622,10 @@ TEST(Atlas, ManifestAndReport) {
     EXPECT_NEAR(j["bbox"]["min"][k].get<double>(), -1.0, 0.01);
     EXPECT_NEAR(j["bbox"]["max"][k].get<double>(), 1.0, 0.01);
   }
-  for (const char* stage : {"charts", "parameterize", "pack", "bake", "metrics", "total"})
+  for (const char* stage :
+       {"charts", "parameterize", "pack", "bake", "thickness", "metrics", "total"})
     EXPECT_TRUE(j["seconds"][stage].is_number()) << stage;
-  EXPECT_EQ(b.report.seconds.size(), 5u);
+  EXPECT_EQ(b.report.seconds.size(), 6u);
   EXPECT_EQ(j["preprocess"]["resolution"], 1024);
   EXPECT_TRUE(j["preprocess"]["atlas"]["stretch_iterations"].is_number());
   // The shell depth leaves room to erode below the rest surface.
@@ -606,6 +703,22 @@ TEST(Atlas, Torus) {
   const auto [lo, hi] = std::minmax_element(d.chart_ratio.begin(), d.chart_ratio.end());
   EXPECT_GT(*lo, 0.99);
   EXPECT_LT(*hi, 1.01);
+  // Thickness: at the outer equator -N_B runs through the tube's centre, so the ray crosses the
+  // tube along a diameter, 2r (the mesh's facets are within 1.2e-4 of the tube).
+  EXPECT_EQ(expectThicknessSane(b.model), 0u) << "valid texels of a closed torus without an exit";
+  size_t equator = 0;
+  double worst = 0;
+  for (size_t i = 0; i < b.model.valid.size(); ++i) {
+    if (!b.model.valid[i]) continue;
+    const V3 s = surfaceAt(b.model, i);
+    if (std::abs(s.z) > 0.01 || std::hypot(s.x, s.y) < kTorusR + 0.99 * kTorusr) continue;
+    ++equator;
+    worst = std::max(worst, std::abs(double(b.model.thickness.plane(0)[i]) - 2 * kTorusr));
+  }
+  std::printf("torus thickness at the outer equator: %zu texels within %.2e of 2r\n", equator,
+              worst);
+  EXPECT_GT(equator, 500u);
+  EXPECT_LT(worst, 2e-3);
 }
 
 TEST(Atlas, BundleRoundTrip) {
@@ -621,6 +734,7 @@ TEST(Atlas, BundleRoundTrip) {
   EXPECT_EQ(r.material, m.material);
   EXPECT_EQ(r.displacement.data, m.displacement.data);
   EXPECT_EQ(r.surface_derivatives.data, m.surface_derivatives.data);
+  EXPECT_EQ(r.thickness.data, m.thickness.data);
   ASSERT_EQ(r.seams.size(), m.seams.size());
   EXPECT_EQ(r.base_mesh.position_indices, m.base_mesh.position_indices);
   EXPECT_EQ(r.base_mesh.uv_indices, m.base_mesh.uv_indices);
@@ -680,6 +794,35 @@ TEST(Atlas, OriginalWithAHole) {
       ASSERT_GE(b.model.displacement.plane(0)[i], 0.0f);
       ASSERT_LE(len(surfaceAt(b.model, i)), 1.0 + 1e-3);
     }
+  // Thickness: rays from around the bottom pole run up through the hole and escape (unknown);
+  // around the equator they cross the sphere and leave it on the far side.
+  const size_t unknown = expectThicknessSane(b.model);
+  size_t bottom = 0, bottom_unknown = 0, band = 0, band_unknown = 0;
+  for (size_t i = 0; i < b.model.valid.size(); ++i) {
+    if (!b.model.valid[i]) continue;
+    const V3 s = surfaceAt(b.model, i);
+    const bool known = b.model.thickness.plane(0)[i] != kUnknownThickness;
+    if (s.z < -0.97) {
+      ++bottom;
+      bottom_unknown += !known;
+    }
+    if (std::abs(s.z) < 0.5) {
+      ++band;
+      band_unknown += !known;
+    }
+  }
+  const auto& q = b.model.manifest["quality"]["thickness"];
+  std::printf(
+      "sphere with a hole: %zu valid texels of unknown thickness (%zu of %zu around the "
+      "bottom pole, %zu of %zu around the equator), %zu escaped, %zu entered\n",
+      unknown, bottom_unknown, bottom, band_unknown, band, q["escaped"].get<size_t>(),
+      q["entered"].get<size_t>());
+  EXPECT_GT(bottom, 100u);
+  EXPECT_EQ(bottom_unknown, bottom) << "rays through the hole found an exit";
+  EXPECT_GT(band, 1000u);
+  EXPECT_EQ(band_unknown, 0u);
+  EXPECT_GE(q["escaped"].get<size_t>(), bottom);
+  EXPECT_GT(q["unknown_fraction"].get<double>(), 0.0);
 }
 
 TEST(Atlas, SmallAtlasesAndGutters) {
@@ -732,6 +875,7 @@ TEST(Atlas, DeterministicForAnyThreadCount) {
   EXPECT_EQ(a.displacement.data, b.displacement.data);
   EXPECT_EQ(a.base_position.data, b.base_position.data);
   EXPECT_EQ(a.surface_derivatives.data, b.surface_derivatives.data);
+  EXPECT_EQ(a.thickness.data, b.thickness.data);
   ASSERT_EQ(a.seams.size(), b.seams.size());
   for (size_t i = 0; i < a.seams.size(); ++i) {
     EXPECT_EQ(a.seams[i].dst, b.seams[i].dst);
@@ -741,6 +885,81 @@ TEST(Atlas, DeterministicForAnyThreadCount) {
     }
   }
   EXPECT_EQ(a.base_mesh.uvs, b.base_mesh.uvs);
+}
+
+// -----------------------------------------------------------------------------------------------
+// Thickness.
+
+TEST(Atlas, ThicknessOfTheSphereIsItsChordAlongTheRay) {
+  const ModelBundle& m = sphere1024().model;
+  EXPECT_EQ(expectThicknessSane(m), 0u) << "valid texels of a closed sphere without an exit";
+  // The chord of the unit sphere from S along -N_B (S and the exit on the icosphere's facets,
+  // within their 5e-5 sagitta of it), and nothing near 0: the ray never meets the surface at S.
+  const std::vector<uint8_t> data = dataTexels(m);
+  double worst = 0, lo = 1e300;
+  size_t n = 0;
+  for (size_t i = 0; i < data.size(); ++i) {
+    const double t = m.thickness.plane(0)[i];
+    if (!data[i] || t == double(kUnknownThickness)) continue;
+    ++n;
+    lo = std::min(lo, t);
+    worst =
+        std::max(worst, std::abs(t - sphereExit(surfaceAt(m, i), -1.0 * pixel(m.base_normal, i))));
+  }
+  const auto& q = m.manifest["quality"]["thickness"];
+  std::printf(
+      "sphere thickness: %zu texels, worst |t - chord| %.2e, smallest %.4f, median %.4f "
+      "of the diagonal\n",
+      n, worst, lo, q["median_rel"].get<double>());
+  EXPECT_LT(worst, 5e-4);
+  EXPECT_GT(lo, 1.9);  // N_B is within a few degrees of the radius: the chord is about 2R
+  EXPECT_NEAR(q["median_rel"].get<double>() * m.diagonal(), 2.0, 0.01);
+  EXPECT_EQ(q["escaped"].get<size_t>(), 0u);
+  EXPECT_EQ(q["entered"].get<size_t>(), 0u);
+}
+
+TEST(Atlas, ThicknessOfAClosedCubeFromAMeshFile) {
+  // A cube read from an OFF file through the loader, baked from a blob-shaped base around it:
+  // every thickness is the exit distance of the box along the ray, and at the face centres,
+  // where N_B is the face normal, the edge length.
+  const test::TempDir tmp("atlas-cube");
+  const std::filesystem::path file = tmp / "cube.off";
+  {
+    std::FILE* f = std::fopen(file.c_str(), "w");
+    ASSERT_NE(f, nullptr);
+    const std::string s = cubeOff();
+    std::fwrite(s.data(), 1, s.size(), f);
+    std::fclose(f);
+  }
+  const TriMesh original = loadMesh(file);
+  ASSERT_EQ(original.faces.size(), 6u * 16u * 2u);
+  const Built b = build(original, starBase(3, cubeRadius, 0.02), 512);
+  const ModelBundle& m = b.model;
+  printReport("cube", b);
+  EXPECT_EQ(expectThicknessSane(m), 0u) << "valid texels of a closed cube without an exit";
+  const std::vector<uint8_t> data = dataTexels(m);
+  double worst = 0, worst_centre = 0;
+  size_t n = 0, centres = 0;
+  for (size_t i = 0; i < data.size(); ++i) {
+    const double t = m.thickness.plane(0)[i];
+    if (!data[i] || t == double(kUnknownThickness)) continue;
+    const V3 s = surfaceAt(m, i), d = -1.0 * pixel(m.base_normal, i);
+    ++n;
+    worst = std::max(worst, std::abs(t - boxExit(s, d)));
+    // Within 5% of the edge from a face centre.
+    const double big = std::max({std::abs(s.x), std::abs(s.y), std::abs(s.z)});
+    if (std::sqrt(std::max(0.0, dot(s, s) - big * big)) < 0.05) {
+      ++centres;
+      worst_centre = std::max(worst_centre, std::abs(t - 1.0));
+    }
+  }
+  std::printf(
+      "cube thickness: %zu texels within %.2e of the box exit; %zu at face centres "
+      "within %.2e of the edge length\n",
+      n, worst, centres, worst_centre);
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_GT(centres, 100u);
+  EXPECT_LT(worst_centre, 0.01);
 }
 
 TEST(Atlas, BadOptionsAndBadBases) {
