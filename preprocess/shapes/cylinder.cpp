@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -75,12 +76,34 @@ Unfolded CylinderShape::unfold(int chart, int i, int j) const {
 }
 
 double CylinderShape::signedDistance(glm::dvec3 p) const {
-  const double r = std::hypot(p.x, p.z);
-  double phi = std::atan2(p.z, p.x);
-  if (phi < 0) phi += kTwoPi;
-  const double dx = r - (rho_ + relief(phi, std::clamp(p.y, -0.5 * h_, 0.5 * h_)));
+  // sqrt rather than hypot, and no angle without relief: the thickness rays call it a lot.
+  const double r = std::sqrt(p.x * p.x + p.z * p.z);
+  double f = 0;
+  if (relief_max_ > 0) {
+    double phi = std::atan2(p.z, p.x);
+    if (phi < 0) phi += kTwoPi;
+    f = relief(phi, std::clamp(p.y, -0.5 * h_, 0.5 * h_));
+  }
+  const double dx = r - (rho_ + f);
   const double dy = std::abs(p.y) - 0.5 * h_;
-  return std::min(std::max(dx, dy), 0.0) + std::hypot(std::max(dx, 0.0), std::max(dy, 0.0));
+  const double ox = std::max(dx, 0.0), oy = std::max(dy, 0.0);
+  return std::min(std::max(dx, dy), 0.0) + std::sqrt(ox * ox + oy * oy);
+}
+
+double CylinderShape::insideClearance(glm::dvec3 p, glm::dvec3 dir, double signed_distance) const {
+  const double bound = distanceBound(p, signed_distance);
+  const double r2 = p.x * p.x + p.z * p.z;
+  if (!(r2 < rho_ * rho_)) return bound;
+  // The plain cylinder of radius rho lies inside S (the relief is outside it): the ray runs at
+  // least to where it leaves that, through a cap's plane or the circle.
+  double along = std::numeric_limits<double>::infinity();
+  if (dir.y != 0) along = ((dir.y > 0 ? 0.5 * h_ : -0.5 * h_) - p.y) / dir.y;
+  const double a = dir.x * dir.x + dir.z * dir.z;
+  if (a > 0) {
+    const double b = p.x * dir.x + p.z * dir.z, c = r2 - rho_ * rho_;
+    along = std::min(along, (std::sqrt(b * b - a * c) - b) / a);
+  }
+  return std::max(along, bound);
 }
 
 nlohmann::json CylinderShape::parameters() const {

@@ -23,6 +23,9 @@ class CylinderShape : public Shape {
   SurfaceSample eval(int chart, double i, double j, bool with_normal = true) const override;
   Unfolded unfold(int chart, int i, int j) const override;
   double signedDistance(glm::dvec3 p) const override;
+  /// Within the plain cylinder of radius rho, where the ray leaves it (the caps' planes, the
+  /// circle), at least; elsewhere (in a relief) distanceBound.
+  double insideClearance(glm::dvec3 p, glm::dvec3 dir, double signed_distance) const override;
   BaseMesh baseMesh(int target) const override;
   nlohmann::json parameters() const override;
   void bbox(glm::dvec3& lo, glm::dvec3& hi) const override;
@@ -35,6 +38,11 @@ class CylinderShape : public Shape {
   virtual double relief(double /*phi*/, double /*y*/) const { return 0.0; }
   /// The side's sample at angle phi and height y (S = B - margin * N_B on the plain cylinder).
   virtual SurfaceSample side(double phi, double y, bool with_normal = true) const;
+  /// For a point p inside S: a lower bound on its distance to S (-signed_distance: exact without
+  /// relief).
+  virtual double distanceBound(glm::dvec3 /*p*/, double signed_distance) const {
+    return -signed_distance;
+  }
 
   double rho_, h_, relief_max_;
   int n_u_ = 0, n_v_ = 0, n_c_ = 0;     // side columns, side rows, cap diameter (texels)

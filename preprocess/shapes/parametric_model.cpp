@@ -3,7 +3,8 @@
 // the unfolded surface point and a seam entry whose taps are the valid bilinear neighbours of
 // that point's location in the chart that owns it. The surface S is evaluated in double and its
 // derivatives come from the shared stencil (surface_derivatives.h). The base mesh's margin is
-// enlarged until its triangles (chords of the shell) lie on or outside S.
+// enlarged until its triangles (chords of the shell) lie on or outside S. The thickness map
+// traces the exact shape's signed distance along -N_B from every texel's S.
 #include "windworn/parametric.h"
 
 #include <algorithm>
@@ -19,6 +20,7 @@
 
 #include "common/parallel_for.h"
 #include "common/seam_taps.h"
+#include "common/thickness.h"
 #include "common/vec.h"
 #include "shapes/shape.h"
 #include "windworn/error.h"
@@ -28,6 +30,8 @@ namespace windworn {
 namespace {
 
 using namespace shapes;
+
+constexpr double kOmega = 1.9;  // over-relaxation of the thickness rays' steps
 
 /// Deepest point of the base mesh inside S (0 when the mesh lies on or outside S), sampled on
 /// a barycentric grid of every triangle.
@@ -137,6 +141,68 @@ SeamEntry makeSeamEntry(uint32_t dst, const Shape& shape, const Atlas& atlas, in
   SeamEntry e;
   WINDWORN_CHECK(seamTaps(dst, i, j, std::max(ch.w, ch.h), texel, e));
   return e;
+}
+
+/// The thickness at S along the inward unit `dir` (docs/bundles.md, thickness.exr): sphere
+/// tracing of the shape's signed distance from `epsilon` inside S to where it turns >= 0. Each
+/// step goes the clearance c (insideClearance: no step passes the surface), at least `epsilon`
+/// (an outside sliver thinner than that, at a grazing exit, is passed over). Over-relaxed
+/// (Keinert et al. 2014, "Enhanced sphere tracing") a step goes kOmega c when the clearance
+/// back from where it lands covers the rest of it, else the ray falls back to plain steps. The
+/// last step is refined by the Illinois method. kUnknownThickness when the ray does not start
+/// inside, or runs past `reach` or out of steps.
+float exitDistance(const Shape& shape, glm::dvec3 s, glm::dvec3 dir, double epsilon, double reach) {
+  constexpr int kMaxSteps = 1 << 16;
+  const double tolerance = 1e-4 * epsilon;  // on the distance value at the exit
+  double omega = kOmega;
+  double t = epsilon;
+  double f = shape.signedDistance(s + t * dir);
+  if (!(f < 0)) return kUnknownThickness;
+  double clearance = shape.insideClearance(s + t * dir, dir, f);
+  for (int step = 0; step < kMaxSteps; ++step) {
+    if (-f <= tolerance) return float(t);
+    double next = t + std::max(omega * clearance, epsilon);
+    double f_next = shape.signedDistance(s + next * dir);
+    // Inside all the way when the clearance back from next reaches the clearance from t.
+    if (omega > 1 &&
+        !(f_next < 0 &&
+          clearance + shape.insideClearance(s + next * dir, -1.0 * dir, f_next) >= next - t)) {
+      omega = 1;  // plain steps from here
+      next = t + std::max(clearance, epsilon);
+      f_next = shape.signedDistance(s + next * dir);
+    }
+    if (next > reach) return kUnknownThickness;
+    if (f_next < 0) {
+      t = next;
+      f = f_next;
+      clearance = shape.insideClearance(s + t * dir, dir, f);
+      continue;
+    }
+    if (f_next <= tolerance) return float(next);
+    // Inside at lo, outside at hi: regula falsi, halving the kept end's value when the same end
+    // is kept twice (Illinois).
+    double lo = t, f_lo = f, hi = next, f_hi = f_next;
+    int kept = 0;  // the end kept by the last step: -1 hi (lo moved), +1 lo (hi moved)
+    for (int it = 0; it < 64 && hi - lo > tolerance; ++it) {
+      double mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+      if (!(mid > lo && mid < hi)) mid = 0.5 * (lo + hi);
+      const double f_mid = shape.signedDistance(s + mid * dir);
+      if (std::abs(f_mid) <= tolerance) return float(mid);
+      if (f_mid < 0) {
+        lo = mid;
+        f_lo = f_mid;
+        if (kept == -1) f_hi *= 0.5;
+        kept = -1;
+      } else {
+        hi = mid;
+        f_hi = f_mid;
+        if (kept == 1) f_lo *= 0.5;
+        kept = 1;
+      }
+    }
+    return float(0.5 * (lo + hi));
+  }
+  return kUnknownThickness;
 }
 
 std::unique_ptr<Shape> makeShape(const ParametricOptions& o, const std::string& source) {
@@ -288,10 +354,29 @@ ModelBundle makeParametricModel(const ParametricOptions& options) {
 
   m.base_mesh = std::move(base);
 
-  size_t valid_count = 0;
-  for (const uint8_t v : atlas.valid) valid_count += v;
   glm::dvec3 lo{}, hi{};
   shape->bbox(lo, hi);
+  const double diagonal = glm::length(hi - lo);
+
+  // Thickness at valid and gutter texels: from S along -N_B (the stored base normal) to where
+  // the ray leaves the exact shape.
+  const auto thickness_start = std::chrono::steady_clock::now();
+  parallelFor(H, [&](int y) {
+    for (int x = 0; x < W; ++x) {
+      const size_t idx = size_t(y) * W + x;
+      if (atlas.chart_of[idx] < 0) continue;
+      const glm::dvec3 nb = normalizeOrZero(
+          {m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx], m.base_normal.plane(2)[idx]});
+      if (glm::length(nb) == 0) continue;
+      m.thickness.plane(0)[idx] =
+          exitDistance(*shape, S[idx], -1.0 * nb, kThicknessEpsilonRel * diagonal, 2.0 * diagonal);
+    }
+  });
+  const double thickness_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - thickness_start).count();
+
+  size_t valid_count = 0;
+  for (const uint8_t v : atlas.valid) valid_count += v;
   const size_t faces = m.base_mesh.position_indices.size();
   const size_t verts = m.base_mesh.positions.size();
   const double seconds =
@@ -313,8 +398,9 @@ ModelBundle makeParametricModel(const ParametricOptions& options) {
                   {"atlas_coverage", double(valid_count) / double(texels)},
                   {"heightfield_violations", 0},
                   {"base_faces", faces},
-                  {"charts", charts.size()}};
-  j["seconds"] = {{"total", seconds}};
+                  {"charts", charts.size()},
+                  {"thickness", thicknessSummary(m.thickness, m.valid, diagonal)}};
+  j["seconds"] = {{"thickness", thickness_seconds}, {"total", seconds}};
   j["preprocess"] = {{"resolution", options.resolution},
                      {"gutter", g},
                      {"base_vertices", options.base_vertices},

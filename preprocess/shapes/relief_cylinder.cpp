@@ -23,6 +23,13 @@ double bump(double x) {
 }
 
 class ReliefCylinder : public CylinderShape {
+  // The relief's profiles: rings and the rim fade relative to the height, ribs in radians.
+  static constexpr double kRingOffset = 0.25, kRingHalfWidth = 0.05;
+  static constexpr double kFadeStart = 0.05, kFadeWidth = 0.10;
+  static constexpr double kRibHalfWidth = 0.12, kRibHeight = 0.75;
+  // The rings end before the rim fade begins (distanceBound relies on it).
+  static_assert(kRingOffset + kRingHalfWidth <= 0.5 - kFadeStart - kFadeWidth);
+
  public:
   ReliefCylinder(const ParametricOptions& o, const std::string& source)
       : CylinderShape(o, source, 0.08 * (0.5 * o.radius)) {}
@@ -39,15 +46,38 @@ class ReliefCylinder : public CylinderShape {
   double relief(double phi, double y) const override {
     // Fades to 0 within a band near each rim so the surface meets the caps continuously.
     const double rim = 0.5 * h_ - std::abs(y);
-    const double fade = smootherstep((rim - 0.05 * h_) / (0.10 * h_));
+    const double fade = smootherstep((rim - kFadeStart * h_) / (kFadeWidth * h_));
     if (fade <= 0) return 0.0;
     // Three horizontal rings and twelve vertical ribs, raised-cosine profiles, soft union.
     double ring = 0;
-    for (const double yc : {-0.25, 0.0, 0.25}) ring += bump((y - yc * h_) / (0.05 * h_));
-    constexpr int kRibs = 12;  // 0.12 rad half-width: the nearest rib is the only one
+    for (const double yc : {-kRingOffset, 0.0, kRingOffset})
+      ring += bump((y - yc * h_) / (kRingHalfWidth * h_));
+    constexpr int kRibs = 12;  // kRibHalfWidth: the nearest rib is the only one
     const double k = std::round(phi * kRibs / kTwoPi - 0.5);
-    const double rib = 0.75 * bump((phi - kTwoPi * (k + 0.5) / kRibs) / 0.12);
+    const double rib = kRibHeight * bump((phi - kTwoPi * (k + 0.5) / kRibs) / kRibHalfWidth);
     return relief_max_ * fade * (1.0 - (1.0 - std::min(ring, 1.0)) * (1.0 - rib));
+  }
+
+  // Inside the plain cylinder of radius rho the relief (r >= rho) and the caps are at least
+  // plain = min(rho - r, h / 2 - |y|) away. signedDistance's side part r - rho - f(phi, y) is
+  // not a distance: where r >= r0 its gradient is at most L(r0) = sqrt(1 + (f_phi / r0)^2 +
+  // f_y^2), with the slopes of the profiles (smootherstep' <= 15/8, bump' <= pi/2; the rings and
+  // the fade do not overlap, so f_y is the larger of theirs). From a point at r, S is at most
+  // rho + relief_max - r away, so the way there stays beyond 2 r - rho - relief_max: from
+  // r >= (1.9 rho + relief_max) / 2 beyond 0.9 rho, from r >= 3/4 rho + relief_max / 2 beyond
+  // rho / 2. Nearer the axis |r - rho - f| / (rho - r) < 1.4 < L(rho / 2) (relief_max =
+  // 0.08 rho). So |signedDistance| / L is a bound.
+  double distanceBound(glm::dvec3 p, double signed_distance) const override {
+    const double r = std::sqrt(p.x * p.x + p.z * p.z);
+    if (r >= 0.5 * (1.9 * rho_ + relief_max_)) return -signed_distance / lipschitz_shell_;
+    const double plain = std::min(rho_ - r, 0.5 * h_ - std::abs(p.y));
+    return std::max(plain, -signed_distance / lipschitz_);
+  }
+  double lipschitz(double r0) const {
+    const double f_y = relief_max_ / h_ *
+                       std::max(kRibHeight * 15.0 / 8.0 / kFadeWidth, 0.5 * kPi / kRingHalfWidth);
+    const double f_phi = relief_max_ * kRibHeight * 0.5 * kPi / kRibHalfWidth;
+    return std::sqrt(1.0 + (f_phi / r0) * (f_phi / r0) + f_y * f_y);
   }
 
   SurfaceSample side(double phi, double y, bool with_normal = true) const override {
@@ -68,6 +98,10 @@ class ReliefCylinder : public CylinderShape {
     s.n = normalizeOrZero((rho_ + f) * er - f_phi * ephi - (rho_ + f) * f_y * ey);
     return s;
   }
+
+ private:
+  // distanceBound's: L(rho / 2) and, near the side, L(0.9 rho).
+  const double lipschitz_ = lipschitz(0.5 * rho_), lipschitz_shell_ = lipschitz(0.9 * rho_);
 };
 
 }  // namespace

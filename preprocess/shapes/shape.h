@@ -99,6 +99,14 @@ class Shape {
   virtual uint8_t material(int /*chart*/, int /*i*/, int /*j*/) const { return 0; }
   /// Signed distance to S (exact or a close bound), > 0 outside.
   virtual double signedDistance(glm::dvec3 p) const = 0;
+  /// For a point p inside S (signed_distance = signedDistance(p) < 0): a lower bound on how far
+  /// the ray p + t dir (dir unit, t >= 0) runs before it meets S. The thickness rays step this
+  /// far, so no step passes the surface. The default, -signed_distance (p's distance to S),
+  /// holds where signedDistance is exact.
+  virtual double insideClearance(glm::dvec3 /*p*/, glm::dvec3 /*dir*/,
+                                 double signed_distance) const {
+    return -signed_distance;
+  }
   /// The base mesh with about `target` vertices, at the current margin.
   virtual BaseMesh baseMesh(int target) const = 0;
   /// Throws InputError when the current margin makes the shell invalid.

@@ -33,8 +33,9 @@ class TorusShape : public Shape {
     return {eval(chart, i, j), 0, double(wrapIndex(i, n_)), double(wrapIndex(j, n_))};
   }
   double signedDistance(glm::dvec3 p) const override {
-    const double q = std::hypot(p.x, p.y) - R_;
-    return std::hypot(q, p.z) - r_;
+    // sqrt rather than hypot: several times faster, and the thickness rays call it a lot.
+    const double q = std::sqrt(p.x * p.x + p.y * p.y) - R_;
+    return std::sqrt(q * q + p.z * p.z) - r_;
   }
   BaseMesh baseMesh(int target) const override {
     const int nphi = std::max(4, int(std::lround(std::sqrt(double(target)))));

@@ -3,7 +3,9 @@
 // seams), S = B - d0 * N_B on the analytic surface, outward orientation of normals and of
 // S_u x S_v, the seam table (valid taps, unit weights, partner reproduces the gutter's surface
 // point), stencil closure (every valid texel's 8 neighbours are valid or seam-fed), the base mesh
-// (counts, orientation, watertightness, lies outside S), materials and relief, bad options.
+// (counts, orientation, watertightness, lies outside S), materials and relief, bad options, and
+// the thickness map against the closed forms (tube diameter, sphere diameter, cylinder diameter
+// and height, the relief on both sides) and through a bundle round trip.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -17,7 +19,9 @@
 #include <utility>
 #include <vector>
 
+#include "temp_dir.h"
 #include "test_vec.h"
+#include "windworn/bundle.h"
 #include "windworn/error.h"
 #include "windworn/parametric.h"
 #include "windworn/uv_raster.h"
@@ -490,6 +494,44 @@ TEST_P(EveryShape, BaseMeshIsOrientedClosedAndOutsideTheSurface) {
   }
 }
 
+TEST_P(EveryShape, ThicknessIsKnownFiniteAndAtLeastTheStartOffset) {
+  // Thickness (docs/bundles.md): every texel with surface data (valid or seam-fed) has a known,
+  // finite thickness of at least the ray's start offset (1e-5 of the diagonal) and at most the
+  // diagonal; every other texel holds the sentinel.
+  const Built& b = cached(GetParam(), 256);
+  const ModelBundle& m = b.model;
+  ASSERT_EQ(m.thickness.channels, 1);
+  ASSERT_EQ(m.thickness.width, m.width);
+  ASSERT_EQ(m.thickness.height, m.height);
+  const double diagonal = m.diagonal();
+  std::vector<uint8_t> data(m.valid.begin(), m.valid.end());
+  for (const SeamEntry& e : m.seams) data[e.dst] = 1;
+  size_t unknown = 0, bad = 0, stray = 0;
+  double lo = 1e300;
+  for (size_t i = 0; i < data.size(); ++i) {
+    const float t = m.thickness.plane(0)[i];
+    if (!data[i]) {
+      stray += t != kUnknownThickness;
+      continue;
+    }
+    if (t == kUnknownThickness) {
+      ++unknown;
+      continue;
+    }
+    bad += !std::isfinite(t) || !(t >= 0.99e-5 * diagonal) || !(t <= diagonal);
+    lo = std::min(lo, double(t));
+  }
+  std::printf("%s: smallest thickness %.4f of the diagonal\n", GetParam().c_str(), lo / diagonal);
+  EXPECT_EQ(unknown, 0u) << "texels with surface data and no exit";
+  EXPECT_EQ(bad, 0u) << "thickness not finite or outside [1e-5, 1] diagonals";
+  EXPECT_EQ(stray, 0u) << "texels without surface data with a thickness";
+  const auto& q = m.manifest["quality"]["thickness"];
+  EXPECT_EQ(q["unknown_fraction"].get<double>(), 0.0);
+  EXPECT_NEAR(q["min_rel"].get<double>(), lo / diagonal, 1e-6);
+  EXPECT_GT(q["median_rel"].get<double>(), q["min_rel"].get<double>() * (1 - 1e-6));
+  EXPECT_TRUE(m.manifest["seconds"]["thickness"].is_number());
+}
+
 INSTANTIATE_TEST_SUITE_P(Parametric, EveryShape,
                          ::testing::Values("torus", "sphere", "cylinder", "cggm-cylinder",
                                            "relief-cylinder"),
@@ -675,12 +717,153 @@ TEST(Parametric, DeterministicAcrossRuns) {
   }
 }
 
+// -----------------------------------------------------------------------------------------------
+// Thickness against the closed forms: the ray from S along -N_B to where it leaves the shape.
+
+/// Texels with surface data (valid or seam-fed).
+std::vector<uint8_t> dataTexels(const ModelBundle& m) {
+  std::vector<uint8_t> data(m.valid.begin(), m.valid.end());
+  for (const SeamEntry& e : m.seams) data[e.dst] = 1;
+  return data;
+}
+
+TEST(Parametric, TorusThicknessIsTheTubeDiameter) {
+  // -N_B points at the tube's centre circle in the plane through the axis, so every ray crosses
+  // the tube along a diameter: 2r, at the outer equator as everywhere else.
+  const Built& b = cached("torus", 256);
+  const ModelBundle& m = b.model;
+  const double R = b.options.major_radius, r = b.options.minor_radius;
+  const std::vector<uint8_t> data = dataTexels(m);
+  double worst = 0, worst_equator = 0;
+  size_t equator = 0;
+  for (size_t i = 0; i < data.size(); ++i) {
+    if (!data[i]) continue;
+    const double err = std::abs(double(m.thickness.plane(0)[i]) - 2 * r);
+    worst = std::max(worst, err);
+    const V3 s = surfaceAt(m, i);
+    if (std::abs(s.z) < 0.02 * r && std::hypot(s.x, s.y) > R) {  // outer equator
+      ++equator;
+      worst_equator = std::max(worst_equator, err);
+    }
+  }
+  std::printf("torus thickness - 2r: worst %.2e (outer equator %.2e, %zu texels)\n", worst,
+              worst_equator, equator);
+  EXPECT_GT(equator, 200u);
+  EXPECT_LT(worst_equator, 1e-6);
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(Parametric, SphereThicknessIsTheDiameterEverywhere) {
+  const Built& b = cached("sphere", 256);
+  const ModelBundle& m = b.model;
+  const std::vector<uint8_t> data = dataTexels(m);
+  double worst = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < data.size(); ++i) {
+    if (!data[i]) continue;
+    ++n;
+    worst = std::max(worst, std::abs(double(m.thickness.plane(0)[i]) - 2 * b.options.radius));
+  }
+  std::printf("sphere thickness - 2R: worst %.2e over %zu texels\n", worst, n);
+  EXPECT_LT(worst, 1e-6);
+}
+
+TEST(Parametric, CylinderThicknessIsTheDiameterOnTheSideAndTheHeightOnTheCaps) {
+  for (const char* shape : {"cylinder", "cggm-cylinder"}) {
+    SCOPED_TRACE(shape);
+    const Built& b = cached(shape, 256);
+    const ModelBundle& m = b.model;
+    const double diameter = b.options.radius, height = b.options.height;  // rho = radius / 2
+    const std::vector<uint8_t> data = dataTexels(m);
+    double worst_side = 0, worst_cap = 0;
+    size_t side = 0, cap = 0;
+    for (size_t i = 0; i < data.size(); ++i) {
+      if (!data[i]) continue;
+      const V3 nb = pixel(m.base_normal, i);
+      const double t = m.thickness.plane(0)[i];
+      if (std::abs(nb.y) < 1e-6) {  // radial: through the axis to the other side
+        ++side;
+        worst_side = std::max(worst_side, std::abs(t - diameter));
+      } else {
+        ASSERT_NEAR(std::abs(nb.y), 1.0, 1e-6);  // a cap: straight through to the other cap
+        ++cap;
+        worst_cap = std::max(worst_cap, std::abs(t - height));
+      }
+    }
+    std::printf("%s thickness: side - 2 rho worst %.2e (%zu), cap - h worst %.2e (%zu)\n", shape,
+                worst_side, side, worst_cap, cap);
+    EXPECT_GT(side, 1000u);
+    EXPECT_GT(cap, 1000u);
+    EXPECT_LT(worst_side, 1e-6);
+    EXPECT_LT(worst_cap, 1e-6);
+  }
+}
+
+TEST(Parametric, ReliefCylinderThicknessSpansTheReliefOnBothSides) {
+  // A side ray runs radially at its height through the axis and leaves at the opposite angle:
+  // its thickness is the radius of S plus the radius of the opposite side's S (relief
+  // included), found at the texel of the same row whose N_B is opposite.
+  const Built& b = cached("relief-cylinder", 256);
+  const ModelBundle& m = b.model;
+  const int W = m.width;
+  std::map<std::pair<int, long long>, double> radius;  // (row, angle key) -> |S_xz|
+  auto angleKey = [](V3 nb) { return std::llround(std::atan2(nb.z, nb.x) * 1e5); };
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const V3 nb = pixel(m.base_normal, i);
+    if (std::abs(nb.y) > 1e-6) continue;
+    const V3 s = surfaceAt(m, i);
+    radius[{int(i / size_t(W)), angleKey(nb)}] = std::hypot(s.x, s.z);
+  }
+  double worst = 0, spread_lo = 1e300, spread_hi = 0;
+  size_t checked = 0, caps = 0;
+  double worst_cap = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const V3 nb = pixel(m.base_normal, i);
+    const double t = m.thickness.plane(0)[i];
+    if (std::abs(nb.y) > 1e-6) {
+      ++caps;
+      worst_cap = std::max(worst_cap, std::abs(t - b.options.height));
+      continue;
+    }
+    const auto it = radius.find({int(i / size_t(W)), angleKey(-1.0 * nb)});
+    if (it == radius.end()) continue;
+    const V3 s = surfaceAt(m, i);
+    const double expected = std::hypot(s.x, s.z) + it->second;
+    worst = std::max(worst, std::abs(t - expected));
+    spread_lo = std::min(spread_lo, t);
+    spread_hi = std::max(spread_hi, t);
+    ++checked;
+  }
+  std::printf(
+      "relief-cylinder thickness: %zu side texels within %.2e of both radii (%.4f .. "
+      "%.4f), caps within %.2e of h\n",
+      checked, worst, spread_lo, spread_hi, worst_cap);
+  EXPECT_GT(checked, 10000u);
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_GT(spread_hi - spread_lo, 0.5 * m.manifest["shape"]["relief_max"].get<double>());
+  EXPECT_GT(caps, 1000u);
+  EXPECT_LT(worst_cap, 1e-6);
+}
+
+TEST(Parametric, ThicknessRoundTripsThroughTheBundle) {
+  const ModelBundle& m = cached("torus", 256).model;
+  const test::TempDir tmp("parametric");
+  writeModelBundle(tmp / "torus.model", m);
+  const ModelBundle r = readModelBundle(tmp / "torus.model");
+  EXPECT_EQ(r.thickness.channels, 1);
+  EXPECT_EQ(r.thickness.data, m.thickness.data);
+  EXPECT_EQ(r.manifest["quality"]["thickness"], m.manifest["quality"]["thickness"]);
+}
+
 TEST(Parametric, Torus1024BuildsQuickly) {
   const auto start = std::chrono::steady_clock::now();
   const ModelBundle m = makeParametricModel(options("torus", 1024));
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("torus 1024^2: %.3f s (manifest: %.3f s)\n", s,
-              m.manifest["seconds"]["total"].get<double>());
+  std::printf("torus 1024^2: %.3f s (manifest: %.3f s, of which thickness %.3f s)\n", s,
+              m.manifest["seconds"]["total"].get<double>(),
+              m.manifest["seconds"]["thickness"].get<double>());
   EXPECT_LT(s, 20.0);  // loose: sanitizer and debug builds run here too
 }
 
