@@ -104,7 +104,7 @@ HeightField buildHeightField(const BaseMesh& mesh, const AtlasMaps& atlas,
 }
 
 void updateHeights(const HeightField& field, const AtlasMaps& atlas, const std::vector<float>& d,
-                   double diagonal, Heights& out) {
+                   double diagonal, Heights& out, const std::vector<uint8_t>* hole) {
   const int W = atlas.width, H = atlas.height;
   const size_t n = atlas.texels();
   const size_t nt = field.ring_margin.size();
@@ -115,7 +115,7 @@ void updateHeights(const HeightField& field, const AtlasMaps& atlas, const std::
   std::vector<float> hi(nt, -std::numeric_limits<float>::max());
   for (size_t i = 0; i < n; ++i) {
     const int32_t t = owner[i];
-    if (t < 0 || atlas.tile_border[i]) {
+    if (t < 0 || atlas.tile_border[i] || (hole && (*hole)[i])) {
       height[i] = kNoSurface;
       continue;
     }

@@ -43,7 +43,8 @@ struct Heights {
   float march_depth = 0;     // the march's depth scale: max_face_depth without the deepest faces
 };
 
+/// `hole` (optional, per texel): texels without surface (kNoSurface), e.g. parts eroded through.
 void updateHeights(const HeightField& field, const AtlasMaps& atlas, const std::vector<float>& d,
-                   double diagonal, Heights& out);
+                   double diagonal, Heights& out, const std::vector<uint8_t>* hole = nullptr);
 
 }  // namespace windworn::render_detail

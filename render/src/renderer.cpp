@@ -72,7 +72,7 @@ struct Renderer::Impl {
 
   void setModel(const ModelBundle& m);
   void setDisplacement(const PlanarImage& d, const PlanarImage* eroded,
-                       const PlanarImage* deposited);
+                       const PlanarImage* deposited, const PlanarImage* holes);
   void updateAlbedo();
   RenderResult render(const Camera& camera, const std::optional<std::array<double, 3>>& wind,
                       const RenderOutputs& outputs);
@@ -89,17 +89,30 @@ void Renderer::Impl::setModel(const ModelBundle& m) {
   field = buildHeightField(m.base_mesh, atlas, relief);
   gpu = uploadModel(gl, atlas, relief, buildEntryGrid(m.base_mesh, bounds.diagonal));
   has_model = true;
-  setDisplacement(m.displacement, nullptr, nullptr);
+  setDisplacement(m.displacement, nullptr, nullptr, nullptr);
 }
 
 void Renderer::Impl::setDisplacement(const PlanarImage& d, const PlanarImage* eroded,
-                                     const PlanarImage* deposited) {
+                                     const PlanarImage* deposited, const PlanarImage* holes) {
   if (!has_model) throw Error("Renderer::setDisplacement before setModel");
   context->makeCurrent();
   PhaseTimer phase("  setDisplacement ");
   prepareDisplacement(atlas, d, eroded, deposited, bounds.diagonal, maps);
   phase(gl, "maps, percentiles");
-  updateHeights(field, atlas, maps.d, bounds.diagonal, heights);
+  std::vector<uint8_t> hole;
+  if (holes) {
+    if (holes->width != atlas.width || holes->height != atlas.height || holes->channels != 1)
+      throw InputError("eroded_through", "map is not of the model's atlas size");
+    hole.resize(atlas.texels());
+    for (size_t i = 0; i < hole.size(); ++i) hole[i] = holes->data[i] > 0.5f;
+    // A gutter texel is a hole where its seam partner is.
+    for (const SeamEntry& e : atlas.seams) {
+      float w = 0;
+      for (int k = 0; k < 4; ++k) w += e.weight[k] * float(hole[e.src[k]]);
+      hole[e.dst] = w > 0.5f;
+    }
+  }
+  updateHeights(field, atlas, maps.d, bounds.diagonal, heights, hole.empty() ? nullptr : &hole);
   uploadHeights(gl, *gpu, heights);
   phase(gl, "heights");
   computeSurface(atlas, maps.d, surface);
@@ -239,8 +252,8 @@ void Renderer::setModel(const ModelBundle& model) {
 }
 
 void Renderer::setDisplacement(const PlanarImage& d, const PlanarImage* eroded_total,
-                               const PlanarImage* deposited_total) {
-  impl_->setDisplacement(d, eroded_total, deposited_total);
+                               const PlanarImage* deposited_total, const PlanarImage* holes) {
+  impl_->setDisplacement(d, eroded_total, deposited_total, holes);
 }
 
 RenderResult Renderer::render(const Camera& camera,

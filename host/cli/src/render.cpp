@@ -99,8 +99,10 @@ nlohmann::json renderCommand(const RenderCommandOptions& o) {
   if (state) {
     const bool has_e = state->eroded_total.width == model.width;
     const bool has_p = state->deposited_total.width == model.width;
+    const bool has_holes = state->eroded_through.width == model.width;
     renderer.setDisplacement(state->displacement, has_e ? &state->eroded_total : nullptr,
-                             has_p ? &state->deposited_total : nullptr);
+                             has_p ? &state->deposited_total : nullptr,
+                             has_holes ? &state->eroded_through : nullptr);
   }
   std::optional<std::array<double, 3>> wind = o.wind_from;
   if (!wind && state) wind = stateWind(*state);

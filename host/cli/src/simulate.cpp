@@ -120,7 +120,7 @@ std::string simulateCommand(const SimulateOptions& o) {
     if (frames) {
       const StateData now = sim.state();
       frames->write(sim.stepIndex(), now.displacement, scene.wind.from, &now.eroded_total,
-                    &now.deposited_total);
+                    &now.deposited_total, &now.eroded_through);
     }
     if (o.checkpoint > 0 && sim.stepIndex() % o.checkpoint == 0 && sim.stepIndex() < target)
       write_state(false);

@@ -36,8 +36,9 @@ FrameWriter::FrameWriter(const ModelBundle& model, const fs::path& dir,
 
 fs::path FrameWriter::write(int step, const PlanarImage& displacement,
                             const std::optional<std::array<double, 3>>& wind_from,
-                            const PlanarImage* eroded_total, const PlanarImage* deposited_total) {
-  renderer_.setDisplacement(displacement, eroded_total, deposited_total);
+                            const PlanarImage* eroded_total, const PlanarImage* deposited_total,
+                            const PlanarImage* holes) {
+  renderer_.setDisplacement(displacement, eroded_total, deposited_total, holes);
   return renderStepFrame(renderer_, step, dir_, camera_, wind_from, format_);
 }
 

@@ -136,8 +136,11 @@ class Renderer {
   /// deposition maps (for the heat map). Called once per simulation step; derives the per-texel
   /// height field, normals and albedo on the CPU (two threads, O(texels)) and uploads them (about
   /// 11 ms at 512^2, 40 ms at 1024^2 on two idle cores); no geometry is rebuilt.
+  /// `holes` (optional, 1 channel): texels > 0.5 have no surface (parts a simulation eroded
+  /// through: a state's eroded_through map); the relief mode shows them as holes.
   void setDisplacement(const PlanarImage& d, const PlanarImage* eroded_total = nullptr,
-                       const PlanarImage* deposited_total = nullptr);
+                       const PlanarImage* deposited_total = nullptr,
+                       const PlanarImage* holes = nullptr);
 
   /// Renders one frame. `wind_from`: direction the wind comes from (the marker ball is drawn at
   /// the bbox centre + unit(wind_from) * 0.75 * diagonal, pulled in until it is in frame); no

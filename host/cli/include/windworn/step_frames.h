@@ -33,7 +33,8 @@ class FrameWriter {
   std::filesystem::path write(int step, const PlanarImage& displacement,
                               const std::optional<std::array<double, 3>>& wind_from,
                               const PlanarImage* eroded_total = nullptr,
-                              const PlanarImage* deposited_total = nullptr);
+                              const PlanarImage* deposited_total = nullptr,
+                              const PlanarImage* holes = nullptr);
   Renderer& renderer() { return renderer_; }
 
  private:
