@@ -1,7 +1,7 @@
 /* prolong_from_base: the second half of measuring curvature at the base-mesh scale: each valid
  * texel interpolates the smoothed vertex curvature with its base triangle's barycentric
  * weights and normalizes it, kappa = clamp(H / curvature_scale, -1, 1), the curvature the
- * erosion height uses (docs/simulation.md, "Stability"). */
+ * erosion height uses (docs/simulation.md, "Curvature at the feature size"). */
 #include "common.cl"
 
 __kernel void prolong_from_base(__constant WwSimParams* params, __global const uint* texel_vertices,

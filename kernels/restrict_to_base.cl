@@ -1,7 +1,7 @@
-/* restrict_to_base: the first half of measuring curvature at the base-mesh scale
- * (docs/simulation.md, "Stability"): each welded base vertex takes the hat-function weighted
- * mean of the raw mean curvature over the valid texels its triangles cover (a CSR gather in a
- * fixed order, so the result is deterministic). */
+/* restrict_to_base: the first half of averaging the curvature at the feature size
+ * (docs/simulation.md, "Curvature at the feature size"): each welded base vertex takes the
+ * hat-function weighted mean of the texel mean curvature over the valid texels its triangles
+ * cover (a CSR gather in a fixed order, so the result is deterministic). */
 #include "common.cl"
 
 __kernel void restrict_to_base(__global const uint* offsets, __global const uint* texels,

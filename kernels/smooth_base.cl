@@ -1,7 +1,7 @@
 /* smooth_base: one Jacobi iteration of the heat equation on the welded base mesh,
  * v <- v + lambda * (sum_j w_ij v_j / sum_j w_ij - v) with w_ij = 1 / |edge_ij|^2, so the added
- * variance is isotropic in model units. Run as many times as the stability bound asks
- * (docs/simulation.md, "Stability"); ping-pong buffers. */
+ * variance is isotropic in model units. Run as many times as the feature size asks
+ * (docs/simulation.md, "Curvature at the feature size"); ping-pong buffers. */
 #include "common.cl"
 
 __kernel void smooth_base(__global const uint* offsets, __global const uint* neighbours,

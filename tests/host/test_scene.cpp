@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <fstream>
 
+#include <nlohmann/json.hpp>
+
 #include "temp_dir.h"
 #include "windworn/error.h"
 #include "windworn/kernel_params.h"
@@ -135,8 +137,16 @@ resolution = 256
 [wind]
 from = [0, 1, 0]
 basic = 3.8
+strength = 0.5
+weathering = 0.3
+shelter_distance = 0.2
+shelter_interval = 2
 [simulation]
 steps = 4
+model = "aeolian"
+dt = 0.5
+feature_size = 0.1
+transition = 0.5
 erosion_scale = 1e-4
 deposition_rate = 0.25
 curvature_scale = "auto"
@@ -154,6 +164,14 @@ e_max = 55
   EXPECT_EQ(s.wind.from[1], 1.0);
   EXPECT_EQ(*s.wind.basic, 3.8);
   EXPECT_EQ(s.simulation.steps, 4);
+  EXPECT_EQ(s.wind.strength, 0.5);
+  EXPECT_EQ(s.wind.weathering, 0.3);
+  EXPECT_EQ(*s.wind.shelter_distance, 0.2);
+  EXPECT_EQ(s.wind.shelter_interval, 2);
+  EXPECT_EQ(*s.simulation.model, ErosionModel::Aeolian);
+  EXPECT_EQ(s.simulation.dt, 0.5);
+  EXPECT_EQ(*s.simulation.feature_size, 0.1);
+  EXPECT_EQ(s.simulation.transition, 0.5);
   EXPECT_EQ(*s.simulation.erosion_scale, 1e-4);
   EXPECT_EQ(s.simulation.deposition_rate, 0.25);
   EXPECT_FALSE(s.simulation.curvature_scale);
@@ -202,6 +220,34 @@ fill_holes = 0
   EXPECT_EQ(error("[mesh]\nalpha = \"big\"\n"), file + ": mesh.alpha: must be a number");
 }
 
+TEST(Models, AutoPicksTheSeedForBuiltInShapesAndAeolianOtherwise) {
+  Scene s;
+  EXPECT_EQ(resolvedModel(s, true), ErosionModel::Seed);
+  EXPECT_EQ(resolvedModel(s, false), ErosionModel::Aeolian);
+  s.simulation.model = ErosionModel::Seed;
+  EXPECT_EQ(resolvedModel(s, false), ErosionModel::Seed);
+  // A scene stored before the model existed ran the seed's equations.
+  nlohmann::json old = nlohmann::json::parse(sceneToJson(Scene{}));
+  old["simulation"].erase("model");
+  EXPECT_EQ(*sceneFromJson(old.dump(), "x").simulation.model, ErosionModel::Seed);
+  // "auto" round-trips as auto.
+  EXPECT_FALSE(sceneFromJson(sceneToJson(Scene{}), "x").simulation.model);
+}
+
+TEST(Params, AeolianGainKeepsEmaxAtFullWindAndCurvatureOne) {
+  Scene s;
+  s.simulation.model = ErosionModel::Aeolian;
+  const ResolvedParams r = resolveParams(s, 8, 8, 1, 1, 1, false);
+  const WwSimParams& p = r.params;
+  EXPECT_EQ(p.model, WW_MODEL_AEOLIAN);
+  // h0 + h1 at exposure 1 and facing 1 over R(1): Emax.
+  const double r1 = reference::erosionResistance(p.materials[0], 1.0);
+  EXPECT_NEAR(p.wind_gain * (p.weathering + 1.0) / r1, 100.0, 1e-3);
+  // Flat: weathering alone against the open wind, 1 : (1 + w) / w.
+  EXPECT_NEAR(p.wind_gain * p.weathering * p.materials[0].r[3], 0.25 * 4.95 / 1.25 * 42 / 3.95,
+              1e-3);
+}
+
 TEST_F(SceneFile, BadScenesNameTheFileAndField) {
   const std::string file = (dir / "scene.toml").string();
   EXPECT_EQ(error("[wind]\nfrom = [nan, 0, 0]\n"), file + ": wind.from: must be finite");
@@ -218,6 +264,19 @@ TEST_F(SceneFile, BadScenesNameTheFileAndField) {
   EXPECT_EQ(error("[simulation]\nsteps = \"ten\"\n"),
             file + ": simulation.steps: must be an integer");
   EXPECT_NE(error("[wind\n").find(file + ": line 1"), std::string::npos);
+  EXPECT_EQ(error("[simulation]\nmodel = \"wind\"\n"),
+            file + ": simulation.model: must be \"seed\", \"aeolian\" or \"auto\"");
+  EXPECT_EQ(error("[simulation]\ndt = 0\n"), file + ": simulation.dt: must be in (0, 100]");
+  EXPECT_EQ(error("[simulation]\nfeature_size = -1\n"),
+            file + ": simulation.feature_size: must be > 0 or \"auto\"");
+  EXPECT_EQ(error("[simulation]\ntransition = 0\n"),
+            file + ": simulation.transition: must be in (0, 1]");
+  EXPECT_EQ(error("[wind]\nweathering = 0\n"), file + ": wind.weathering: must be in (0, 10]");
+  EXPECT_EQ(error("[wind]\nstrength = -1\n"), file + ": wind.strength: must be in [0, 10]");
+  EXPECT_EQ(error("[wind]\nshelter_distance = 0\n"),
+            file + ": wind.shelter_distance: must be > 0 or \"auto\"");
+  EXPECT_EQ(error("[wind]\nshelter_interval = 0\n"),
+            file + ": wind.shelter_interval: must be in [1, 1000]");
   try {
     readScene(dir / "missing.toml");
     FAIL();

@@ -225,7 +225,7 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     }
     curvature_scale_ = scale;
 
-    // Sub-steps (docs/simulation.md, "Stability"): the monotone update needs the erosion of a
+    // Sub-steps (docs/simulation.md, "Stability and time"): the monotone update needs the erosion of a
     // sub-step below the texel spacing (CFL), and the curvature feedback, a diffusion with
     // coefficient D = erosion * max |dH/dkappa| / (2 * curvature_scale) per step, needs
     // D * dt_sub < e/2 * the variance of the curvature kernel (asked with a factor 2).

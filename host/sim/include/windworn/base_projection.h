@@ -1,10 +1,9 @@
 // Curvature at the base-mesh scale: the restriction of a texel map onto the welded base-mesh
 // vertices (hat-function weighted means), a graph Laplacian smoother on those vertices, and the
-// prolongation back to texels by barycentric interpolation. The simulation measures the
-// curvature that drives erosion this way (docs/simulation.md, "Stability"): the explicit
-// update is unstable at texel scale for any visible erosion per step, and the base mesh is a
-// seam-free coarse level every model has. Built once per run on the host; the kernels
-// restrict_to_base, smooth_base and prolong_from_base apply it every step.
+// prolongation back to texels by barycentric interpolation. The simulation averages the
+// curvature that drives erosion at the feature size this way (docs/simulation.md, "Curvature at
+// the feature size"): the base mesh is a seam-free coarse level every model has. Built once per run
+// on the host; the kernels restrict_to_base, smooth_base and prolong_from_base apply it every step.
 #pragma once
 
 #include <cstdint>
