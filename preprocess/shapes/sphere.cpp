@@ -65,6 +65,11 @@ class SphereShape : public Shape {
     return u;
   }
   double signedDistance(glm::dvec3 p) const override { return glm::length(p) - rho_; }
+  // The ray runs to where it leaves the ball.
+  double insideClearance(glm::dvec3 p, glm::dvec3 dir, double signed_distance) const override {
+    const double b = glm::dot(p, dir), c = glm::dot(p, p) - rho_ * rho_;
+    return std::max(std::sqrt(std::max(b * b - c, 0.0)) - b, -signed_distance);
+  }
   BaseMesh baseMesh(int target) const override {
     const int m = std::max(2, int(std::lround(std::sqrt(std::max(0.0, (target - 2) / 6.0)))));
     MeshBuilder mb;

@@ -37,6 +37,15 @@ class TorusShape : public Shape {
     const double q = std::sqrt(p.x * p.x + p.y * p.y) - R_;
     return std::sqrt(q * q + p.z * p.z) - r_;
   }
+  // The tube's ball about the centre-circle point nearest p lies inside S: the ray runs at least
+  // to where it leaves that ball.
+  double insideClearance(glm::dvec3 p, glm::dvec3 dir, double signed_distance) const override {
+    const double rho = std::sqrt(p.x * p.x + p.y * p.y);
+    if (!(rho > 0)) return -signed_distance;
+    const glm::dvec3 d = p - glm::dvec3{R_ * p.x / rho, R_ * p.y / rho, 0.0};
+    const double b = glm::dot(d, dir), c = glm::dot(d, d) - r_ * r_;
+    return std::max(std::sqrt(std::max(b * b - c, 0.0)) - b, -signed_distance);
+  }
   BaseMesh baseMesh(int target) const override {
     const int nphi = std::max(4, int(std::lround(std::sqrt(double(target)))));
     const int ntheta = std::max(4, int(std::lround(double(target) / nphi)));
