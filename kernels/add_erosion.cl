@@ -1,7 +1,8 @@
 /* add_erosion: updates the displacement map with the filtered erosion map (seed §3.4 step 4).
  * Eroding moves the surface inward: d = d0 + offset grows by E, clamped to [0, max_displacement]
  * (never above the base shell, never through the shell depth) and never past half the part's
- * thickness under the texel (the model's thickness map), where the two sides of a thin part
+ * thickness under the texel (the model's thickness map, limited by the host to grow by at most
+ * twice the texel spacing per texel), where the two sides of a thin part
  * meet: a texel that reaches it is eroded through and stays as it is (docs/simulation.md,
  * "Thin parts"). Accumulates what was actually removed and deposited. Valid texels only
  * (gutters are refreshed afterwards). */

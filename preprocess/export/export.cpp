@@ -573,7 +573,8 @@ void exportSurface(const std::filesystem::path& bundle, const std::filesystem::p
   const ModelBundle model = readModelBundle(bundle);
   if (isStateBundle(bundle)) {
     const StateData state = readState(bundle, model);
-    exportSurface(model, &state.displacement, file, options, &state.eroded_through);
+    exportSurface(model, &state.displacement, file, options,
+                  options.holes ? &state.eroded_through : nullptr);
   } else {
     exportSurface(model, nullptr, file, options);
   }

@@ -367,17 +367,28 @@ TEST(ThinParts, ErosionStopsWhereTheTwoSidesMeetAndMarksTheTexels) {
   Simulation sim(context(), m, scene);
   for (int s = 0; s < 6; ++s) sim.step();
   const StateData state = sim.state();
-  size_t through = 0, elsewhere = 0;
+  // The clamp uses the thickness limited to grow by twice the texel spacing per texel, so the
+  // band's rim tapers instead of ending in a cliff.
+  const PlanarImage limited = sim.readMap("thickness");
+  size_t through = 0, rim = 0, elsewhere = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!m.valid[i]) continue;
-    EXPECT_LE(state.offset.data[i], 0.5f * m.thickness.data[i]);
+    EXPECT_LE(limited.data[i], m.thickness.data[i]);
+    EXPECT_LE(state.offset.data[i], 0.5f * limited.data[i]);
     if (state.eroded_through.data[i] != 0.0f) {
-      ++(m.thickness.data[i] == 0.02f ? through : elsewhere);
-      EXPECT_EQ(state.offset.data[i], 0.01f);
+      EXPECT_EQ(state.offset.data[i], 0.5f * limited.data[i]);
+      if (m.thickness.data[i] == 0.02f)
+        ++through;
+      else if (limited.data[i] < 0.1f)
+        ++rim;
+      else
+        ++elsewhere;
     }
   }
   EXPECT_GT(through, thin / 2);
   EXPECT_EQ(elsewhere, 0u);
+  std::printf("eroded through: %zu texels of the thin band, %zu on its tapered rim\n", through,
+              rim);
   EXPECT_EQ(state.info["eroded_through_texels"].get<size_t>(), through);
 }
 

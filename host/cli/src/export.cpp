@@ -21,6 +21,9 @@ Subcommand addExportCommand(CLI::App& app) {
   cmd->add_option("-o,--output", f->output, "Output mesh (.ply or .obj)")->required();
   cmd->add_option("--density", f->options.density, "Vertices per texel along base edges (0, 4]")
       ->capture_default_str();
+  cmd->add_flag(
+      "--no-holes", [f](int64_t) { f->options.holes = false; },
+      "Keep the faces over eroded-through texels (the model's faces, for comparisons)");
   return {cmd, [f] {
             exportSurface(fs::path(f->input), fs::path(f->output), f->options);
             std::cerr << "windworn: wrote " << f->output << "\n";

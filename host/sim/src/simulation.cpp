@@ -106,6 +106,44 @@ double texelSpacing(const ModelBundle& model, double q) {
   return h[k];
 }
 
+/// The thickness the erosion clamp uses (docs/simulation.md, "Thin parts"): the model's,
+/// limited so that it grows by at most twice the texel spacing from texel to texel (the clamp
+/// at half of it then has no cliff steeper than 45 degrees where the bake's rays exit
+/// different parts from neighbouring texels). Two raster passes of a chamfer transform over
+/// the valid texels.
+std::vector<float> limitedThickness(const ModelBundle& model) {
+  const int W = model.width, H = model.height;
+  const size_t n = size_t(W) * size_t(H);
+  std::vector<float> t(n, kUnknownThickness);
+  if (model.thickness.data.size() == n) t = model.thickness.data;
+  const std::vector<float>& sd = model.surface_derivatives.data;
+  auto step = [&](size_t i) {
+    double h = 0;
+    for (size_t c : {size_t(0), size_t(3)})
+      h += std::sqrt(double(sd[c * n + i]) * sd[c * n + i] +
+                     double(sd[(c + 1) * n + i]) * sd[(c + 1) * n + i] +
+                     double(sd[(c + 2) * n + i]) * sd[(c + 2) * n + i]);
+    return float(h);  // twice the mean spacing
+  };
+  auto relax = [&](size_t i, size_t j) {
+    if (model.valid[i] && model.valid[j] && t[j] < kUnknownThickness)
+      t[i] = std::min(t[i], t[j] + step(i));
+  };
+  for (int y = 0; y < H; ++y)
+    for (int x = 0; x < W; ++x) {
+      const size_t i = size_t(y) * W + x;
+      if (x > 0) relax(i, i - 1);
+      if (y > 0) relax(i, i - size_t(W));
+    }
+  for (int y = H - 1; y >= 0; --y)
+    for (int x = W - 1; x >= 0; --x) {
+      const size_t i = size_t(y) * W + x;
+      if (x + 1 < W) relax(i, i + 1);
+      if (y + 1 < H) relax(i, i + size_t(W));
+    }
+  return t;
+}
+
 }  // namespace
 
 Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene& scene,
@@ -136,12 +174,8 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     upload("base_normal", model.base_normal.data.data(), 3 * texels_ * sizeof(float));
     upload("surface_derivatives", model.surface_derivatives.data.data(),
            15 * texels_ * sizeof(float));
-    if (model.thickness.data.size() == texels_) {
-      upload("thickness", model.thickness.data.data(), texels_ * sizeof(float));
-    } else {
-      const std::vector<float> unknown(texels_, kUnknownThickness);
-      upload("thickness", unknown.data(), texels_ * sizeof(float));
-    }
+    thickness_ = limitedThickness(model);
+    upload("thickness", thickness_.data(), texels_ * sizeof(float));
     if (resume) {
       upload("offset", resume->offset.data.data(), texels_ * sizeof(float));
       upload("eroded_total", resume->eroded_total.data.data(), texels_ * sizeof(float));
@@ -225,8 +259,8 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     }
     curvature_scale_ = scale;
 
-    // Sub-steps (docs/simulation.md, "Stability and time"): the monotone update needs the erosion of a
-    // sub-step below the texel spacing (CFL), and the curvature feedback, a diffusion with
+    // Sub-steps (docs/simulation.md, "Stability and time"): the monotone update needs the erosion
+    // of a sub-step below the texel spacing (CFL), and the curvature feedback, a diffusion with
     // coefficient D = erosion * max |dH/dkappa| / (2 * curvature_scale) per step, needs
     // D * dt_sub < e/2 * the variance of the curvature kernel (asked with a factor 2).
     const double per_step = erosion_scale_ * scene.simulation.dt;
@@ -472,9 +506,7 @@ reference::State Simulation::referenceState(const ModelBundle& model) const {
   s.base_position = model.base_position.data;
   s.base_normal = model.base_normal.data;
   s.surface_derivatives = model.surface_derivatives.data;
-  s.thickness = model.thickness.data.size() == texels_
-                    ? model.thickness.data
-                    : std::vector<float>(texels_, kUnknownThickness);
+  s.thickness = thickness_;
   s.normal.assign(3 * texels_, 0.0f);
   s.height.assign(2 * texels_, 0.0f);
   s.exposure.assign(texels_, 1.0f);

@@ -25,6 +25,9 @@ namespace windworn {
 
 struct ExportOptions {
   double density = 1.0;  // output vertices per texel along base edges; (0, 4]
+  bool holes = true;     // a state's eroded-through texels left out (false: the whole surface,
+                         //   same faces as the model's export, e.g. to compare runs vertex by
+                         //   vertex)
 };
 
 /// A triangle mesh with per-vertex normals and per-face material ids.

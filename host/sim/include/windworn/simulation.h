@@ -126,6 +126,7 @@ class Simulation {
   double feature_size_ = 0;
   double shelter_distance_ = 0, shelter_pixel_ = 0;
   int shelter_interval_ = 1;
+  std::vector<float> thickness_;  // what the erosion clamp uses (limitedThickness)
   BaseProjection projection_;
   Scene scene_;
   WwSimParams params_{};
