@@ -204,15 +204,20 @@ void shelter(const WwSimParams& p, const float* base_position, const float* base
     const double px = (glm::dot(pos, u) + p.shelter_u[3]) * p.shelter_inv_pixel;
     const double py = (glm::dot(pos, v) + p.shelter_v[3]) * p.shelter_inv_pixel;
     const double z = std::max(double(p.shelter_depth_offset) - glm::dot(pos, wind), 0.0);
-    const double c = std::max(glm::dot(wind, load(normal, n, i)), 0.05);
+    const double facing = glm::dot(wind, load(normal, n, i));
+    if (facing < -0.1) {  // facing away: only the weathering reaches it
+      exposure[i] = 0.0f;
+      continue;
+    }
+    const double c = std::max(facing, 0.05);
     const double slope = std::sqrt(std::max(1.0 - c * c, 0.0)) / c / p.shelter_inv_pixel;
     const double bx = std::floor(px - 0.5), by = std::floor(py - 0.5);
     double sum = 0, weight = 0;
-    for (int dy = 0; dy < 6; ++dy)
-      for (int dx = 0; dx < 6; ++dx) {
-        const int x = int(bx) - 2 + dx, y = int(by) - 2 + dy;
-        const double ox = (dx - 2) - (px - 0.5 - bx), oy = (dy - 2) - (py - 0.5 - by);
-        const double w = std::max(3.0 - std::abs(ox), 0.0) * std::max(3.0 - std::abs(oy), 0.0);
+    for (int dy = 0; dy < 4; ++dy)
+      for (int dx = 0; dx < 4; ++dx) {
+        const int x = int(bx) - 1 + dx, y = int(by) - 1 + dy;
+        const double ox = (dx - 1) - (px - 0.5 - bx), oy = (dy - 1) - (py - 0.5 - by);
+        const double w = std::max(2.0 - std::abs(ox), 0.0) * std::max(2.0 - std::abs(oy), 0.0);
         double nearest = z;
         if (x >= 0 && y >= 0 && x < size && y < size)
           nearest = std::min(z, double(depth[size_t(y) * size_t(size) + size_t(x)]));
