@@ -47,17 +47,11 @@ __kernel void write_erosion(__constant WwSimParams* params, __global const float
   const WwVec sv = ww_load(surface_derivatives + 3 * n, n, i);
   /* Tilt of the rest surface (depth per texel step) and the base frame's tangents. */
   const float tilt_u = -ww_dot(su, nb), tilt_v = -ww_dot(sv, nb);
-  /* Tangents of the displaced surface's frame: the rest surface's, less e times the base
-   * normal's derivative (on a curved base, moving inward shrinks the frame). */
-  const float e = offset[i];
-  const WwVec nbu =
-      ww_scale(ww_sub(ww_load(base_normal, n, i + o.e), ww_load(base_normal, n, i + o.w)), 0.5f);
-  const WwVec nbv =
-      ww_scale(ww_sub(ww_load(base_normal, n, i + o.n), ww_load(base_normal, n, i + o.s)), 0.5f);
-  const WwVec tu = ww_sub(ww_add(su, ww_scale(nb, tilt_u)), ww_scale(nbu, e));
-  const WwVec tv = ww_sub(ww_add(sv, ww_scale(nb, tilt_v)), ww_scale(nbv, e));
+  const WwVec tu = ww_add(su, ww_scale(nb, tilt_u));
+  const WwVec tv = ww_add(sv, ww_scale(nb, tilt_v));
   const float guu = ww_dot(tu, tu), guv = ww_dot(tu, tv), gvv = ww_dot(tv, tv);
   const float inv_det = 1.0f / fmax(guu * gvv - guv * guv, 1e-30f);
+  const float e = offset[i];
   const float au = tilt_u + (e - offset[i + o.w]), bu = tilt_u + (offset[i + o.e] - e);
   const float av = tilt_v + (e - offset[i + o.s]), bv = tilt_v + (offset[i + o.n] - e);
   const float h0 = height[i], h1 = height[n + i];

@@ -99,12 +99,10 @@ void writeErosion(const WwSimParams& p, const float* height, const float* offset
     }
     const dvec3 nb = load(base_normal, n, i), su = load(sd, n, i), sv = load(sd + 3 * n, n, i);
     const double tilt_u = -glm::dot(su, nb), tilt_v = -glm::dot(sv, nb);
-    const double e = offset[i];
-    const dvec3 nbu = (load(base_normal, n, i + 1) - load(base_normal, n, i - 1)) * 0.5;
-    const dvec3 nbv = (load(base_normal, n, i + w) - load(base_normal, n, i - w)) * 0.5;
-    const dvec3 tu = su + nb * tilt_u - nbu * e, tv = sv + nb * tilt_v - nbv * e;
+    const dvec3 tu = su + nb * tilt_u, tv = sv + nb * tilt_v;
     const double guu = glm::dot(tu, tu), guv = glm::dot(tu, tv), gvv = glm::dot(tv, tv);
     const double det = guu * gvv - guv * guv;
+    const double e = offset[i];
     // Backward (a) and forward (b) slopes of d = d0 + e along u and v, depth per texel step.
     const double au = tilt_u + (e - offset[i - 1]), bu = tilt_u + (offset[i + 1] - e);
     const double av = tilt_v + (e - offset[i - w]), bv = tilt_v + (offset[i + w] - e);

@@ -147,6 +147,7 @@ model = "aeolian"
 dt = 0.5
 feature_size = 0.1
 transition = 0.5
+thin_parts = false
 erosion_scale = 1e-4
 deposition_rate = 0.25
 curvature_scale = "auto"
@@ -172,6 +173,7 @@ e_max = 55
   EXPECT_EQ(s.simulation.dt, 0.5);
   EXPECT_EQ(*s.simulation.feature_size, 0.1);
   EXPECT_EQ(s.simulation.transition, 0.5);
+  EXPECT_FALSE(s.simulation.thin_parts);
   EXPECT_EQ(*s.simulation.erosion_scale, 1e-4);
   EXPECT_EQ(s.simulation.deposition_rate, 0.25);
   EXPECT_FALSE(s.simulation.curvature_scale);
@@ -272,6 +274,8 @@ TEST_F(SceneFile, BadScenesNameTheFileAndField) {
   EXPECT_EQ(error("[simulation]\ntransition = 0\n"),
             file + ": simulation.transition: must be in (0, 1]");
   EXPECT_EQ(error("[wind]\nweathering = 0\n"), file + ": wind.weathering: must be in (0, 10]");
+  EXPECT_EQ(error("[simulation]\nthin_parts = 1\n"),
+            file + ": simulation.thin_parts: must be true or false");
   EXPECT_EQ(error("[wind]\nstrength = -1\n"), file + ": wind.strength: must be in [0, 10]");
   EXPECT_EQ(error("[wind]\nshelter_distance = 0\n"),
             file + ": wind.shelter_distance: must be > 0 or \"auto\"");

@@ -118,6 +118,7 @@ std::string sceneToJson(const Scene& s) {
       {"dt", sim.dt},
       {"feature_size", sim.feature_size ? nlohmann::json(*sim.feature_size) : "auto"},
       {"transition", sim.transition},
+      {"thin_parts", sim.thin_parts},
       {"erosion_scale", sim.erosion_scale ? nlohmann::json(*sim.erosion_scale) : "auto"},
       {"deposition_rate", sim.deposition_rate},
       {"curvature_scale", sim.curvature_scale ? nlohmann::json(*sim.curvature_scale) : "auto"},
@@ -180,6 +181,7 @@ Scene sceneFromJson(const std::string& text, const fs::path& origin) {
     if (sim.contains("dt")) s.simulation.dt = sim.at("dt").get<double>();
     if (sim.contains("feature_size")) s.simulation.feature_size = opt(sim.at("feature_size"));
     if (sim.contains("transition")) s.simulation.transition = sim.at("transition").get<double>();
+    if (sim.contains("thin_parts")) s.simulation.thin_parts = sim.at("thin_parts").get<bool>();
     s.simulation.steps = sim.at("steps").get<int>();
     s.simulation.erosion_scale = opt(sim.at("erosion_scale"));
     s.simulation.deposition_rate = sim.at("deposition_rate").get<double>();

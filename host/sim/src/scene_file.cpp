@@ -92,7 +92,7 @@ Scene readScene(const fs::path& file) {
     const toml::table* t = n->as_table();
     if (!t) r.fail("simulation", "must be a table");
     checkKeys(*t,
-              {"steps", "model", "dt", "feature_size", "transition", "erosion_scale",
+              {"steps", "model", "dt", "feature_size", "transition", "thin_parts", "erosion_scale",
                "deposition_rate", "curvature_scale", "curvature_percentile", "smoothing"},
               "simulation.", r);
     SimulationSpec& sim = s.simulation;
@@ -110,6 +110,10 @@ Scene readScene(const fs::path& file) {
     if (auto v = t->get("feature_size"))
       sim.feature_size = numberOrAuto(*v, "simulation.feature_size", r);
     if (auto v = t->get("transition")) sim.transition = number(*v, "simulation.transition", r);
+    if (auto v = t->get("thin_parts")) {
+      if (!v->is_boolean()) r.fail("simulation.thin_parts", "must be true or false");
+      sim.thin_parts = *v->value<bool>();
+    }
     if (auto v = t->get("erosion_scale"))
       sim.erosion_scale = numberOrAuto(*v, "simulation.erosion_scale", r);
     if (auto v = t->get("deposition_rate"))

@@ -174,7 +174,8 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     upload("base_normal", model.base_normal.data.data(), 3 * texels_ * sizeof(float));
     upload("surface_derivatives", model.surface_derivatives.data.data(),
            15 * texels_ * sizeof(float));
-    thickness_ = limitedThickness(model);
+    thickness_ = scene.simulation.thin_parts ? limitedThickness(model)
+                                             : std::vector<float>(texels_, kUnknownThickness);
     upload("thickness", thickness_.data(), texels_ * sizeof(float));
     if (resume) {
       upload("offset", resume->offset.data.data(), texels_ * sizeof(float));

@@ -51,6 +51,8 @@ struct SimulationSpec {
                                           //   that drives erosion, > 0; empty = "auto":
                                           //   kAutoFeatureSize * bbox diagonal
   double transition = 0.25;               // kappa band of the erosion/deposition blend, (0, 1]
+  bool thin_parts = true;                 // stop at half the model's thickness and mark texels
+                                          //   eroded through; false: ignore the thickness map
   std::optional<double> erosion_scale;    // model units per soil unit; empty = "auto":
                                           //   kAutoErosionScale * bbox diagonal
   double deposition_rate = 0.5;           // concave texels: H = -rate*|kappa|*Wt/R(0), [0, 10]
