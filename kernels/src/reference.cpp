@@ -167,8 +167,8 @@ void shelter(const WwSimParams& p, const float* base_position, const float* base
   const dvec3 u = {p.shelter_u[0], p.shelter_u[1], p.shelter_u[2]};
   const dvec3 v = {p.shelter_v[0], p.shelter_v[1], p.shelter_v[2]};
   struct View {
-    int x0, y0;
-    float depth;
+    double px, py, depth;  // continuous pixel coordinates, depth along the wind
+    int x0, y0;            // the lower corner of the 2 x 2 splat footprint
   };
   auto view = [&](size_t i) {
     const dvec3 pos =
@@ -176,7 +176,7 @@ void shelter(const WwSimParams& p, const float* base_position, const float* base
     const double px = (glm::dot(pos, u) + p.shelter_u[3]) * p.shelter_inv_pixel;
     const double py = (glm::dot(pos, v) + p.shelter_v[3]) * p.shelter_inv_pixel;
     const double z = std::max(double(p.shelter_depth_offset) - glm::dot(pos, wind), 0.0);
-    return View{int(std::floor(px - 0.5)), int(std::floor(py - 0.5)), float(z)};
+    return View{px, py, double(float(z)), int(std::floor(px - 0.5)), int(std::floor(py - 0.5))};
   };
   std::vector<float> depth(size_t(size) * size_t(size), std::numeric_limits<float>::infinity());
   auto footprint = [&](const View& t, auto&& f) {
@@ -190,18 +190,15 @@ void shelter(const WwSimParams& p, const float* base_position, const float* base
   for (size_t i = 0; i < n; ++i)
     if (isValid(flags, i)) {
       const View t = view(i);
-      footprint(t, [&](float& d) { d = std::min(d, t.depth); });
+      footprint(t, [&](float& d) { d = std::min(d, float(t.depth)); });
     }
   for (size_t i = 0; i < n; ++i) {
     if (!isValid(flags, i)) {
       exposure[i] = 0.0f;
       continue;
     }
-    const dvec3 pos =
-        load(base_position, n, i) - load(base_normal, n, i) * double(d0[i] + offset[i]);
-    const double px = (glm::dot(pos, u) + p.shelter_u[3]) * p.shelter_inv_pixel;
-    const double py = (glm::dot(pos, v) + p.shelter_v[3]) * p.shelter_inv_pixel;
-    const double z = std::max(double(p.shelter_depth_offset) - glm::dot(pos, wind), 0.0);
+    const View t = view(i);
+    const double px = t.px, py = t.py, z = t.depth;
     const double facing = glm::dot(wind, load(normal, n, i));
     if (facing < -0.1) {  // facing away: only the weathering reaches it
       exposure[i] = 0.0f;

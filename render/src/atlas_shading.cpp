@@ -30,7 +30,8 @@ float smoothstep01(float x) {
 }  // namespace
 
 void prepareDisplacement(const AtlasMaps& atlas, const PlanarImage& d, const PlanarImage* eroded,
-                         const PlanarImage* deposited, double diagonal, DisplacementMaps& out) {
+                         const PlanarImage* deposited, const PlanarImage* holes, double diagonal,
+                         DisplacementMaps& out) {
   const int aw = atlas.width, ah = atlas.height;
   auto need = [&](const PlanarImage& img, const char* name) {
     if (img.width != aw || img.height != ah || img.channels != 1 ||
@@ -41,6 +42,7 @@ void prepareDisplacement(const AtlasMaps& atlas, const PlanarImage& d, const Pla
   need(d, "displacement");
   if (eroded) need(*eroded, "eroded_total");
   if (deposited) need(*deposited, "deposited_total");
+  if (holes) need(*holes, "eroded_through");
   const size_t n = atlas.texels();
   DisplacementStats& stats = out.stats;
   stats = {};
@@ -89,6 +91,13 @@ void prepareDisplacement(const AtlasMaps& atlas, const PlanarImage& d, const Pla
   };
   copy(eroded, out.eroded);
   copy(deposited, out.deposited);
+  out.hole.clear();
+  if (holes) {
+    std::vector<float> h;
+    copy(holes, h);
+    out.hole.resize(n);
+    for (size_t i = 0; i < n; ++i) out.hole[i] = h[i] > 0.5f;
+  }
   for (size_t i = 0; i < n; ++i)
     if (atlas.has_data[i]) {
       stats.max_eroded = std::max(stats.max_eroded, out.eroded[i]);

@@ -20,15 +20,18 @@ namespace windworn::render_detail {
 struct DisplacementMaps {
   std::vector<float> d;                  // NaN replaced by d0, gutters refreshed
   std::vector<float> eroded, deposited;  // cumulative maps (0 when not given), gutters refreshed
+  std::vector<uint8_t> hole;             // 1: no surface (eroded through); empty when not given
   DisplacementStats stats;
   float exposure_lo = 0, exposure_hi = 1;                // erosion depths of no / full tint
   float heat_cold = -1, heat_neutral = 0, heat_hot = 1;  // heat-map ramp (net erosion)
 };
 
-/// Copies and refreshes the maps and derives the statistics and ranges. InputError when a map
+/// Copies and refreshes the maps and derives the statistics and ranges; `holes` (optional):
+/// texels > 0.5 have no surface, gutters where the seam partner has none. InputError when a map
 /// is not of the atlas size.
 void prepareDisplacement(const AtlasMaps& atlas, const PlanarImage& d, const PlanarImage* eroded,
-                         const PlanarImage* deposited, double diagonal, DisplacementMaps& out);
+                         const PlanarImage* deposited, const PlanarImage* holes, double diagonal,
+                         DisplacementMaps& out);
 
 /// P = B - d N_B per texel (0 without data).
 void computeSurface(const AtlasMaps& atlas, const std::vector<float>& d,

@@ -97,22 +97,10 @@ void Renderer::Impl::setDisplacement(const PlanarImage& d, const PlanarImage* er
   if (!has_model) throw Error("Renderer::setDisplacement before setModel");
   context->makeCurrent();
   PhaseTimer phase("  setDisplacement ");
-  prepareDisplacement(atlas, d, eroded, deposited, bounds.diagonal, maps);
+  prepareDisplacement(atlas, d, eroded, deposited, holes, bounds.diagonal, maps);
   phase(gl, "maps, percentiles");
-  std::vector<uint8_t> hole;
-  if (holes) {
-    if (holes->width != atlas.width || holes->height != atlas.height || holes->channels != 1)
-      throw InputError("eroded_through", "map is not of the model's atlas size");
-    hole.resize(atlas.texels());
-    for (size_t i = 0; i < hole.size(); ++i) hole[i] = holes->data[i] > 0.5f;
-    // A gutter texel is a hole where its seam partner is.
-    for (const SeamEntry& e : atlas.seams) {
-      float w = 0;
-      for (int k = 0; k < 4; ++k) w += e.weight[k] * float(hole[e.src[k]]);
-      hole[e.dst] = w > 0.5f;
-    }
-  }
-  updateHeights(field, atlas, maps.d, bounds.diagonal, heights, hole.empty() ? nullptr : &hole);
+  updateHeights(field, atlas, maps.d, bounds.diagonal, heights,
+                maps.hole.empty() ? nullptr : &maps.hole);
   uploadHeights(gl, *gpu, heights);
   phase(gl, "heights");
   computeSurface(atlas, maps.d, surface);

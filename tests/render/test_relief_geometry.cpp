@@ -167,11 +167,12 @@ TEST(AtlasShading, FlatPatchSurfaceNormalsAlbedo) {
   PlanarImage d = model.displacement;
   d.data[5] = std::nanf("");  // replaced by d0
   DisplacementMaps maps;
-  prepareDisplacement(atlas, d, nullptr, nullptr, bounds.diagonal, maps);
+  prepareDisplacement(atlas, d, nullptr, nullptr, nullptr, bounds.diagonal, maps);
   EXPECT_EQ(maps.d[5], model.displacement.data[5]);
   EXPECT_FLOAT_EQ(maps.stats.max_depth, 0.02f);
-  EXPECT_THROW(prepareDisplacement(atlas, PlanarImage(4, 4, 1), nullptr, nullptr, 1.0, maps),
-               InputError);
+  EXPECT_THROW(
+      prepareDisplacement(atlas, PlanarImage(4, 4, 1), nullptr, nullptr, nullptr, 1.0, maps),
+      InputError);
   std::vector<glm::vec3> surface;
   computeSurface(atlas, maps.d, surface);
   std::vector<glm::vec4> normals;

@@ -87,16 +87,22 @@ double fastestErosion(const WwSimParams& p) {
 }
 
 /// The texel spacing (model units, |S_u| and |S_v|) at quantile q over the valid texels.
-double texelSpacing(const ModelBundle& model, double q) {
+/// |S_u| (c = 0) or |S_v| (c = 3) at texel i: the texel spacing along that axis.
+double texelStep(const ModelBundle& model, size_t c, size_t i) {
   const size_t n = size_t(model.width) * size_t(model.height);
   const std::vector<float>& sd = model.surface_derivatives.data;
+  const double x = sd[c * n + i], y = sd[(c + 1) * n + i], z = sd[(c + 2) * n + i];
+  return std::sqrt(x * x + y * y + z * z);
+}
+
+double texelSpacing(const ModelBundle& model, double q) {
+  const size_t n = size_t(model.width) * size_t(model.height);
   std::vector<double> h;
   h.reserve(2 * n);
   for (size_t i = 0; i < n; ++i) {
     if (!model.valid[i]) continue;
     for (size_t c : {size_t(0), size_t(3)}) {
-      const double x = sd[c * n + i], y = sd[(c + 1) * n + i], z = sd[(c + 2) * n + i];
-      const double len = std::sqrt(x * x + y * y + z * z);
+      const double len = texelStep(model, c, i);
       if (len > 0 && std::isfinite(len)) h.push_back(len);
     }
   }
@@ -116,18 +122,12 @@ std::vector<float> limitedThickness(const ModelBundle& model) {
   const size_t n = size_t(W) * size_t(H);
   std::vector<float> t(n, kUnknownThickness);
   if (model.thickness.data.size() == n) t = model.thickness.data;
-  const std::vector<float>& sd = model.surface_derivatives.data;
-  auto step = [&](size_t i) {
-    double h = 0;
-    for (size_t c : {size_t(0), size_t(3)})
-      h += std::sqrt(double(sd[c * n + i]) * sd[c * n + i] +
-                     double(sd[(c + 1) * n + i]) * sd[(c + 1) * n + i] +
-                     double(sd[(c + 2) * n + i]) * sd[(c + 2) * n + i]);
-    return float(h);  // twice the mean spacing
-  };
+  std::vector<float> step(n, 0.0f);  // twice the mean spacing
+  for (size_t i = 0; i < n; ++i)
+    if (model.valid[i]) step[i] = float(texelStep(model, 0, i) + texelStep(model, 3, i));
   auto relax = [&](size_t i, size_t j) {
     if (model.valid[i] && model.valid[j] && t[j] < kUnknownThickness)
-      t[i] = std::min(t[i], t[j] + step(i));
+      t[i] = std::min(t[i], t[j] + step[i]);
   };
   for (int y = 0; y < H; ++y)
     for (int x = 0; x < W; ++x) {

@@ -160,6 +160,17 @@ void verifyChecksum(const fs::path& dir, const nlohmann::json& checksums, const 
     throw InputError(file.string(), "checksum mismatch (corrupted or modified bundle)");
 }
 
+/// A map file of a bundle: its checksum verified, then read and checked against the atlas size.
+PlanarImage readCheckedMap(const fs::path& dir, const nlohmann::json& checksums, const char* name,
+                           int channels, const fs::path& listed_in, int version, int width,
+                           int height, const char* atlas) {
+  verifyChecksum(dir, checksums, name, listed_in, version);
+  PlanarImage image = readExr(dir / name, channels);
+  if (image.width != width || image.height != height)
+    throw InputError((dir / name).string(), std::string("size differs from the ") + atlas);
+  return image;
+}
+
 /// Creates the temporary directory for an atomic bundle write, with a clear error when the
 /// parent is missing or not writable, after removing what killed runs left. Removed again by
 /// the guard unless committed.
@@ -283,21 +294,18 @@ ModelBundle readModelBundle(const fs::path& dir) {
     throw InputError(manifest_file.string(), "missing checksums");
   const nlohmann::json& checksums = m["checksums"];
 
+  auto read = [&](const char* name, int channels) {
+    return readCheckedMap(dir, checksums, name, channels, manifest_file, version, model.width,
+                          model.height, "manifest atlas");
+  };
   PlanarImage* maps[] = {&model.base_position, &model.base_normal, &model.displacement,
                          &model.original_normal, &model.surface_derivatives};
-  for (size_t i = 0; i < std::size(kModelMaps); ++i) {
-    verifyChecksum(dir, checksums, kModelMaps[i].file, manifest_file, version);
-    *maps[i] = readExr(dir / kModelMaps[i].file, kModelMaps[i].channels);
-    if (maps[i]->width != model.width || maps[i]->height != model.height)
-      throw InputError((dir / kModelMaps[i].file).string(), "size differs from the manifest atlas");
-  }
+  for (size_t i = 0; i < std::size(kModelMaps); ++i)
+    *maps[i] = read(kModelMaps[i].file, kModelMaps[i].channels);
   for (const char* name : kModelOtherFiles)
     verifyChecksum(dir, checksums, name, manifest_file, version);
   if (checksums.contains(kThicknessFile)) {
-    verifyChecksum(dir, checksums, kThicknessFile, manifest_file, version);
-    model.thickness = readExr(dir / kThicknessFile, 1);
-    if (model.thickness.width != model.width || model.thickness.height != model.height)
-      throw InputError((dir / kThicknessFile).string(), "size differs from the manifest atlas");
+    model.thickness = read(kThicknessFile, 1);
   } else {
     model.thickness = PlanarImage(model.width, model.height, 1);
     std::fill(model.thickness.data.begin(), model.thickness.data.end(), kUnknownThickness);
@@ -322,19 +330,15 @@ StateData readState(const fs::path& dir, const ModelBundle& model) {
   if (!j.contains("checksums") || !j["checksums"].is_object())
     throw InputError(file.string(), "missing checksums");
   const nlohmann::json& checksums = j["checksums"];
+  auto read = [&](const char* name) {
+    return readCheckedMap(dir, checksums, name, 1, file, version, model.width, model.height,
+                          "model atlas");
+  };
   PlanarImage* images[] = {&state.displacement, &state.offset, &state.eroded_total,
                            &state.deposited_total};
-  for (size_t i = 0; i < std::size(kStateMaps); ++i) {
-    verifyChecksum(dir, checksums, kStateMaps[i], file, version);
-    *images[i] = readExr(dir / kStateMaps[i], 1);
-    if (images[i]->width != model.width || images[i]->height != model.height)
-      throw InputError((dir / kStateMaps[i]).string(), "size differs from the model atlas");
-  }
+  for (size_t i = 0; i < std::size(kStateMaps); ++i) *images[i] = read(kStateMaps[i]);
   if (checksums.contains(kErodedThroughFile)) {
-    verifyChecksum(dir, checksums, kErodedThroughFile, file, version);
-    state.eroded_through = readExr(dir / kErodedThroughFile, 1);
-    if (state.eroded_through.width != model.width || state.eroded_through.height != model.height)
-      throw InputError((dir / kErodedThroughFile).string(), "size differs from the model atlas");
+    state.eroded_through = read(kErodedThroughFile);
   } else {
     state.eroded_through = PlanarImage(model.width, model.height, 1);
   }

@@ -55,12 +55,9 @@ class Simulation {
   const WwSimParams& params() const { return params_; }
   /// Base-mesh smoother iterations per curvature update (from the feature size).
   int smoothingIterations() const { return smoothing_iterations_; }
-  /// Sub-steps per step (from the stability bounds), sub-steps between curvature updates, and
-  /// the physics run.
+  /// Sub-steps per step (from the stability bounds) and the physics run.
   int substeps() const { return substeps_; }
-  int geometryInterval() const { return geometry_interval_; }
   ErosionModel model() const { return model_; }
-  double featureSize() const { return feature_size_; }
   /// Diffusion coefficient of the curvature feedback, model units^2 per step.
   double feedbackDiffusion() const { return diffusion_; }
   const BaseProjection& projection() const { return projection_; }
