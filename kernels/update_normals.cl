@@ -22,6 +22,10 @@ __kernel void update_normals(__constant WwSimParams* params, __global const floa
   const WwVec pv =
       ww_sub(ww_load(surface_derivatives + 3 * n, n, i), ww_scale(ww_sub(dn, ds), 0.5f));
   const WwVec c = ww_cross(pu, pv);
-  const WwVec nd = ww_scale(c, rsqrt(fmax(ww_dot(c, c), 1e-30f)));
+  /* Oriented outward: the ray from B along -N_B enters the solid at P, so the outward normal
+   * has n . N_B >= 0. Past a focal point of the base (a crease under a rounded shell) the map
+   * from texels to P reverses and P_u x P_v points inward. */
+  const float side = ww_dot(c, ww_load(base_normal, n, i)) < 0.0f ? -1.0f : 1.0f;
+  const WwVec nd = ww_scale(c, side * rsqrt(fmax(ww_dot(c, c), 1e-30f)));
   if (flags[i] & WW_FLAG_VALID) ww_store(normal, n, i, nd);
 }

@@ -231,8 +231,10 @@ void updateNormals(const WwSimParams& p, const float* offset, const float* base_
     if (!isValid(flags, i)) continue;
     const Derivatives d = derivatives(p, offset, base_normal, surface_derivatives, i);
     const dvec3 c = glm::cross(d.pu, d.pv);
+    // Outward: n . N_B >= 0 (update_normals).
+    const double side = glm::dot(c, load(base_normal, n, i)) < 0 ? -1.0 : 1.0;
     const double len = std::sqrt(glm::dot(c, c));
-    for (int k = 0; k < 3; ++k) normal[k * n + i] = float(c[k] / len);
+    for (int k = 0; k < 3; ++k) normal[k * n + i] = float(side * c[k] / len);
   }
 }
 

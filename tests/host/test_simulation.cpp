@@ -3,14 +3,17 @@
 // model and wind together, determinism and bit-identical resume.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
 
 #include <fstream>
+#include <set>
 
 #include "temp_dir.h"
 #include "test_models.h"
+#include "windworn/base_projection.h"
 #include "windworn/export.h"
 #include "windworn/mesh_preprocess.h"
 #include "windworn/parametric.h"
@@ -262,7 +265,10 @@ TEST(Equations, ErosionAndDepositionMeetContinuouslyAtZeroCurvature) {
     }
   ASSERT_GT(crossings, 100u);
   std::printf("largest jump of H across kappa = 0: %.3f of the flat value\n", worst / h_flat);
-  EXPECT_LT(worst, 0.1 * h_flat);  // the seed's switch jumps by the whole flat value
+  // The blend's slope (1 / transition per unit of kappa) times kappa's change between two
+  // texels at 256^2 with the feature size's kernel; the seed's switch jumps by the whole flat
+  // value, however small the change of kappa.
+  EXPECT_LT(worst, 0.25 * h_flat);
 }
 
 TEST(Sheltering, SurfacesBehindOthersAreShelteredAndTheFrontIsExposed) {
@@ -429,6 +435,83 @@ TEST(Determinism, TwoRunsGiveIdenticalMaps) {
   }
 }
 
+/// The mesh pipeline's model of the cube [-1, 1]^3 (12 triangles; its base is simplified to
+/// large triangles on the flat faces and small ones around the rounded edges of the shell).
+ModelBundle cube(int resolution) {
+  const test::TempDir dir("cube");
+  {
+    std::ofstream off(dir / "cube.off");
+    off << "OFF\n8 12 0\n";
+    for (int v = 0; v < 8; ++v)
+      off << (v & 1 ? 1 : -1) << ' ' << (v & 2 ? 1 : -1) << ' ' << (v & 4 ? 1 : -1) << '\n';
+    const int faces[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
+                              {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
+    for (const auto& f : faces) off << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
+  }
+  MeshPreprocessOptions o;
+  o.resolution = resolution;
+  o.progress = false;
+  return preprocessMesh(dir / "cube.off", o);
+}
+
+/// Distance of a point on the cube [-1, 1]^3 to its nearest edge.
+double cubeEdgeDistance(const std::array<double, 3>& p) {
+  std::array<double, 3> a = {std::abs(p[0]), std::abs(p[1]), std::abs(p[2])};
+  std::sort(a.begin(), a.end());
+  return 1.0 - a[1];
+}
+
+TEST(Curvature, AtTheFeatureSizeIsFlatOnTheFlatFacesOfACoarseBase) {
+  // The simplified base spans each flat face of the cube with a few long triangles; the curvature
+  // kernel must still be as wide as the feature size there, not as wide as those triangles: flat
+  // away from the edges, convex along them.
+  const ModelBundle m = cube(128);
+  Simulation sim(context(), m, Scene{});
+  const PlanarImage kappa = sim.readMap("curvature");
+  const double feature = kAutoFeatureSize * m.diagonal();
+  double face_max = 0, edge_sum = 0;
+  size_t edge_count = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const double distance = cubeEdgeDistance(restPoint(m, i));
+    if (distance > 2.0 * feature) face_max = std::max(face_max, std::abs(double(kappa.data[i])));
+    if (distance < 0.1 * feature) {
+      edge_sum += kappa.data[i];
+      ++edge_count;
+    }
+  }
+  ASSERT_GT(edge_count, 0u);
+  std::printf("cube kappa: largest |kappa| on the faces %.3f, mean kappa along the edges %.3f\n",
+              face_max, edge_sum / double(edge_count));
+  EXPECT_LT(face_max, 0.25);  // 0.72 with the base triangles as the kernel
+  EXPECT_GT(edge_sum / double(edge_count), 0.3);
+}
+
+TEST(BaseProjection, RefinedGraphIsConformalWithEdgesNoLongerThanAsked) {
+  const ModelBundle m = cube(128);
+  const BaseProjection coarse = buildBaseProjection(m);
+  const double max_edge = 2.0 * coarse.median_edge;
+  const BaseProjection fine = buildBaseProjection(m, max_edge);
+  EXPECT_GT(fine.vertex_count, 2 * coarse.vertex_count);
+  // Edge lengths from the smoother's weights 1 / |edge|^2; a conformal graph has symmetric
+  // adjacency (a T-junction would leave a one-sided neighbour).
+  std::set<std::pair<uint32_t, uint32_t>> edges;
+  for (uint32_t v = 0; v < fine.vertex_count; ++v)
+    for (uint32_t k = fine.adjacency_offsets[v]; k < fine.adjacency_offsets[v + 1]; ++k) {
+      if (fine.adjacency[k] == v) continue;  // the self weight
+      EXPECT_LE(1.0 / std::sqrt(double(fine.adjacency_weights[k])), max_edge * (1 + 1e-6));
+      edges.emplace(v, fine.adjacency[k]);
+    }
+  for (const auto& [a, b] : edges) EXPECT_TRUE(edges.count({b, a})) << a << " " << b;
+  // Every valid texel interpolates from a partition of unity, on vertices its hat functions hold.
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const float sum =
+        fine.texel_weights[3 * i] + fine.texel_weights[3 * i + 1] + fine.texel_weights[3 * i + 2];
+    ASSERT_NEAR(sum, 1.0f, 1e-5f) << i;
+  }
+}
+
 /// Sphericity pi^(1/3) (6 V)^(2/3) / A of a closed triangle mesh (1 for a sphere, 0.806 for a
 /// cube).
 double sphericity(const SurfaceMesh& mesh) {
@@ -455,20 +538,7 @@ TEST(Curvature, ACubeErodedWithoutWindRoundsTowardsASphere) {
   // on the mesh pipeline's cube the texel-scale mean curvature drifts negative as the faces
   // erode under the rounded base shell, and the faces crumple (docs/simulation.md, "Known
   // limits"). The figures are printed; the assertion is reported as skipped until fixed.
-  const test::TempDir dir("cube");
-  {
-    std::ofstream off(dir / "cube.off");
-    off << "OFF\n8 12 0\n";
-    for (int v = 0; v < 8; ++v)
-      off << (v & 1 ? 1 : -1) << ' ' << (v & 2 ? 1 : -1) << ' ' << (v & 4 ? 1 : -1) << '\n';
-    const int faces[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
-                              {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
-    for (const auto& f : faces) off << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
-  }
-  MeshPreprocessOptions o;
-  o.resolution = 256;
-  o.progress = false;
-  const ModelBundle m = preprocessMesh(dir / "cube.off", o);
+  const ModelBundle m = cube(256);
   Scene scene;
   scene.wind.strength = 0.0;
   scene.simulation.erosion_scale = 1e-4;

@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <set>
 #include <tuple>
 
 #include <glm/geometric.hpp>
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include "windworn/error.h"
@@ -37,34 +39,137 @@ std::vector<uint32_t> weld(const BaseMesh& mesh, double tolerance, uint32_t& cou
   return ids;
 }
 
+/// The smoothing graph: the base mesh's triangles, welded, with every edge longer than
+/// `max_edge` split by longest-edge bisection (conformal: a split edge is split in every triangle
+/// that has it). Each triangle keeps its corners' uvs interpolated in the base triangle it lies
+/// in, so it rasterizes onto exactly the texels of that part of the base triangle.
+struct SmoothingMesh {
+  std::vector<glm::dvec3> positions;             // per graph vertex
+  std::vector<std::array<uint32_t, 3>> corners;  // graph vertex ids, the base's orientation
+  std::vector<std::array<glm::dvec2, 3>> uvs;    // per corner, atlas uv
+};
+
+SmoothingMesh smoothingMesh(const BaseMesh& mesh, const std::vector<uint32_t>& ids,
+                            uint32_t welded_count, double max_edge, size_t max_triangles) {
+  SmoothingMesh m;
+  m.positions.resize(welded_count);
+  for (size_t i = mesh.positions.size(); i-- > 0;)
+    m.positions[ids[i]] = {mesh.positions[i][0], mesh.positions[i][1], mesh.positions[i][2]};
+  for (size_t f = 0; f < mesh.position_indices.size(); ++f) {
+    std::array<uint32_t, 3> c{};
+    std::array<glm::dvec2, 3> uv{};
+    for (size_t k = 0; k < 3; ++k) {
+      c[k] = ids[mesh.position_indices[f][k]];
+      const auto& t = mesh.uvs[mesh.uv_indices[f][k]];
+      uv[k] = {t[0], t[1]};
+    }
+    m.corners.push_back(c);
+    m.uvs.push_back(uv);
+  }
+  if (!(max_edge > 0)) return m;
+  auto length2 = [&](uint32_t a, uint32_t b) {
+    const glm::dvec3 d = m.positions[a] - m.positions[b];
+    return glm::dot(d, d);
+  };
+  auto key = [](uint32_t a, uint32_t b) { return std::make_pair(std::min(a, b), std::max(a, b)); };
+  // The edge of a triangle opposite corner k is (k + 1, k + 2); its longest edge, ties broken by
+  // the vertex ids so that every triangle sharing the edge agrees.
+  auto longest = [&](const std::array<uint32_t, 3>& c) {
+    int best = 0;
+    for (int k = 1; k < 3; ++k) {
+      const auto e = key(c[size_t((k + 1) % 3)], c[size_t((k + 2) % 3)]);
+      const auto b = key(c[size_t((best + 1) % 3)], c[size_t((best + 2) % 3)]);
+      const double lk = length2(e.first, e.second), lb = length2(b.first, b.second);
+      if (lk > lb || (lk == lb && e < b)) best = k;
+    }
+    return best;
+  };
+  const double limit2 = max_edge * max_edge;
+  for (int pass = 0; pass < 16; ++pass) {
+    // Mark the longest edge of every triangle whose longest edge is too long, then close: a
+    // triangle with a marked edge has its longest edge marked too (Rivara), so every split is a
+    // bisection of a longest edge and the angles stay bounded.
+    std::map<std::pair<uint32_t, uint32_t>, uint32_t> marked;  // edge -> midpoint (set below)
+    for (const auto& c : m.corners) {
+      const int k = longest(c);
+      const auto e = key(c[size_t((k + 1) % 3)], c[size_t((k + 2) % 3)]);
+      if (length2(e.first, e.second) > limit2) marked.emplace(e, 0);
+    }
+    if (marked.empty()) break;
+    for (bool changed = true; changed;) {
+      changed = false;
+      for (const auto& c : m.corners) {
+        bool any = false;
+        for (int k = 0; k < 3 && !any; ++k)
+          any = marked.count(key(c[size_t((k + 1) % 3)], c[size_t((k + 2) % 3)])) > 0;
+        const int k = longest(c);
+        if (any && marked.emplace(key(c[size_t((k + 1) % 3)], c[size_t((k + 2) % 3)]), 0).second)
+          changed = true;
+      }
+    }
+    if (m.corners.size() + 3 * marked.size() > max_triangles) break;
+    for (auto& [e, mid] : marked) {
+      mid = uint32_t(m.positions.size());
+      m.positions.push_back(0.5 * (m.positions[e.first] + m.positions[e.second]));
+    }
+    SmoothingMesh next;
+    next.positions = m.positions;
+    // Splits triangle (c, uv) across the edge opposite corner k: corner k to the edge's midpoint.
+    std::function<void(const std::array<uint32_t, 3>&, const std::array<glm::dvec2, 3>&)> split;
+    split = [&](const std::array<uint32_t, 3>& c, const std::array<glm::dvec2, 3>& uv) {
+      int k = -1;
+      for (int j = 0; j < 3; ++j)
+        if (marked.count(key(c[size_t((j + 1) % 3)], c[size_t((j + 2) % 3)]))) {
+          // Split the longest marked edge first.
+          if (k < 0 || j == longest(c)) k = j;
+        }
+      if (k < 0) {
+        next.corners.push_back(c);
+        next.uvs.push_back(uv);
+        return;
+      }
+      const size_t a = size_t(k), b = size_t((k + 1) % 3), d = size_t((k + 2) % 3);
+      const uint32_t mid = marked.at(key(c[b], c[d]));
+      const glm::dvec2 uv_mid = 0.5 * (uv[b] + uv[d]);
+      split({c[a], c[b], mid}, {uv[a], uv[b], uv_mid});
+      split({c[a], mid, c[d]}, {uv[a], uv_mid, uv[d]});
+    };
+    for (size_t t = 0; t < m.corners.size(); ++t) split(m.corners[t], m.uvs[t]);
+    m = std::move(next);
+  }
+  return m;
+}
+
 }  // namespace
 
-BaseProjection buildBaseProjection(const ModelBundle& model) {
+BaseProjection buildBaseProjection(const ModelBundle& model, double max_edge) {
   BaseProjection out;
   const BaseMesh& mesh = model.base_mesh;
   const int w = model.width, h = model.height;
   const size_t texels = size_t(w) * size_t(h);
-  const std::vector<uint32_t> ids = weld(mesh, 1e-6 * model.diagonal(), out.vertex_count);
+  uint32_t welded_count = 0;
+  const std::vector<uint32_t> ids = weld(mesh, 1e-6 * model.diagonal(), welded_count);
+  // At most a few graph triangles per texel: a finer graph resolves nothing more.
+  const SmoothingMesh graph = smoothingMesh(mesh, ids, welded_count, max_edge,
+                                            std::max(4 * texels, 4 * mesh.position_indices.size()));
+  out.vertex_count = uint32_t(graph.positions.size());
 
-  // Rasterize every base triangle in texel space: texel centre (x, y) sits at uv * size - 0.5.
+  // Rasterize every graph triangle in texel space: texel centre (x, y) sits at uv * size - 0.5.
   out.texel_vertices.assign(3 * texels, 0);
   out.texel_weights.assign(3 * texels, 0.0f);
   std::vector<uint8_t> covered(texels, 0);
-  std::vector<int32_t> texel_triangle(texels, -1);
-  for (size_t f = 0; f < mesh.position_indices.size(); ++f) {
+  for (size_t f = 0; f < graph.corners.size(); ++f) {
     double tx[3], ty[3];
     for (int k = 0; k < 3; ++k) {
-      const auto& uv = mesh.uvs[mesh.uv_indices[f][size_t(k)]];
-      tx[k] = uvToTexel(uv[0], w);
-      ty[k] = uvToTexel(uv[1], h);
+      tx[k] = uvToTexel(float(graph.uvs[f][size_t(k)].x), w);
+      ty[k] = uvToTexel(float(graph.uvs[f][size_t(k)].y), h);
     }
     rasterizeTriangle(tx, ty, w, h, [&](int x, int y, const std::array<double, 3>& b) {
       const size_t i = size_t(y) * w + x;
       if (covered[i]) return;
       covered[i] = 1;
-      texel_triangle[i] = int32_t(f);
       for (int k = 0; k < 3; ++k) {
-        out.texel_vertices[3 * i + k] = ids[mesh.position_indices[f][size_t(k)]];
+        out.texel_vertices[3 * i + k] = graph.corners[f][size_t(k)];
         out.texel_weights[3 * i + k] = float(std::max(0.0, b[size_t(k)]));
       }
     });
@@ -117,46 +222,58 @@ BaseProjection buildBaseProjection(const ModelBundle& model) {
           ++cursor[v];
         }
 
-  // Adjacency from the triangles' edges (welded), and the median edge length.
+  // Adjacency from the graph triangles' edges, and the median edge length.
   std::vector<std::set<uint32_t>> neighbours(out.vertex_count);
   std::vector<double> edges;
-  for (const auto& tri : mesh.position_indices)
+  for (const auto& tri : graph.corners)
     for (int k = 0; k < 3; ++k) {
-      const uint32_t a = ids[tri[size_t(k)]], b = ids[tri[size_t((k + 1) % 3)]];
+      const uint32_t a = tri[size_t(k)], b = tri[size_t((k + 1) % 3)];
       if (a == b) continue;
       if (neighbours[a].insert(b).second) {
         neighbours[b].insert(a);
-        const auto& p = mesh.positions[tri[size_t(k)]];
-        const auto& q = mesh.positions[tri[size_t((k + 1) % 3)]];
-        edges.push_back(std::hypot(double(p[0] - q[0]), double(p[1] - q[1]), double(p[2] - q[2])));
+        edges.push_back(glm::length(graph.positions[a] - graph.positions[b]));
       }
     }
-  // Welded positions (first occurrence) for the edge weights.
-  std::vector<glm::dvec3> welded(out.vertex_count);
-  for (size_t i = mesh.positions.size(); i-- > 0;)
-    welded[ids[i]] = {mesh.positions[i][0], mesh.positions[i][1], mesh.positions[i][2]};
-  out.adjacency_offsets.assign(out.vertex_count + 1, 0);
-  std::vector<double> variances;
-  for (uint32_t v = 0; v < out.vertex_count; ++v) {
-    out.adjacency_offsets[v + 1] = out.adjacency_offsets[v] + uint32_t(neighbours[v].size());
-    double sum = 0;
+  // Weights 1/|edge|^2 and the sums per vertex.
+  const std::vector<glm::dvec3>& welded = graph.positions;
+  std::vector<double> sums(out.vertex_count, 0.0);
+  for (uint32_t v = 0; v < out.vertex_count; ++v)
     for (uint32_t u : neighbours[v]) {
       const glm::dvec3 d = welded[v] - welded[u];
-      const double len2 = glm::dot(d, d);
-      const double weight = 1.0 / std::max(len2, 1e-30);
-      out.adjacency.push_back(u);
-      out.adjacency_weights.push_back(float(weight));
-      sum += weight;
+      sums[v] += 1.0 / std::max(glm::dot(d, d), 1e-30);
     }
-    // v <- v + lambda (weighted mean - v) adds a variance of about 2 lambda / sum(weights).
-    if (sum > 0) variances.push_back(2.0 * kSmoothingLambda / sum);
+  // v <- v + lambda (weighted mean - v) adds a variance of about 2 lambda / sum(weights): more
+  // where the edges are longer. One diffusion time for every vertex instead: a self weight s_v
+  // makes the step v <- v + tau sum_u w_uv (u - v) with tau = lambda / (sum_v + s_v), the same
+  // for all, chosen at the 90th percentile of the sums (the 10 % of vertices with the shortest
+  // edges keep s = 0, the largest stable step). The added variance is then 2 tau everywhere, so
+  // the kernel is as wide on a long-edged flat face as along a finely meshed crease.
+  std::vector<double> sorted;
+  for (double sum : sums)
+    if (sum > 0) sorted.push_back(sum);
+  WINDWORN_CHECK(!edges.empty() && !sorted.empty());
+  const size_t at = sorted.size() - 1 - sorted.size() / 10;
+  std::nth_element(sorted.begin(), sorted.begin() + ptrdiff_t(at), sorted.end());
+  const double sum_at = sorted[at];
+  out.adjacency_offsets.assign(out.vertex_count + 1, 0);
+  for (uint32_t v = 0; v < out.vertex_count; ++v) {
+    const double self = std::max(0.0, sum_at - sums[v]);
+    const bool with_self = sums[v] > 0 && self > 0;
+    out.adjacency_offsets[v + 1] =
+        out.adjacency_offsets[v] + uint32_t(neighbours[v].size()) + (with_self ? 1 : 0);
+    for (uint32_t u : neighbours[v]) {
+      const glm::dvec3 d = welded[v] - welded[u];
+      out.adjacency.push_back(u);
+      out.adjacency_weights.push_back(float(1.0 / std::max(glm::dot(d, d), 1e-30)));
+    }
+    if (with_self) {
+      out.adjacency.push_back(v);
+      out.adjacency_weights.push_back(float(self));
+    }
   }
-  WINDWORN_CHECK(!edges.empty() && !variances.empty());
   std::nth_element(edges.begin(), edges.begin() + ptrdiff_t(edges.size() / 2), edges.end());
   out.median_edge = edges[edges.size() / 2];
-  std::nth_element(variances.begin(), variances.begin() + ptrdiff_t(variances.size() / 10),
-                   variances.end());
-  out.iteration_variance = variances[variances.size() / 10];
+  out.iteration_variance = 2.0 * kSmoothingLambda / sum_at;
   return out;
 }
 

@@ -163,8 +163,10 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     const std::vector<float> z(floats, 0.0f);
     upload(name, z.data(), floats * sizeof(float));
   };
-  projection_ = buildBaseProjection(model);
   const double diagonal = model.diagonal();
+  feature_size_ =
+      scene.simulation.feature_size ? *scene.simulation.feature_size : kAutoFeatureSize * diagonal;
+  projection_ = buildBaseProjection(model, kSmoothingEdgePerFeature * feature_size_);
   try {
     const std::vector<uint8_t> flags = simulationFlags(model);
     upload("flags", flags.data(), flags.size());
@@ -225,8 +227,6 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
 
     // Curvature at the feature size: the restriction to the base mesh plus as many smoother
     // iterations as make the kernel's variance (feature_size / 2)^2 (docs/simulation.md).
-    feature_size_ = scene.simulation.feature_size ? *scene.simulation.feature_size
-                                                  : kAutoFeatureSize * diagonal;
     smoothing_iterations_ =
         windworn::smoothingIterations(0.25 * feature_size_ * feature_size_, projection_);
     const double kernel_variance =

@@ -14,7 +14,8 @@
 namespace windworn {
 
 struct BaseProjection {
-  uint32_t vertex_count = 0;  // welded base-mesh vertices
+  uint32_t vertex_count = 0;  // graph vertices: the welded base-mesh vertices, then the midpoints
+                              //   of split edges
   // Prolongation: per texel, 3 welded vertex ids and barycentric weights (all zero for texels
   // no base triangle covers, i.e. empty texels).
   std::vector<uint32_t> texel_vertices;  // 3 per texel
@@ -24,19 +25,25 @@ struct BaseProjection {
   std::vector<uint32_t> restrict_texels;
   std::vector<float> restrict_weights;
   // Vertex adjacency (CSR) with weights 1/|edge|^2, for the smoother (isotropic in model
-  // units on anisotropic meshes).
+  // units on anisotropic meshes), and a vertex's own id with a self weight where its edges are
+  // longer than the shortest: one diffusion time per iteration for every vertex.
   std::vector<uint32_t> adjacency_offsets;  // vertex_count + 1
   std::vector<uint32_t> adjacency;
   std::vector<float> adjacency_weights;
   double median_edge = 0;             // median base edge length, model units
-  double iteration_variance = 0;      // variance one smoother iteration adds (10th percentile over
-                                      //   vertices), model units^2
+  double iteration_variance = 0;      // variance one smoother iteration adds, model units^2
   size_t uncovered_valid_texels = 0;  // valid texels filled from a neighbouring triangle
 };
 
-/// Builds the projection of `model`'s atlas onto its base mesh. Positions closer than 1e-6 of
-/// the bbox diagonal are welded, so UV seams do not cut the graph.
-BaseProjection buildBaseProjection(const ModelBundle& model);
+/// Builds the projection of `model`'s atlas onto its base mesh, refined so that no edge is longer
+/// than `max_edge` (model units; 0 = the base mesh as it is): base triangles longer than the
+/// curvature kernel would otherwise set its width (a flat face of a simplified base spans the
+/// whole face). Positions closer than 1e-6 of the bbox diagonal are welded, so UV seams do not cut
+/// the graph.
+BaseProjection buildBaseProjection(const ModelBundle& model, double max_edge = 0);
+
+/// The smoothing graph's longest edge, as a fraction of the feature size.
+inline constexpr double kSmoothingEdgePerFeature = 1.0 / 3.0;
 
 inline constexpr float kSmoothingLambda = 0.5f;  // Jacobi step of the base smoother
 
