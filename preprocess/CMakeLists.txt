@@ -8,7 +8,8 @@
 #   driver/  preprocessMesh: the mesh pipeline end to end                    windworn::preprocess
 # common/ holds the private helpers the stages share (parallel loop, vector helpers, seam taps).
 # Public headers live in include/windworn/ (one folder for all stages). CGAL is included only by
-# mesh/mesh_io.cpp, mesh/fill_holes.cpp, shell/*.cpp and atlas/bake.cpp.
+# mesh/mesh_io.cpp, mesh/fill_holes.cpp, shell/*.cpp, atlas/bake.cpp and
+# export/self_intersections.cpp.
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
@@ -74,7 +75,9 @@ windworn_preprocess_stage(shapes
 
 windworn_preprocess_stage(export
   export/export.cpp
+  export/self_intersections.cpp
 )
+target_link_libraries(windworn_export PRIVATE CGAL::CGAL CGAL::TBB_support)
 
 # The umbrella: the driver, and every stage for the callers (host, tests).
 add_library(windworn_preprocess STATIC driver/mesh_preprocess.cpp)

@@ -112,6 +112,27 @@ TEST_F(StateStatsTest, UniformErosionOfASphere) {
   EXPECT_LT(r.depth_roughness, 0.02);
 }
 
+TEST_F(StateStatsTest, SelfIntersectionsOnlyWhenTheSurfaceCrossesItself) {
+  const ModelBundle& m = *sphere_;
+  const StateData uniform = erodedState(
+      m, [](size_t) { return 0.01; }, windInfo(1, 0, 0));
+  EXPECT_FALSE(computeStateStats(m, uniform).self_intersections_eroded.has_value());  // not asked
+  const StatsOptions with{true};
+  const StateStats clean = computeStateStats(m, uniform, with);
+  ASSERT_TRUE(clean.self_intersections_eroded.has_value());
+  EXPECT_EQ(*clean.self_intersections_uneroded, 0u);
+  EXPECT_EQ(*clean.self_intersections_eroded, 0u);
+  // The cap x > 0.2 (radius 1) pushed 1.6 inward lands inside-out past the centre; the band that
+  // joins it to the rest crosses itself near the axis.
+  const StateData folded = erodedState(
+      m, [&](size_t i) { return m.original_normal.plane(0)[i] > 0.2f ? 1.6 : 0.0; },
+      windInfo(1, 0, 0));
+  const StateStats crossed = computeStateStats(m, folded, with);
+  EXPECT_EQ(*crossed.self_intersections_uneroded, 0u);
+  EXPECT_GT(*crossed.self_intersections_eroded, 10u);
+  EXPECT_TRUE(stateStatsJson(crossed).contains("self_intersections"));
+}
+
 TEST_F(StateStatsTest, ErosionFacingTheWindIsWindward) {
   const ModelBundle& m = *sphere_;
   const double delta = 0.01, epsilon = 1e-4;
@@ -248,6 +269,13 @@ TEST_F(StatsCommand, PrintsTheFiguresAsTextAndJson) {
                                       j["valid_texels"].dump())),
             std::string::npos)
       << text.log;
+  EXPECT_FALSE(j.contains("self_intersections"));  // only when asked for
+
+  const test::CliResult checked = run("stats --json --self-intersections " + state.string());
+  ASSERT_EQ(checked.code, 0) << checked.log;
+  const nlohmann::json c = nlohmann::json::parse(checked.log);
+  EXPECT_EQ(c["self_intersections"]["uneroded"], 0);
+  EXPECT_EQ(c["self_intersections"]["eroded"], 0);  // a uniform 0.002, with holes
 }
 
 TEST_F(StatsCommand, BadInputIsOneLineAndExitTwo) {

@@ -125,7 +125,8 @@ void requireMap(const PlanarImage& image, const ModelBundle& model, int channels
 
 }  // namespace
 
-StateStats computeStateStats(const ModelBundle& model, const StateData& state) {
+StateStats computeStateStats(const ModelBundle& model, const StateData& state,
+                             const StatsOptions& options) {
   requireMap(state.displacement, model, 1, "displacement");
   requireMap(state.eroded_total, model, 1, "eroded_total");
   requireMap(state.deposited_total, model, 1, "deposited_total");
@@ -217,17 +218,25 @@ StateStats computeStateStats(const ModelBundle& model, const StateData& state) {
   r.depth_roughness = ringed > 0 && d2 > 0
                           ? std::sqrt(hf2 / double(ringed)) / std::sqrt(d2 / double(depth.size()))
                           : kNaN;
+
+  if (options.self_intersections) {
+    r.self_intersections_uneroded = selfIntersections(base);
+    r.self_intersections_eroded = has_through
+                                      ? selfIntersections(displacedSurface(
+                                            model, &state.displacement, {}, &state.eroded_through))
+                                      : selfIntersections(eroded);
+  }
   return r;
 }
 
-StateStats readStateStats(const std::filesystem::path& dir) {
+StateStats readStateStats(const std::filesystem::path& dir, const StatsOptions& options) {
   const ModelBundle model = readModelBundle(dir);  // InputError for a missing or bad directory
   if (!isStateBundle(dir))
     throw InputError(dir.string(),
                      "is a model bundle, not a state (stats reads the output of windworn "
                      "simulate)");
   const StateData state = readState(dir, model);
-  return computeStateStats(model, state);
+  return computeStateStats(model, state, options);
 }
 
 nlohmann::json stateStatsJson(const StateStats& r) {
@@ -268,6 +277,9 @@ nlohmann::json stateStatsJson(const StateStats& r) {
   j["depth_roughness"] = num(r.depth_roughness);
   j["valid_texels"] = r.valid_texels;
   j["eroded_through_texels"] = r.eroded_through_texels;
+  if (r.self_intersections_eroded)
+    j["self_intersections"] = {{"uneroded", *r.self_intersections_uneroded},
+                               {"eroded", *r.self_intersections_eroded}};
   return j;
 }
 
@@ -318,6 +330,10 @@ std::string stateStatsText(const StateStats& r) {
        g(r.depth_roughness, "{:.4f}") + " (RMS of depth minus its one-ring mean / RMS depth)");
   line("texels eroded through",
        fmt::format("{} of {} valid texels", r.eroded_through_texels, r.valid_texels));
+  if (r.self_intersections_eroded)
+    line("self-intersecting face pairs",
+         fmt::format("{} uneroded, {} eroded", *r.self_intersections_uneroded,
+                     *r.self_intersections_eroded));
   line("surface vertices", std::to_string(r.vertices));
   return out;
 }

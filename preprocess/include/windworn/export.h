@@ -49,6 +49,11 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
                              const ExportOptions& options = {},
                              const PlanarImage* eroded_through = nullptr);
 
+/// The number of pairs of faces of `mesh` that intersect other than along a shared edge or vertex
+/// (positions rounded to float, as written), by CGAL's Polygon_mesh_processing::self_intersections.
+/// Error when `mesh` is not a manifold triangle mesh (an export always is).
+size_t selfIntersections(const SurfaceMesh& mesh);
+
 /// Writes `mesh` as binary little-endian PLY (x y z nx ny nz floats, faces with a uchar
 /// `material` property) or OBJ (v, vn, f v//vn, `usemtl material_K` groups), chosen by the
 /// extension (.ply, .obj). Atomic (temporary sibling, then rename). InputError on an unknown

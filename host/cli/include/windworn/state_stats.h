@@ -52,15 +52,25 @@ struct StateStats {
 
   size_t valid_texels = 0;
   size_t eroded_through_texels = 0;  // valid texels with eroded_through > 0.5
+
+  // Pairs of faces that intersect other than along what they share (selfIntersections), on the
+  // surfaces `windworn export` writes: the model's, and the state's with its holes. Only when
+  // asked for (StatsOptions::self_intersections): seconds on a 1024^2 atlas.
+  std::optional<size_t> self_intersections_uneroded, self_intersections_eroded;
+};
+
+struct StatsOptions {
+  bool self_intersections = false;
 };
 
 /// Computes the figures of `state` on `model` (the model part of the same state bundle).
 /// InputError when the maps do not match the model's atlas.
-StateStats computeStateStats(const ModelBundle& model, const StateData& state);
+StateStats computeStateStats(const ModelBundle& model, const StateData& state,
+                             const StatsOptions& options = {});
 
 /// Reads the state bundle `dir` and computes its figures. InputError naming the bundle when it
 /// is not a directory, is a model bundle rather than a state, or is unreadable.
-StateStats readStateStats(const std::filesystem::path& dir);
+StateStats readStateStats(const std::filesystem::path& dir, const StatsOptions& options = {});
 
 /// The figures as one JSON object (non-finite numbers as null).
 nlohmann::json stateStatsJson(const StateStats& stats);
