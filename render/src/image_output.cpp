@@ -193,6 +193,7 @@ void writeFrame(const fs::path& file, const RenderResult& frame, FrameFormat for
   spec.attribute("oiio:ColorSpace", "Linear");
   spec.attribute("compression", "zip");
   spec.attribute("Software", "windworn");
+  spec.attribute("DateTime", "");  // no write time: the same frame makes the same bytes
   writeAtomic(file, "openexr", spec, TypeDesc::FLOAT, px.data());
 }
 

@@ -34,6 +34,9 @@ void writeExr(const fs::path& file, const PlanarImage& image,
   OIIO::ImageSpec spec(image.width, image.height, image.channels, OIIO::TypeDesc::FLOAT);
   spec.channelnames = channel_names;
   spec.attribute("compression", "zips");
+  // No write time (OpenImageIO stamps one into EXR headers unless DateTime is set, and "" is
+  // left out): the same maps make the same bytes, so split work is checked against one run.
+  spec.attribute("DateTime", "");
   if (!out->open(file.string(), spec))
     throw Error(file.string() + ": cannot open for writing: " + out->geterror());
   // Planar -> interleaved, one scanline at a time.
