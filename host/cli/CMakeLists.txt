@@ -18,6 +18,7 @@ add_library(windworn_cli
   src/model_source.cpp
   src/step_frames.cpp
   src/turntable_video.cpp
+  src/frame_range.cpp
 )
 add_library(windworn::cli ALIAS windworn_cli)
 target_include_directories(windworn_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

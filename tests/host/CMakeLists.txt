@@ -32,3 +32,8 @@ add_dependencies(test_cli windworn_abort_after_step)
 windworn_add_test(test_render_command LABEL gl
   SOURCES test_render_command.cpp
   LIBS windworn::cli windworn::render windworn::preprocess OpenImageIO::OpenImageIO)
+
+# Frame ranges and shards (no device).
+windworn_add_test(test_frame_range LABEL unit
+  SOURCES test_frame_range.cpp
+  LIBS windworn::cli)
