@@ -3,6 +3,8 @@
 #include "windworn/scene_file.h"
 
 #include <cmath>
+#include <fstream>
+#include <iterator>
 #include <set>
 
 #include <fmt/format.h>
@@ -52,21 +54,29 @@ int integer(const toml::node& node, const std::string& field, const SceneReporte
 Scene readScene(const fs::path& file) {
   const SceneReporter r{file.string()};
   if (!fs::is_regular_file(file)) r.fail("", "no such scene file");
+  std::ifstream in(file, std::ios::binary);
+  const std::string text{std::istreambuf_iterator<char>(in), {}};
+  if (!in && !in.eof()) r.fail("", "cannot read the scene file");
+  return parseScene(text, file, file.parent_path());
+}
+
+Scene parseScene(const std::string& text, const fs::path& origin, const fs::path& base_dir) {
+  const SceneReporter r{origin.string()};
   toml::table root;
   try {
-    root = toml::parse_file(file.string());
+    root = toml::parse(text, origin.string());
   } catch (const toml::parse_error& e) {
     r.fail("", fmt::format("line {}: {}", e.source().begin.line, e.description()));
   }
   Scene s;
-  s.file = file;
+  s.file = origin;
   checkKeys(root, {"model", "resolution", "wind", "simulation", "mesh", "material", "render"}, "",
             r);
   if (auto n = root.get("model")) {
     if (!n->is_string()) r.fail("model", "must be a string");
     s.model = *n->value<std::string>();
     if (s.model.rfind("builtin:", 0) != 0 && fs::path(s.model).is_relative())
-      s.model = (file.parent_path() / s.model).lexically_normal().string();
+      s.model = (base_dir / s.model).lexically_normal().string();
   }
   if (auto n = root.get("resolution")) s.resolution = integer(*n, "resolution", r);
   if (auto n = root.get("wind")) {

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
 
 #include "windworn/scene.h"
 
@@ -12,5 +13,10 @@ namespace windworn {
 /// range values throw InputError("FILE: field: problem"). Relative model paths are resolved
 /// against the scene file's directory.
 Scene readScene(const std::filesystem::path& file);
+
+/// The same for scene text that is not (yet) a file, e.g. a sweep's resolved scene: errors
+/// name `origin`; relative model paths are resolved against `base_dir`.
+Scene parseScene(const std::string& text, const std::filesystem::path& origin,
+                 const std::filesystem::path& base_dir);
 
 }  // namespace windworn
