@@ -289,8 +289,22 @@ std::vector<uint8_t> resizeRgba(const std::vector<uint8_t>& rgba, int w, int h, 
   return out;
 }
 
+/// `label` on the tile at (x, y) of size tw x th: white text with a shadow at its bottom left.
+/// Labels are a convenience: without a usable font the tile stays as it is.
+void labelTile(ImageBuf& sheet, int x, int y, int tw, int th, const std::string& label) {
+  const int size = std::clamp(th / 14, 10, 24);
+  const float white[4] = {1.0f, 1.0f, 1.0f, 1.0f};
+  const ROI tile(x, x + tw, y, y + th, 0, 1, 0, 4);
+  for (const char* font : {"DejaVuSans", ""})
+    if (ImageBufAlgo::render_text(sheet, x + size / 2, y + th - size / 2, label, size, font, white,
+                                  ImageBufAlgo::TextAlignX::Left,
+                                  ImageBufAlgo::TextAlignY::Baseline, 2, tile))
+      return;
+  (void)sheet.geterror();  // clear the font error: an unlabelled sheet is still a sheet
+}
+
 void writeSheet(const std::vector<std::vector<uint8_t>>& thumbs, int tw, int th,
-                const fs::path& file) {
+                const fs::path& file, const std::vector<std::string>& labels) {
   if (thumbs.empty()) return;
   const int count = int(thumbs.size());
   const int cols = int(std::ceil(std::sqrt(double(count))));
@@ -312,6 +326,7 @@ void writeSheet(const std::vector<std::vector<uint8_t>>& thumbs, int tw, int th,
     const int x = kGap + (i % cols) * (tw + kGap), y = kGap + (i / cols) * (th + kGap);
     if (!ImageBufAlgo::paste(sheet, x, y, 0, 0, over))
       throw Error("OpenImageIO: paste failed: " + sheet.geterror());
+    if (size_t(i) < labels.size()) labelTile(sheet, x, y, tw, th, labels[size_t(i)]);
   }
   std::vector<uint8_t> px(size_t(W) * size_t(H) * 4);
   sheet.get_pixels(ROI(0, W, 0, H, 0, 1, 0, 4), TypeDesc::UINT8, px.data());
@@ -340,11 +355,12 @@ void ContactSheet::add(const RenderResult& frame) {
   thumbs_.push_back(resizeRgba(rgba, frame.width, frame.height, thumb_width_, thumb_height_));
 }
 
-void ContactSheet::write(const fs::path& file) const {
-  writeSheet(thumbs_, thumb_width_, thumb_height_, file);
+void ContactSheet::write(const fs::path& file, const std::vector<std::string>& labels) const {
+  writeSheet(thumbs_, thumb_width_, thumb_height_, file, labels);
 }
 
-void writeContactSheet(const std::vector<fs::path>& frames, const fs::path& file, int thumb_width) {
+void writeContactSheet(const std::vector<fs::path>& frames, const fs::path& file, int thumb_width,
+                       const std::vector<std::string>& labels) {
   ContactSheet sheet(thumb_width);
   for (const fs::path& f : frames) {
     ImageBuf in(f.string());
@@ -363,7 +379,7 @@ void writeContactSheet(const std::vector<fs::path>& frames, const fs::path& file
     rgba.get_pixels(ROI(0, s.width, 0, s.height, 0, 1, 0, 4), TypeDesc::UINT8, r.rgba.data());
     sheet.add(r);
   }
-  sheet.write(file);
+  sheet.write(file, labels);
 }
 
 }  // namespace windworn

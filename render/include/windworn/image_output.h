@@ -70,7 +70,7 @@ class ContactSheet {
   void add(const RenderResult& frame);
   size_t size() const { return thumbs_.size(); }
   /// Writes the sheet as PNG, atomically. Nothing is written when no frame was added.
-  void write(const std::filesystem::path& file) const;
+  void write(const std::filesystem::path& file, const std::vector<std::string>& labels = {}) const;
 
  private:
   int thumb_width_;
@@ -78,8 +78,11 @@ class ContactSheet {
   std::vector<std::vector<uint8_t>> thumbs_;  // RGBA8 thumb_width_ x thumb_height_
 };
 
-/// Contact sheet from frame files already on disk (e.g. the step frames of `windworn run`).
+/// Contact sheet from frame files already on disk (e.g. the step frames of `windworn run`);
+/// `labels`, when given (one per frame), are written on the tiles where a font is found
+/// (DejaVu Sans, or OpenImageIO's default).
 void writeContactSheet(const std::vector<std::filesystem::path>& frames,
-                       const std::filesystem::path& file, int thumb_width = 200);
+                       const std::filesystem::path& file, int thumb_width = 200,
+                       const std::vector<std::string>& labels = {});
 
 }  // namespace windworn
