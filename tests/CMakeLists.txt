@@ -14,12 +14,13 @@ add_library(windworn_test_support INTERFACE)
 add_library(windworn::test_support ALIAS windworn_test_support)
 target_include_directories(windworn_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
-# windworn_add_test(NAME LABEL unit|opencl|gl|corpus SOURCES... LIBS ... [TIMEOUT s])
+# windworn_add_test(NAME LABEL unit|opencl|gl|corpus SOURCES... LIBS ... [TIMEOUT s]
+#                   [PROPERTIES CTEST_PROPERTY VALUE ...])
 # Labels: `unit` needs no device and runs in seconds (`ctest -L unit` is the fast loop);
 # `opencl` runs kernels on PoCL; `gl` renders through OSMesa/llvmpipe; `corpus` runs the mesh
 # pipeline on the libcgal-demo corpus (minutes).
 function(windworn_add_test name)
-  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS;DEFINITIONS" ${ARGN})
+  cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS;DEFINITIONS;PROPERTIES" ${ARGN})
   if(NOT ARG_LABEL MATCHES "^(unit|opencl|gl|corpus)$")
     message(FATAL_ERROR "windworn_add_test(${name}): LABEL must be unit, opencl, gl or corpus")
   endif()
@@ -38,10 +39,11 @@ function(windworn_add_test name)
     # One CTest test per executable: its tests share their fixtures' models in one process, so
     # `ctest -L unit` stays a fast loop (the gtest output names every test).
     add_test(NAME ${name} COMMAND ${name})
-    set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL})
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL}
+                                            ${ARG_PROPERTIES})
   else()
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-      PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL})
+      PROPERTIES TIMEOUT ${ARG_TIMEOUT} LABELS ${ARG_LABEL} ${ARG_PROPERTIES})
   endif()
 endfunction()
 

@@ -33,7 +33,20 @@ windworn_add_test(test_render_command LABEL gl
   SOURCES test_render_command.cpp
   LIBS windworn::cli windworn::render windworn::preprocess OpenImageIO::OpenImageIO)
 
-# Frame ranges and shards (no device).
+# Frame ranges and shards (no device); split work without a scheduler: step frame ranges and
+# sweep shards, resume and gather against one run (PoCL); split turntables (llvmpipe).
 windworn_add_test(test_frame_range LABEL unit
   SOURCES test_frame_range.cpp
   LIBS windworn::cli)
+windworn_add_test(test_split_work LABEL opencl
+  SOURCES test_split_work.cpp
+  LIBS windworn::preprocess)
+windworn_add_test(test_split_render LABEL gl
+  SOURCES test_split_render.cpp
+  LIBS windworn::preprocess)
+# The same on a one-node Slurm cluster started by the test (scripts/slurm-local.sh; skipped
+# where it cannot run). One cluster at a time: the tests run in separate processes.
+windworn_add_test(test_slurm LABEL opencl
+  SOURCES test_slurm.cpp
+  LIBS windworn::preprocess
+  PROPERTIES RESOURCE_LOCK slurm_cluster)

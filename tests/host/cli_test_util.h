@@ -50,6 +50,30 @@ inline std::filesystem::path writeText(const std::filesystem::path& file, const 
   return file;
 }
 
+/// A 2 x 2 sweep on `model` (two wind directions, one and two seed steps, 64² final frames):
+/// small enough for the tests of split work.
+inline std::filesystem::path writeSmallSweep(const std::filesystem::path& file,
+                                             const std::filesystem::path& model) {
+  return writeText(file,
+                   "# two winds x two step counts\n"
+                   "[scene]\n"
+                   "model = \"" +
+                       model.string() +
+                       "\"\n"
+                       "[scene.simulation]\n"
+                       "model = \"seed\"\n\n"
+                       "[[axis]]\n"
+                       "key = \"wind.from\"\n"
+                       "values = [[-1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]\n"
+                       "labels = [\"left\", \"above\"]\n\n"
+                       "[[axis]]\n"
+                       "key = \"simulation.steps\"\n"
+                       "values = [1, 2]\n\n"
+                       "[output]\n"
+                       "frame_size = 64\n"
+                       "thumb_width = 48\n");
+}
+
 /// A suite of CLI tests sharing one temporary directory and a 128² torus model, preprocessed
 /// once for the suite. `Suite` is the test class (CRTP: each suite has its own directory).
 template <class Suite>

@@ -150,5 +150,75 @@ TEST_F(CliInput, ResumeRefusesAnOutputThatIsNotAState) {
   EXPECT_FALSE(isStateBundle(other_model));
 }
 
+TEST_F(CliInput, FrameRangesAreCheckedBeforeAnythingIsWritten) {
+  const std::string out = (dir / "ranged").string(), m = model.string();
+  test::expectInputError(run(fmt::format("render {} -o {} --turntable 6 --frames 2-x", m, out)),
+                         "--frames: expected A-B[:STEP]");
+  test::expectInputError(run(fmt::format("render {} -o {} --turntable 6 --frames 5-7", m, out)),
+                         "--frames: 5-7 outside the turntable frames 1-6");
+  test::expectInputError(run(fmt::format("render {} -o {} --frames 1-2", m, out)),
+                         "--frames: 1-2: there are no turntable frames");
+  test::expectInputError(
+      run(fmt::format("render {} -o {} --turntable 6 --frames 1-2 --assemble", m, out)),
+      "--assemble: cannot be combined with --frames");
+  test::expectInputError(
+      run(fmt::format("simulate {} -o {} --steps 3 --frames {} --frame-range 0-2 -q", m, out, out)),
+      "--frame-range: '0-2': need 1 <= A <= B");
+  test::expectInputError(
+      run(fmt::format("simulate {} -o {} --steps 3 --frames {} --frame-range 2-4 -q", m, out, out)),
+      "--frame-range: 2-4 outside the steps of this run 1-3");
+  test::expectInputError(
+      run(fmt::format("simulate {} -o {} --steps 3 --frame-range 1-2 -q", m, out)),
+      "--frame-range: needs --frames DIR");
+  const fs::path scene = test::writeText(dir / "three.toml", "[simulation]\nsteps = 3\n");
+  test::expectInputError(run(fmt::format("run {} -o {} --frames 3-5:2", scene.string(), out)),
+                         "--frames: 3-5:2 outside the steps of this run 1-3");
+  EXPECT_FALSE(fs::exists(out));
+}
+
+TEST_F(CliInput, SweepFilesAndShardsAreChecked) {
+  const std::string out = (dir / "swept").string();
+  auto sweep = [&](const std::string& name, const std::string& text, const std::string& flags) {
+    const fs::path file = test::writeText(dir / name, text);
+    return run(fmt::format("sweep {} -o {} -q {}", file.string(), out, flags));
+  };
+  const std::string axis = "[[axis]]\nkey = \"wind.from\"\nvalues = [[1, 0, 0], [0, 1, 0]]\n";
+  const fs::path unknown = dir / "unknown.toml";
+  test::expectInputError(
+      sweep("unknown.toml", "[[axis]]\nkey = \"wind.speed\"\nvalues = [1]\n", ""),
+      unknown.string() + " (run 0000): wind.speed: unknown key");
+  test::expectInputError(
+      sweep("bad-value.toml", "[[axis]]\nkey = \"simulation.steps\"\nvalues = [2, -1]\n", ""),
+      "(run 0001): simulation.steps");
+  test::expectInputError(sweep("top.toml", "axes = 3\n", ""), "axes: unknown key");
+  test::expectInputError(
+      sweep("empty-axis.toml", "[[axis]]\nkey = \"wind.from\"\nvalues = []\n", ""),
+      "axis[0].values: must be a non-empty array");
+  test::expectInputError(
+      sweep("index.toml", "[[axis]]\nkey = \"material.3.e_max\"\nvalues = [90]\n", ""),
+      "axis material.3.e_max: material is not an array of the base scene");
+  test::expectInputError(
+      sweep("index2.toml",
+            "[scene]\n[[scene.material]]\ne_max = 90\n[[axis]]\nkey = \"material.3.e_max\"\n"
+            "values = [90]\n",
+            ""),
+      "axis material.3.e_max: 3: not an index of the base scene's array (0..0)");
+  test::expectInputError(sweep("labels.toml", axis + "labels = [\"x\"]\n", ""),
+                         "axis[0].labels: must be one string per value");
+  test::expectInputError(sweep("base.toml", "base = \"nowhere.toml\"\n", ""),
+                         (dir / "nowhere.toml").string() + ": no such base scene file");
+  test::expectInputError(sweep("ok.toml", axis, "--shard 2/2"), "--shard: '2/2': need 0 <= I < N");
+  test::expectInputError(sweep("ok.toml", axis, "--shard two"), "--shard: expected I/N");
+  test::expectInputError(sweep("ok.toml", axis, "--shard 0/2 --gather"),
+                         "--gather: cannot be combined with --shard");
+  test::expectInputError(sweep("ok.toml", axis, "--gather"), out + ": sweep incomplete: 2 of 2");
+  test::expectInputError(sweep("ok.toml", axis, "--submit"), "--submit: needs --slurm");
+  test::expectInputError(sweep("ok.toml", axis, "--slurm --tasks 0"), "--tasks: 0 outside");
+  test::expectInputError(sweep("ok.toml", axis, "--slurm --time '1:00;rm'"),
+                         "--time: '1:00;rm' is not a Slurm value");
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(test::leftovers(dir));
+}
+
 }  // namespace
 }  // namespace windworn

@@ -5,6 +5,9 @@
 #include <cstdio>
 #include <iostream>
 
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
 #include "windworn/error.h"
 
 namespace windworn {
@@ -35,6 +38,45 @@ bool sameLocation(const fs::path& a, const fs::path& b) {
   const fs::path cb = fs::weakly_canonical(b, ec);
   if (ec) return false;
   return ca.lexically_normal() == cb.lexically_normal();
+}
+
+void addSlurmFlags(CLI::App& command, SlurmOptions& o) {
+  const std::string group = "Slurm (docs/cluster.md)";
+  command.add_flag("--slurm", o.enabled, "Write an sbatch array script and a gather script")
+      ->group(group);
+  command.add_option("--tasks", o.tasks, "Array tasks (shards)")->group(group);
+  command.add_option("--cpus-per-task", o.cpus_per_task, "sbatch --cpus-per-task")->group(group);
+  command.add_option("--mem", o.mem, "sbatch --mem (e.g. 4G)")->group(group);
+  command.add_option("--time", o.time, "sbatch --time (e.g. 01:00:00)")->group(group);
+  command.add_option("--partition", o.partition, "sbatch --partition")->group(group);
+  command.add_option("--account", o.account, "sbatch --account")->group(group);
+  command.add_flag("--submit", o.submit, "Submit the scripts with sbatch")->group(group);
+  command.add_flag("--wait", o.wait, "With --submit: wait until the gather job ends")->group(group);
+}
+
+int finishSlurmJob(const SlurmJob& job, const SlurmOptions& o, bool json) {
+  const SlurmScripts scripts = writeSlurmScripts(job, o);
+  nlohmann::json summary = {{"array_script", scripts.array.string()},
+                            {"gather_script", scripts.gather.string()},
+                            {"tasks", o.tasks}};
+  progress(false, fmt::format("windworn: wrote {} ({} tasks) and {}", scripts.array.string(),
+                              o.tasks, scripts.gather.string()));
+  if (o.submit) {
+    const SlurmSubmission jobs = submitSlurmScripts(scripts, o);
+    summary["array_job"] = jobs.array_job;
+    summary["gather_job"] = jobs.gather_job;
+    progress(false,
+             fmt::format("windworn: submitted array job {} and gather job {}{}", jobs.array_job,
+                         jobs.gather_job, o.wait ? " (finished)" : " (afterok)"));
+  }
+  if (json) std::cout << summary.dump() << std::endl;
+  return 0;
+}
+
+std::string shellQuote(const std::string& s) {
+  std::string q = "'";
+  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return q + "'";
 }
 
 void progress(bool quiet, const std::string& line) {

@@ -9,6 +9,8 @@
 
 #include <CLI/CLI.hpp>
 
+#include "windworn/slurm.h"
+
 namespace windworn {
 
 /// "X,Y,Z": three finite numbers, not all zero. InputError naming `flag` otherwise.
@@ -21,6 +23,16 @@ void rejectFlags(const CLI::App& command, const std::vector<std::string>& flags,
 /// True when `a` and `b` name the same file or directory, however spelled (symbolic links,
 /// "..", trailing separators, hard links).
 bool sameLocation(const std::filesystem::path& a, const std::filesystem::path& b);
+
+/// The --slurm flags (resources, --submit, --wait) on `command`, into `options`.
+void addSlurmFlags(CLI::App& command, SlurmOptions& options);
+
+/// Writes `job`'s scripts and, with --submit, submits them; progress on stderr, a JSON summary
+/// (scripts, job ids) on stdout when `json`. Returns the exit code.
+int finishSlurmJob(const SlurmJob& job, const SlurmOptions& options, bool json);
+
+/// `s` single-quoted for the shell (sh and bash).
+std::string shellQuote(const std::string& s);
 
 /// A progress line on stderr unless `quiet`.
 void progress(bool quiet, const std::string& line);

@@ -24,6 +24,7 @@ int runCli(int argc, char** argv, const CliHooks& hooks) {
                                                addStatsCommand(app),
                                                addSimulateCommand(app, hooks),
                                                addRenderCommand(app),
+                                               addSweepCommand(app),
                                                addInfoCommand(app),
                                                addBenchCommand(app)};
 

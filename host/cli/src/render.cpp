@@ -13,6 +13,7 @@
 #include "windworn/error.h"
 #include "windworn/image_output.h"
 #include "windworn/renderer.h"
+#include "windworn/slurm.h"
 #include "windworn/step_frames.h"
 #include "windworn/turntable_video.h"
 
@@ -39,6 +40,22 @@ std::optional<std::array<double, 3>> stateWind(const StateData& state) {
   return std::nullopt;
 }
 
+/// The JSON summary of a render.
+nlohmann::json renderSummary(const RenderCommandOptions& o, bool is_state, int step,
+                             RenderMode mode, const Camera& camera, int frames, double total_ms,
+                             const Renderer& renderer, const nlohmann::json& files) {
+  return {{"input", o.input.string()},
+          {"kind", is_state ? "state" : "model"},
+          {"step", step},
+          {"mode", renderModeName(mode)},
+          {"size", fmt::format("{}x{}", o.width, o.height)},
+          {"camera", cameraToString(camera)},
+          {"frames", frames},
+          {"ms_per_frame", frames ? total_ms / frames : 0.0},
+          {"renderer", renderer.glDescription()},
+          {"files", files}};
+}
+
 }  // namespace
 
 void validateRenderCommand(const RenderCommandOptions& o) {
@@ -63,6 +80,9 @@ void validateRenderCommand(const RenderCommandOptions& o) {
     throw InputError("--linear-steps", fmt::format("{} outside [2, 512]", o.linear_steps));
   if (o.binary_steps < 0 || o.binary_steps > 32)
     throw InputError("--binary-steps", fmt::format("{} outside [0, 32]", o.binary_steps));
+  if (o.frames) checkFrameRange(*o.frames, 1, o.turntable, "turntable frames", "--frames");
+  if (o.assemble && o.frames) throw InputError("--assemble", "cannot be combined with --frames");
+  if (o.assemble && o.turntable == 0) throw InputError("--assemble", "needs --turntable N");
   if (o.wind_from) {
     const auto& w = *o.wind_from;
     if (!std::isfinite(w[0]) || !std::isfinite(w[1]) || !std::isfinite(w[2]) ||
@@ -116,7 +136,17 @@ nlohmann::json renderCommand(const RenderCommandOptions& o) {
     if (!o.quiet) std::cerr << line << std::endl;
   };
 
-  {
+  // Assembling starts from the frames of the ranges: all of them, or nothing is written.
+  std::vector<fs::path> turntable_files;
+  for (int i = 1; o.assemble && i <= o.turntable; ++i) {
+    turntable_files.push_back(o.output / turntableFrameName(i, format));
+    if (!fs::is_regular_file(turntable_files.back()))
+      throw InputError(turntable_files.back().string(),
+                       "missing: render its frame range before --assemble");
+  }
+  // A frame range renders only its turntable frames; the still frame, the contact sheet and
+  // the video are the assembling run's, so that the pieces of a split render add up to one.
+  if (!o.frames) {
     const RenderResult frame = renderer.render(camera, wind, frameOutputs(format));
     const fs::path file = o.output / stepFrameName(step, format);
     writeFrame(file, frame, format);
@@ -128,10 +158,12 @@ nlohmann::json renderCommand(const RenderCommandOptions& o) {
   }
   AsyncFrameWriter writer;  // PNG/EXR encoding overlaps the next frame's rendering
   for (int i = 1; i <= o.turntable; ++i) {
+    const fs::path file = o.output / turntableFrameName(i, format);
+    if (o.assemble) continue;
+    if (o.frames && !o.frames->contains(i)) continue;
     Camera c = camera;
     c.azimuth = camera.azimuth + 360.0 * double(i - 1) / double(o.turntable);
     RenderResult frame = renderer.render(c, wind, frameOutputs(format));
-    const fs::path file = o.output / turntableFrameName(i, format);
     total_ms += frame.render_ms;
     ++frames;
     // The thumbnail is made on the writer thread too (the sheet is only touched there now).
@@ -141,31 +173,78 @@ nlohmann::json renderCommand(const RenderCommandOptions& o) {
       progress(fmt::format("windworn: turntable {}/{}", i, o.turntable));
   }
   writer.finish();
-  if (o.contact_sheet && sheet.size() > 0) {
+  if (o.frames)
+    return renderSummary(o, is_state, step, mode, camera, frames, total_ms, renderer, files);
+  if (o.contact_sheet && (sheet.size() > 0 || !turntable_files.empty())) {
     const fs::path file = o.output / "contact_sheet.png";
-    sheet.write(file);
+    // An assembled sheet is made from the frames on disk: PNG keeps their pixels, so it is
+    // the sheet one run makes from the same frames in memory.
+    if (o.assemble)
+      writeContactSheet(turntable_files, file);
+    else
+      sheet.write(file);
     files.push_back(file.string());
   }
   if (o.video && o.turntable > 0 && format == FrameFormat::kPng &&
       encodeTurntableVideo(o.output, o.turntable)) {
     files.push_back((o.output / "turntable.mp4").string());
   }
-  return {{"input", o.input.string()},
-          {"kind", is_state ? "state" : "model"},
-          {"step", step},
-          {"mode", renderModeName(mode)},
-          {"size", fmt::format("{}x{}", o.width, o.height)},
-          {"camera", cameraToString(camera)},
-          {"frames", frames},
-          {"ms_per_frame", frames ? total_ms / frames : 0.0},
-          {"renderer", renderer.glDescription()},
-          {"files", files}};
+  return renderSummary(o, is_state, step, mode, camera, frames, total_ms, renderer, files);
 }
+
+namespace {
+
+/// The flags that make `windworn render` render what `o` describes, for the Slurm scripts
+/// (input and output absolute: the tasks run in the job's working directory).
+std::string renderArguments(const RenderCommandOptions& o) {
+  std::string a = fmt::format(
+      "render {} -o {} --size {}x{} --turntable {} --mode {} --format {} "
+      "--background {} --supersample {} --linear-steps {} "
+      "--binary-steps {} -q",
+      shellQuote(fs::absolute(o.input).string()), shellQuote(fs::absolute(o.output).string()),
+      o.width, o.height, o.turntable, shellQuote(o.mode), shellQuote(o.format),
+      shellQuote(o.background), o.supersample, o.linear_steps, o.binary_steps);
+  if (!o.camera.empty()) a += " --camera " + shellQuote(o.camera);
+  if (o.heatmap) a += " --heatmap";
+  if (o.self_shadows) a += " --shadows";
+  if (!o.wind_marker) a += " --no-marker";
+  if (!o.contact_sheet) a += " --no-contact-sheet";
+  if (o.wind_from)
+    a += fmt::format(" --wind-from {:.17g},{:.17g},{:.17g}", (*o.wind_from)[0], (*o.wind_from)[1],
+                     (*o.wind_from)[2]);
+  return a;
+}
+
+/// `--slurm`: the turntable split into frame ranges, one per array task, and an assembling
+/// gather job (the still frame, the contact sheet, the video).
+int writeRenderJob(RenderCommandOptions o, SlurmOptions slurm, bool json) {
+  validateRenderCommand(o);
+  if (o.turntable == 0) throw InputError("--slurm", "needs --turntable N (the frames to split)");
+  if (o.frames || o.assemble)
+    throw InputError("--slurm", "splits the turntable itself; drop --frames and --assemble");
+  prepareOutputDirectory(o.output);
+  const std::vector<FrameRange> ranges = splitFrames(o.turntable, slurm.tasks);
+  slurm.tasks = int(ranges.size());  // never more tasks than frames
+  std::string list;
+  for (const FrameRange& r : ranges) list += (list.empty() ? "" : " ") + r.toString();
+  const std::string exe = shellQuote(currentExecutable().string());
+  SlurmJob job;
+  job.name = "windworn-render";
+  job.directory = o.output / "slurm";
+  job.task_body =
+      fmt::format("ranges=({})\nexec {} {} --frames \"${{ranges[$SLURM_ARRAY_TASK_ID]}}\"", list,
+                  exe, renderArguments(o));
+  job.gather_body = fmt::format("exec {} {} --assemble", exe, renderArguments(o));
+  return finishSlurmJob(job, slurm, json);
+}
+
+}  // namespace
 
 Subcommand addRenderCommand(CLI::App& app) {
   struct Flags {
     RenderCommandOptions options;
-    std::string size = "800x800", wind;
+    SlurmOptions slurm;
+    std::string size = "800x800", wind, frames;
     bool no_marker = false, no_sheet = false, json = false;
   };
   auto f = std::make_shared<Flags>();
@@ -189,6 +268,13 @@ Subcommand addRenderCommand(CLI::App& app) {
   cmd->add_option("--linear-steps", o.linear_steps, "Relief linear search steps");
   cmd->add_option("--binary-steps", o.binary_steps, "Relief binary refinement steps");
   cmd->add_flag("--no-contact-sheet", f->no_sheet, "No contact_sheet.png");
+  cmd->add_option("--frames", f->frames,
+                  "Only turntable frames A-B[:STEP] (1-based, inclusive; no still frame, sheet "
+                  "or video)");
+  cmd->add_flag("--assemble", o.assemble,
+                "After split renders: the still frame, contact sheet and video of the "
+                "turntable frames in the output");
+  addSlurmFlags(*cmd, f->slurm);
   cmd->add_flag("--json", f->json, "Print a JSON summary on stdout");
   cmd->add_flag("-q,--quiet", o.quiet, "No progress on stderr");
   return {cmd, [f] {
@@ -197,6 +283,9 @@ Subcommand addRenderCommand(CLI::App& app) {
             if (!f->wind.empty()) ro.wind_from = parseVector(f->wind, "--wind-from");
             ro.wind_marker = !f->no_marker;
             ro.contact_sheet = !f->no_sheet;
+            if (!f->frames.empty()) ro.frames = parseFrameRange(f->frames, "--frames");
+            validateSlurmOptions(f->slurm);
+            if (f->slurm.enabled) return writeRenderJob(ro, f->slurm, f->json);
             const nlohmann::json summary = renderCommand(ro);
             if (f->json) std::cout << summary.dump() << "\n";
             return 0;

@@ -84,6 +84,15 @@ std::string simulateCommand(const SimulateOptions& o) {
     start = std::move(previous);
   }
 
+  if (o.frame_range) {
+    if (!o.frames) throw InputError("--frame-range", "needs --frames DIR (where the frames go)");
+    checkFrameRange(*o.frame_range, start_step + 1, target, "steps of this run", "--frame-range");
+  }
+  // A frame range renders a subset of the frames of a full run; every step still runs.
+  auto wants_frame = [&](int step) {
+    if (o.final_frame_only) return step == target;
+    return !o.frame_range || o.frame_range->contains(step);
+  };
   std::optional<FrameWriter> frames;
   if (o.frames) {
     RenderOptions ro;
@@ -117,7 +126,7 @@ std::string simulateCommand(const SimulateOptions& o) {
       std::cerr << fmt::format("\rwindworn: step {}/{}  {:.1f} s", sim.stepIndex(), target, s)
                 << std::flush;
     }
-    if (frames) {
+    if (frames && wants_frame(sim.stepIndex())) {
       const StateData now = sim.state();
       frames->write(sim.stepIndex(), now.displacement, scene.wind.from, &now.eroded_total,
                     &now.deposited_total, &now.eroded_through);
@@ -148,7 +157,7 @@ std::string simulateCommand(const SimulateOptions& o) {
 Subcommand addSimulateCommand(CLI::App& app, const CliHooks& hooks) {
   struct Flags {
     SimulateOptions options;
-    std::string scene, wind, profile, trace, frames, frame_size = "800x800";
+    std::string scene, wind, profile, trace, frames, frame_range, frame_size = "800x800";
     int steps = -1;
     bool json = false;
   };
@@ -169,6 +178,8 @@ Subcommand addSimulateCommand(CLI::App& app, const CliHooks& hooks) {
   cmd->add_flag("--resume", o.resume, "Continue the run recorded in the output bundle");
   cmd->add_option("--checkpoint", o.checkpoint, "Write the state every N steps");
   cmd->add_option("--frames", f->frames, "Render step.NNNN.png into DIR after every step");
+  cmd->add_option("--frame-range", f->frame_range,
+                  "Only the frames of steps A-B[:STEP] (1-based, inclusive)");
   cmd->add_option("--frame-size", f->frame_size, "Frame size WxH")->capture_default_str();
   cmd->add_flag("--json", f->json, "Print a JSON summary on stdout");
   cmd->add_flag("-q,--quiet", o.quiet, "No progress on stderr");
@@ -182,6 +193,8 @@ Subcommand addSimulateCommand(CLI::App& app, const CliHooks& hooks) {
             if (!f->wind.empty()) so.wind_from = parseVector(f->wind, "--wind-from");
             if (!f->profile.empty()) so.profile = f->profile;
             if (!f->trace.empty()) so.trace = f->trace;
+            if (!f->frame_range.empty())
+              so.frame_range = parseFrameRange(f->frame_range, "--frame-range");
             if (!f->frames.empty()) {
               so.frames = f->frames;
               std::tie(so.frame_width, so.frame_height) =

@@ -22,6 +22,7 @@ Subcommand addExportCommand(CLI::App& app);
 Subcommand addStatsCommand(CLI::App& app);
 Subcommand addSimulateCommand(CLI::App& app, const CliHooks& hooks);
 Subcommand addRenderCommand(CLI::App& app);
+Subcommand addSweepCommand(CLI::App& app);
 Subcommand addInfoCommand(CLI::App& app);
 Subcommand addBenchCommand(CLI::App& app);
 

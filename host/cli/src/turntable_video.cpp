@@ -12,6 +12,7 @@
 
 #include <fmt/format.h>
 
+#include "arguments.h"
 #include "windworn/bundle.h"
 
 namespace windworn {
@@ -30,12 +31,6 @@ std::optional<fs::path> findOnPath(const std::string& program) {
     if (::access(candidate.c_str(), X_OK) == 0 && fs::is_regular_file(candidate)) return candidate;
   }
   return std::nullopt;
-}
-
-std::string shellQuote(const std::string& s) {
-  std::string q = "'";
-  for (char c : s) q += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return q + "'";
 }
 
 }  // namespace

@@ -10,6 +10,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "windworn/frame_range.h"
+
 namespace windworn {
 
 /// Options of `windworn render`; the CLI maps its flags onto these one to one.
@@ -34,6 +36,10 @@ struct RenderCommandOptions {
   bool contact_sheet = true;                       // contact_sheet.png
   bool video = true;                               // turntable.mp4 when ffmpeg is on the PATH
   bool quiet = false;                              // no progress on stderr
+  std::optional<FrameRange> frames;  // --frames A-B[:STEP]: only these turntable frames (no
+                                     //   still frame, contact sheet or video: --assemble's)
+  bool assemble = false;  // --assemble: the still frame, then the contact sheet and video of
+                          //   the turntable frames already in `output` (after a split render)
 };
 
 /// Checks every option (InputError naming the flag) without touching the disk.

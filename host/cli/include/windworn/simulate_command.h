@@ -8,6 +8,8 @@
 #include <optional>
 #include <string>
 
+#include "windworn/frame_range.h"
+
 namespace windworn {
 
 struct SimulateOptions {
@@ -22,6 +24,9 @@ struct SimulateOptions {
   int checkpoint = 0;   // write the state every N steps (0: only at the end)
   std::optional<std::filesystem::path> profile, trace;
   std::optional<std::filesystem::path> frames;  // render step.NNNN.png after every step
+  std::optional<FrameRange> frame_range;        // only these steps' frames (every step still runs);
+                                                //   must lie within the steps this run makes
+  bool final_frame_only = false;                // only the frame of the run's last step
   int frame_width = 800, frame_height = 800;    // frame size, pixels
   bool quiet = false;                           // no progress on stderr
   std::function<void(int step)> after_step;     // called after every step and its checkpoint
