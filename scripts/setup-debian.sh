@@ -1,5 +1,7 @@
 #!/usr/bin/env bash
-# Installs every Debian 12 package windworn's build, tests and demo need.
+# Installs every Debian 12 package windworn's build, tests and demo need: ffmpeg for the demo's
+# turntable.mp4, Slurm and munge for the one-node cluster of the Slurm test
+# (scripts/slurm-local.sh; the packages' own services are not needed and may stay stopped).
 # Idempotent and non-interactive: packages already present are skipped.
 set -euo pipefail
 
@@ -11,6 +13,8 @@ packages=(
   libopenimageio-dev openimageio-tools libopenexr-dev
   libglm-dev libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev libtbb-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  ffmpeg
+  slurmctld slurmd slurm-client munge
 )
 
 missing=()
