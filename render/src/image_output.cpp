@@ -289,18 +289,20 @@ std::vector<uint8_t> resizeRgba(const std::vector<uint8_t>& rgba, int w, int h, 
   return out;
 }
 
-/// `label` on the tile at (x, y) of size tw x th: white text with a shadow at its bottom left.
+/// `label` on the tile at (x, y) of size tw x th: white text on a dark band at its bottom.
 /// Labels are a convenience: without a usable font the tile stays as it is.
 void labelTile(ImageBuf& sheet, int x, int y, int tw, int th, const std::string& label) {
-  const int size = std::clamp(th / 14, 10, 24);
-  const float white[4] = {1.0f, 1.0f, 1.0f, 1.0f};
-  const ROI tile(x, x + tw, y, y + th, 0, 1, 0, 4);
+  const int size = std::clamp(th / 16, 9, 24), height = std::min(th, size * 3 / 2);
+  const float white[4] = {1.0f, 1.0f, 1.0f, 1.0f}, dark[4] = {0.1f, 0.1f, 0.11f, 1.0f};
+  ImageBuf band(ImageSpec(tw, height, 4, TypeDesc::UINT8));
+  ImageBufAlgo::fill(band, dark);
   for (const char* font : {"DejaVuSans", ""})
-    if (ImageBufAlgo::render_text(sheet, x + size / 2, y + th - size / 2, label, size, font, white,
-                                  ImageBufAlgo::TextAlignX::Left,
-                                  ImageBufAlgo::TextAlignY::Baseline, 2, tile))
+    if (ImageBufAlgo::render_text(band, size / 2, height - size * 2 / 5, label, size, font,
+                                  white)) {
+      ImageBufAlgo::paste(sheet, x, y + th - height, 0, 0, band);
       return;
-  (void)sheet.geterror();  // clear the font error: an unlabelled sheet is still a sheet
+    }
+  (void)band.geterror();  // clear the font error: an unlabelled sheet is still a sheet
 }
 
 void writeSheet(const std::vector<std::vector<uint8_t>>& thumbs, int tw, int th,

@@ -191,6 +191,8 @@ TEST_F(CliInput, SweepFilesAndShardsAreChecked) {
       sweep("bad-value.toml", "[[axis]]\nkey = \"simulation.steps\"\nvalues = [2, -1]\n", ""),
       "(run 0001): simulation.steps");
   test::expectInputError(sweep("top.toml", "axes = 3\n", ""), "axes: unknown key");
+  test::expectInputError(sweep("heatmap.toml", axis + "[output]\nheatmap = 1\n", ""),
+                         "output.heatmap: must be true or false");
   test::expectInputError(
       sweep("empty-axis.toml", "[[axis]]\nkey = \"wind.from\"\nvalues = []\n", ""),
       "axis[0].values: must be a non-empty array");

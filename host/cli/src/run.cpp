@@ -62,6 +62,7 @@ nlohmann::json runScene(const RunOptions& o) {
   sim.final_frame_only = o.final_frame_only;
   sim.frame_width = o.frame_width;
   sim.frame_height = o.frame_height;
+  sim.frame_heatmap = o.heatmap;
   sim.quiet = o.quiet;
   const nlohmann::json summary = nlohmann::json::parse(simulateCommand(sim));
   // The seed's figure conventions: a frame per step, then a turntable of the result, and a

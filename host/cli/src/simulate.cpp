@@ -98,6 +98,7 @@ std::string simulateCommand(const SimulateOptions& o) {
     RenderOptions ro;
     ro.width = o.frame_width;
     ro.height = o.frame_height;
+    ro.heatmap = o.frame_heatmap;
     frames.emplace(model, *o.frames, ro);
   }
   OpenClContext cl;

@@ -181,7 +181,12 @@ void readOutput(const toml::table& root, const fs::path& file, Sweep& sweep) {
   if (!node) return;
   const toml::table* t = node->as_table();
   if (!t) throw InputError(file.string(), "output: must be a table");
-  checkKeys(*t, {"frame_size", "thumb_width"}, "output.", file);
+  checkKeys(*t, {"frame_size", "heatmap", "thumb_width"}, "output.", file);
+  if (const toml::node* heatmap = t->get("heatmap")) {
+    if (!heatmap->is_boolean())
+      throw InputError(file.string(), "output.heatmap: must be true or false");
+    sweep.heatmap = *heatmap->value<bool>();
+  }
   if (const toml::node* size = t->get("frame_size"))
     std::tie(sweep.frame_width, sweep.frame_height) =
         parseFrameSize(size->is_integer() ? std::to_string(*size->value<int64_t>())
@@ -289,6 +294,7 @@ SweepCounts runSweep(const Sweep& sweep, const fs::path& out, const Shard& shard
     o.output = dir;
     o.frame_width = sweep.frame_width;
     o.frame_height = sweep.frame_height;
+    o.heatmap = sweep.heatmap;
     o.turntable = 0;
     o.final_frame_only = true;
     o.profile = false;  // timings would make two runs of the same sweep differ

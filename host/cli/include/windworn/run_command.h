@@ -17,6 +17,7 @@ struct RunOptions {
   std::string scene_file;  // empty: the built-in torus demo
   std::filesystem::path output = "windworn-out";
   int frame_width = 800, frame_height = 800;  // --frame-size: step and turntable frames
+  bool heatmap = false;                       // step frames tinted by erosion / deposition
   int turntable = 36;                         // --turntable N (0: none)
   std::optional<FrameRange> frames;           // --frames: only these step frames
   bool final_frame_only = false;              // only the last step's frame (the sweep's runs)

@@ -28,6 +28,7 @@ struct SimulateOptions {
                                                 //   must lie within the steps this run makes
   bool final_frame_only = false;                // only the frame of the run's last step
   int frame_width = 800, frame_height = 800;    // frame size, pixels
+  bool frame_heatmap = false;                   // frames tinted by erosion / deposition
   bool quiet = false;                           // no progress on stderr
   std::function<void(int step)> after_step;     // called after every step and its checkpoint
 };

@@ -35,6 +35,7 @@ struct Sweep {
   std::vector<SweepAxis> axes;
   std::vector<SweepRun> runs;
   int frame_width = 512, frame_height = 512;  // [output] frame_size: each run's final frame
+  bool heatmap = false;                       // [output] heatmap: final frames tinted by erosion
   int thumb_width = 256;                      // [output] thumb_width: contact sheet tiles
 };
 
