@@ -1,11 +1,14 @@
 // The windworn executable on bad input, before any device is needed: exit code 2, one line
 // naming the file (or flag) and the problem, nothing half-written; preprocess flags that do not
-// apply to the source; an output that is the input; --resume on something that is not a state.
+// apply to the source; an output that is the input; --resume on something that is not a state;
+// frame ranges, sweep files, shards and the Slurm scripts (written, not submitted).
 #include <gtest/gtest.h>
 
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -220,6 +223,42 @@ TEST_F(CliInput, SweepFilesAndShardsAreChecked) {
                          "--time: '1:00;rm' is not a Slurm value");
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(test::leftovers(dir));
+}
+
+TEST_F(CliInput, SlurmScriptsAreWrittenWithoutASubmission) {
+  const fs::path sweep = test::writeSmallSweep(dir / "slurm-sweep.toml", model);
+  const fs::path out = dir / "slurm-out";
+  const test::CliResult r =
+      run(fmt::format("sweep {} -o {} --slurm --tasks 9 --mem 2G "
+                      "--partition cpu --account lab",
+                      sweep.string(), out.string()));
+  ASSERT_EQ(r.code, 0) << r.log;
+  // Never more tasks than runs (4); each task is one shard, the gather step runs --gather.
+  const std::string array = test::readText(out / "slurm" / "array.sbatch");
+  for (const std::string& line : std::vector<std::string>{
+           "#SBATCH --array=0-3\n", "#SBATCH --mem=2G\n", "#SBATCH --partition=cpu\n",
+           "#SBATCH --account=lab\n", "--shard \"$SLURM_ARRAY_TASK_ID/4\"\n",
+           "#SBATCH --output=" + (out / "slurm" / "logs" / "task.%a.log").string() + "\n"})
+    EXPECT_NE(array.find(line), std::string::npos) << line << " in\n" << array;
+  const std::string gather = test::readText(out / "slurm" / "gather.sbatch");
+  EXPECT_NE(gather.find(" --gather\n"), std::string::npos) << gather;
+  EXPECT_EQ(gather.find("--array"), std::string::npos) << gather;
+  EXPECT_FALSE(fs::exists(out / "runs"));  // nothing ran
+
+  const fs::path frames = dir / "slurm-frames";
+  const test::CliResult t =
+      run(fmt::format("render {} -o {} --turntable 7 --size 32 --slurm "
+                      "--tasks 3 --time 00:05:00",
+                      model.string(), frames.string()));
+  ASSERT_EQ(t.code, 0) << t.log;
+  const std::string split = test::readText(frames / "slurm" / "array.sbatch");
+  EXPECT_NE(split.find("ranges=(1-3 4-5 6-7)\n"), std::string::npos) << split;
+  EXPECT_NE(split.find("#SBATCH --time=00:05:00\n"), std::string::npos) << split;
+  EXPECT_NE(test::readText(frames / "slurm" / "gather.sbatch").find(" --assemble\n"),
+            std::string::npos);
+  test::expectInputError(
+      run(fmt::format("render {} -o {} --slurm --tasks 2", model.string(), frames.string())),
+      "--slurm: needs --turntable N");
 }
 
 }  // namespace

@@ -220,6 +220,7 @@ std::string renderArguments(const RenderCommandOptions& o) {
 int writeRenderJob(RenderCommandOptions o, SlurmOptions slurm, bool json) {
   validateRenderCommand(o);
   if (o.turntable == 0) throw InputError("--slurm", "needs --turntable N (the frames to split)");
+  if (!fs::is_directory(o.input)) throw InputError(o.input.string(), "no such bundle");
   if (o.frames || o.assemble)
     throw InputError("--slurm", "splits the turntable itself; drop --frames and --assemble");
   prepareOutputDirectory(o.output);

@@ -2,6 +2,7 @@
 // `windworn sweep SWEEP.toml -o DIR [--shard I/N | --gather | --slurm ...]`.
 #include "windworn/sweep.h"
 
+#include <algorithm>
 #include <fstream>
 #include <iostream>
 #include <iterator>
@@ -356,8 +357,9 @@ void gatherSweep(const Sweep& sweep, const fs::path& out) {
 namespace {
 
 /// `--slurm`: one array task per shard, then the gather step.
-int writeSweepJob(const Sweep& sweep, const fs::path& out, const SlurmOptions& slurm, bool json) {
+int writeSweepJob(const Sweep& sweep, const fs::path& out, SlurmOptions slurm, bool json) {
   prepareOutputDirectory(out);
+  slurm.tasks = std::min(slurm.tasks, int(sweep.runs.size()));  // no task without a run
   const std::string command =
       fmt::format("{} sweep {} -o {}", shellQuote(currentExecutable().string()),
                   shellQuote(sweep.file.string()), shellQuote(fs::absolute(out).string()));
