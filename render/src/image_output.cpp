@@ -361,26 +361,40 @@ void ContactSheet::write(const fs::path& file, const std::vector<std::string>& l
   writeSheet(thumbs_, thumb_width_, thumb_height_, file, labels);
 }
 
+namespace {
+
+/// A frame file as the renderer made it: 8-bit sRGB (PNG), or linear floats with straight alpha
+/// (EXR, whose colours are premultiplied), so a sheet of files is the sheet of the frames.
+RenderResult readFrameFile(const fs::path& f) {
+  ImageBuf in(f.string());
+  const bool linear = in.spec().format.is_floating_point();
+  if (!in.read(0, 0, true, linear ? TypeDesc::FLOAT : TypeDesc::UINT8))
+    throw InputError(f.string(), "cannot read frame: " + in.geterror());
+  const ImageSpec& s = in.spec();
+  const int last = s.nchannels - 1;
+  const int alpha = s.alpha_channel >= 0 ? s.alpha_channel : (s.nchannels == 4 ? 3 : -1);
+  ImageBuf rgba = ImageBufAlgo::channels(in, 4, {0, std::min(1, last), std::min(2, last), alpha},
+                                         {0.0f, 0.0f, 0.0f, 1.0f});
+  RenderResult r;
+  r.width = s.width;
+  r.height = s.height;
+  const ROI all(0, s.width, 0, s.height, 0, 1, 0, 4);
+  if (linear) {
+    r.rgba_linear.resize(size_t(s.width) * size_t(s.height) * 4);
+    ImageBufAlgo::unpremult(rgba).get_pixels(all, TypeDesc::FLOAT, r.rgba_linear.data());
+  } else {
+    r.rgba.resize(size_t(s.width) * size_t(s.height) * 4);
+    rgba.get_pixels(all, TypeDesc::UINT8, r.rgba.data());
+  }
+  return r;
+}
+
+}  // namespace
+
 void writeContactSheet(const std::vector<fs::path>& frames, const fs::path& file, int thumb_width,
                        const std::vector<std::string>& labels) {
   ContactSheet sheet(thumb_width);
-  for (const fs::path& f : frames) {
-    ImageBuf in(f.string());
-    if (!in.read(0, 0, true, TypeDesc::UINT8))
-      throw InputError(f.string(), "cannot read frame: " + in.geterror());
-    const ImageSpec& s = in.spec();
-    RenderResult r;
-    r.width = s.width;
-    r.height = s.height;
-    r.rgba.resize(size_t(s.width) * size_t(s.height) * 4);
-    const int last = s.nchannels - 1;
-    ImageBuf rgba = s.nchannels == 4 ? in
-                                     : ImageBufAlgo::channels(
-                                           in, 4, {0, std::min(1, last), std::min(2, last), -1},
-                                           {0.0f, 0.0f, 0.0f, 1.0f});
-    rgba.get_pixels(ROI(0, s.width, 0, s.height, 0, 1, 0, 4), TypeDesc::UINT8, r.rgba.data());
-    sheet.add(r);
-  }
+  for (const fs::path& f : frames) sheet.add(readFrameFile(f));
   sheet.write(file, labels);
 }
 

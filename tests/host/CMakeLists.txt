@@ -43,7 +43,7 @@ windworn_add_test(test_split_work LABEL opencl
   LIBS windworn::preprocess)
 windworn_add_test(test_split_render LABEL gl
   SOURCES test_split_render.cpp
-  LIBS windworn::preprocess)
+  LIBS windworn::preprocess OpenImageIO::OpenImageIO)
 # The same on a one-node Slurm cluster started by the test (scripts/slurm-local.sh; skipped
 # where it cannot run). One cluster at a time: the tests run in separate processes.
 windworn_add_test(test_slurm LABEL opencl

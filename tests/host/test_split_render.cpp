@@ -6,6 +6,8 @@
 #include <filesystem>
 #include <string>
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <fmt/format.h>
 
 #include "cli_test_util.h"
@@ -54,6 +56,20 @@ TEST_F(SplitRender, AStepRangeRendersEveryStepThFrameOnly) {
   test::expectInputError(render(part, "--assemble"),
                          (part / "turntable.0001.png").string() + ": missing");
   EXPECT_FALSE(fs::exists(part / "contact_sheet.png"));
+}
+
+TEST_F(SplitRender, ExrFramesAssembleToTheSheetOfOneRenderWithinALevel) {
+  // The sheet of EXR files is made from their half floats (premultiplied, linear), the one-run
+  // sheet from the frames' floats: the same colours to within one 8-bit level.
+  const fs::path one = dir / "exr-one", split = dir / "exr-split";
+  ASSERT_EQ(render(one, "--format exr").code, 0);
+  ASSERT_EQ(render(split, "--format exr --frames 1-6").code, 0);
+  ASSERT_EQ(render(split, "--format exr --assemble").code, 0);
+  OIIO::ImageBuf a((one / "contact_sheet.png").string()), b((split / "contact_sheet.png").string());
+  const OIIO::ImageBufAlgo::CompareResults c = OIIO::ImageBufAlgo::compare(a, b, 1.5f / 255, 0);
+  EXPECT_FALSE(c.error) << a.geterror() << b.geterror();
+  EXPECT_EQ(c.nfail, 0u) << "max error " << c.maxerror;
+  EXPECT_EQ(a.spec().width, b.spec().width);
 }
 
 }  // namespace
