@@ -85,6 +85,10 @@ TEST_F(Slurm, SplitTurntableEqualsOneMachine) {
   submit(fmt::format("{} -o {} --slurm --tasks 4", args, farm.string()));
   const std::string script = test::readText(farm / "slurm" / "array.sbatch");
   EXPECT_NE(script.find("ranges=(1-2 3-4 5 6)"), std::string::npos) << script;
+  EXPECT_TRUE(fs::exists(farm / "contact_sheet.png"));
+  if (test::runShell("command -v ffmpeg > /dev/null") == 0) {  // the gather step's video
+    EXPECT_TRUE(fs::exists(farm / "turntable.mp4"));
+  }
   expectSameTrees(one, farm);
 }
 

@@ -37,6 +37,9 @@ TEST_F(SplitRender, FrameRangesPlusAssembleEqualOneRender) {
   const test::CliResult assembled = render(split, "--assemble");
   ASSERT_EQ(assembled.code, 0) << assembled.log;
   EXPECT_TRUE(fs::exists(split / "contact_sheet.png"));
+  if (test::runShell("command -v ffmpeg > /dev/null") == 0) {
+    EXPECT_TRUE(fs::exists(split / "turntable.mp4"));
+  }
   const std::vector<std::string> diffs = test::treeDifferences(one, split);
   std::string list;
   for (const std::string& d : diffs) list += d + "\n";
