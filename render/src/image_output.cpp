@@ -193,6 +193,7 @@ void writeFrame(const fs::path& file, const RenderResult& frame, FrameFormat for
   spec.attribute("oiio:ColorSpace", "Linear");
   spec.attribute("compression", "zip");
   spec.attribute("Software", "windworn");
+  spec.attribute("DateTime", "");  // no write time: the same frame makes the same bytes
   writeAtomic(file, "openexr", spec, TypeDesc::FLOAT, px.data());
 }
 
@@ -288,8 +289,24 @@ std::vector<uint8_t> resizeRgba(const std::vector<uint8_t>& rgba, int w, int h, 
   return out;
 }
 
+/// `label` on the tile at (x, y) of size tw x th: white text on a dark band at its bottom.
+/// Labels are a convenience: without a usable font the tile stays as it is.
+void labelTile(ImageBuf& sheet, int x, int y, int tw, int th, const std::string& label) {
+  const int size = std::clamp(th / 16, 9, 24), height = std::min(th, size * 3 / 2);
+  const float white[4] = {1.0f, 1.0f, 1.0f, 1.0f}, dark[4] = {0.1f, 0.1f, 0.11f, 1.0f};
+  ImageBuf band(ImageSpec(tw, height, 4, TypeDesc::UINT8));
+  ImageBufAlgo::fill(band, dark);
+  for (const char* font : {"DejaVuSans", ""})
+    if (ImageBufAlgo::render_text(band, size / 2, height - size * 2 / 5, label, size, font,
+                                  white)) {
+      ImageBufAlgo::paste(sheet, x, y + th - height, 0, 0, band);
+      return;
+    }
+  (void)band.geterror();  // clear the font error: an unlabelled sheet is still a sheet
+}
+
 void writeSheet(const std::vector<std::vector<uint8_t>>& thumbs, int tw, int th,
-                const fs::path& file) {
+                const fs::path& file, const std::vector<std::string>& labels) {
   if (thumbs.empty()) return;
   const int count = int(thumbs.size());
   const int cols = int(std::ceil(std::sqrt(double(count))));
@@ -311,6 +328,7 @@ void writeSheet(const std::vector<std::vector<uint8_t>>& thumbs, int tw, int th,
     const int x = kGap + (i % cols) * (tw + kGap), y = kGap + (i / cols) * (th + kGap);
     if (!ImageBufAlgo::paste(sheet, x, y, 0, 0, over))
       throw Error("OpenImageIO: paste failed: " + sheet.geterror());
+    if (size_t(i) < labels.size()) labelTile(sheet, x, y, tw, th, labels[size_t(i)]);
   }
   std::vector<uint8_t> px(size_t(W) * size_t(H) * 4);
   sheet.get_pixels(ROI(0, W, 0, H, 0, 1, 0, 4), TypeDesc::UINT8, px.data());
@@ -339,30 +357,45 @@ void ContactSheet::add(const RenderResult& frame) {
   thumbs_.push_back(resizeRgba(rgba, frame.width, frame.height, thumb_width_, thumb_height_));
 }
 
-void ContactSheet::write(const fs::path& file) const {
-  writeSheet(thumbs_, thumb_width_, thumb_height_, file);
+void ContactSheet::write(const fs::path& file, const std::vector<std::string>& labels) const {
+  writeSheet(thumbs_, thumb_width_, thumb_height_, file, labels);
 }
 
-void writeContactSheet(const std::vector<fs::path>& frames, const fs::path& file, int thumb_width) {
-  ContactSheet sheet(thumb_width);
-  for (const fs::path& f : frames) {
-    ImageBuf in(f.string());
-    if (!in.read(0, 0, true, TypeDesc::UINT8))
-      throw InputError(f.string(), "cannot read frame: " + in.geterror());
-    const ImageSpec& s = in.spec();
-    RenderResult r;
-    r.width = s.width;
-    r.height = s.height;
+namespace {
+
+/// A frame file as the renderer made it: 8-bit sRGB (PNG), or linear floats with straight alpha
+/// (EXR, whose colours are premultiplied), so a sheet of files is the sheet of the frames.
+RenderResult readFrameFile(const fs::path& f) {
+  ImageBuf in(f.string());
+  const bool linear = in.spec().format.is_floating_point();
+  if (!in.read(0, 0, true, linear ? TypeDesc::FLOAT : TypeDesc::UINT8))
+    throw InputError(f.string(), "cannot read frame: " + in.geterror());
+  const ImageSpec& s = in.spec();
+  const int last = s.nchannels - 1;
+  const int alpha = s.alpha_channel >= 0 ? s.alpha_channel : (s.nchannels == 4 ? 3 : -1);
+  ImageBuf rgba = ImageBufAlgo::channels(in, 4, {0, std::min(1, last), std::min(2, last), alpha},
+                                         {0.0f, 0.0f, 0.0f, 1.0f});
+  RenderResult r;
+  r.width = s.width;
+  r.height = s.height;
+  const ROI all(0, s.width, 0, s.height, 0, 1, 0, 4);
+  if (linear) {
+    r.rgba_linear.resize(size_t(s.width) * size_t(s.height) * 4);
+    ImageBufAlgo::unpremult(rgba).get_pixels(all, TypeDesc::FLOAT, r.rgba_linear.data());
+  } else {
     r.rgba.resize(size_t(s.width) * size_t(s.height) * 4);
-    const int last = s.nchannels - 1;
-    ImageBuf rgba = s.nchannels == 4 ? in
-                                     : ImageBufAlgo::channels(
-                                           in, 4, {0, std::min(1, last), std::min(2, last), -1},
-                                           {0.0f, 0.0f, 0.0f, 1.0f});
-    rgba.get_pixels(ROI(0, s.width, 0, s.height, 0, 1, 0, 4), TypeDesc::UINT8, r.rgba.data());
-    sheet.add(r);
+    rgba.get_pixels(all, TypeDesc::UINT8, r.rgba.data());
   }
-  sheet.write(file);
+  return r;
+}
+
+}  // namespace
+
+void writeContactSheet(const std::vector<fs::path>& frames, const fs::path& file, int thumb_width,
+                       const std::vector<std::string>& labels) {
+  ContactSheet sheet(thumb_width);
+  for (const fs::path& f : frames) sheet.add(readFrameFile(f));
+  sheet.write(file, labels);
 }
 
 }  // namespace windworn
