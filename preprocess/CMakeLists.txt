@@ -8,11 +8,13 @@
 #   driver/  preprocessMesh: the mesh pipeline end to end                    windworn::preprocess
 # common/ holds the private helpers the stages share (parallel loop, vector helpers, seam taps).
 # Public headers live in include/windworn/ (one folder for all stages). CGAL is included only by
-# mesh/mesh_io.cpp, mesh/fill_holes.cpp, shell/*.cpp and atlas/bake.cpp.
+# mesh/fill_holes.cpp, shell/*.cpp and atlas/bake.cpp; mesh files are read with OpenMesh::IO
+# (mesh/mesh_readers.cpp).
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(CGAL REQUIRED)
 find_package(TBB REQUIRED)
+find_package(OpenMesh REQUIRED CONFIG)  # its own config (CGAL ships a FindOpenMesh module)
 include(CGAL_TBB_support)
 
 # The data contract (bundles, surface derivatives, the UV rasterizer): everything else builds on
@@ -41,7 +43,8 @@ windworn_preprocess_stage(mesh
   mesh/mesh_io.cpp
   mesh/fill_holes.cpp
 )
-target_link_libraries(windworn_mesh PRIVATE CGAL::CGAL CGAL::TBB_support Eigen3::Eigen)
+target_link_libraries(windworn_mesh
+  PRIVATE CGAL::CGAL CGAL::TBB_support Eigen3::Eigen OpenMeshCore)
 # Hole fairing solves with Eigen (CGAL's Eigen solver traits).
 set_source_files_properties(mesh/fill_holes.cpp PROPERTIES COMPILE_DEFINITIONS CGAL_EIGEN3_ENABLED)
 

@@ -347,7 +347,10 @@ TriMesh cleanMesh(const std::vector<std::array<double, 3>>& points,
 TriMesh loadMesh(const fs::path& file, PreprocessReport* report) {
   const detail::MeshSoup s = detail::readMeshFile(file);
   TriMesh m = cleanMesh(s.points, s.polygons, s.material, file.string(), report);
-  if (report) report->material_names = s.material_names;
+  if (report) {
+    report->material_names = s.material_names;
+    report->input_notes = s.notes;
+  }
   return m;
 }
 

@@ -1,29 +1,41 @@
-// The readers of the mesh file formats (docs/design.md §2 step 1): a file to a polygon soup. OFF
-// and STL go through CGAL's readers (CGAL/IO/OFF.h, CGAL/IO/STL.h) behind guards against their
-// failure modes (header counts larger than the file, NaN floats in binary STL). OBJ and PLY have
-// small readers of their own: CGAL's OBJ reader drops `usemtl` groups and its PLY reader has no
-// generic face properties (and sizes lists from uninitialized bytes on truncated binary files),
-// and both are needed for material ids. Every failure is an InputError "FILE: problem".
+// The readers of the mesh file formats (docs/design.md §2 step 1): a file to a polygon soup.
+// OpenMesh::IO parses OBJ, PLY (ascii and binary), OFF and STL (ascii and binary) into
+// SoupImporter, an OpenMesh importer that keeps every polygon as the file lists it (OpenMesh's
+// own mesh importer refuses faces with repeated vertices and splits off faces on complex edges,
+// which would hide what cleanMesh reports), its face and vertex colours, and the PLY face
+// properties OpenMesh reads as custom properties. A shim around OpenMesh keeps what it drops or
+// accepts silently (docs/design.md §2, "Reading mesh files"):
+//   - before parsing: the file-level checks (missing, empty, binary data where text is due, OFF
+//     comments, which OpenMesh's OFF reader does not skip, header counts larger than the file,
+//     NaN/Inf in text and binary STL);
+//   - after parsing: the counts the header promised (OpenMesh stops quietly at the end of an
+//     ascii file), finite coordinates, vertex indices in range;
+//   - materials: OBJ `usemtl` groups (OpenMesh maps them to colours through the .mtl file, when
+//     it finds one) from the contract's OBJ parser (windworn/obj_file.h), which also gives OBJ
+//     errors their line numbers; a PLY face's integer property (material, label, ...) with
+//     values in [0, 255]; face or vertex colours when they look like groups (a few colours,
+//     each one connected region). Anything else is ignored with a note.
+// Every failure is an InputError "FILE: problem".
 #include "mesh/mesh_readers.h"
 
 #include <algorithm>
 #include <array>
-#include <charconv>
 #include <cmath>
 #include <cstring>
 #include <fstream>
-#include <limits>
 #include <map>
+#include <numeric>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <string_view>
-#include <unordered_map>
 #include <vector>
 
-#include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/IO/OFF.h>
-#include <CGAL/IO/STL.h>
 #include <fmt/format.h>
+#include <OpenMesh/Core/IO/IOManager.hh>
+#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
+#include <OpenMesh/Core/Mesh/BaseKernel.hh>
+#include <OpenMesh/Core/Utils/Property.hh>
 
 #include "common/file_names.h"
 #include "windworn/error.h"
@@ -35,7 +47,12 @@ namespace {
 
 namespace fs = std::filesystem;
 using Soup = MeshSoup;
-using Xyz = std::array<double, 3>;  // coordinates as read (TriMesh storage)
+using Rgba = std::array<uint8_t, 4>;
+using OpenMesh::FaceHandle;
+using OpenMesh::HalfedgeHandle;
+using OpenMesh::VertexHandle;
+
+constexpr size_t kMaxColourGroups = 16;  // more distinct colours are shading, not materials
 
 std::string readWholeFile(const fs::path& file) {
   std::error_code ec;
@@ -50,346 +67,191 @@ std::string readWholeFile(const fs::path& file) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// OBJ: the contract's parser (windworn/obj_file.h); faces by position, usemtl groups as
-// material ids (faces before the first usemtl in a group "default", when there are groups).
+// The OpenMesh importer.
 
-Soup readObj(std::string_view text, const std::string& src) {
-  ObjFile obj = parseObj(text, src);
-  Soup s;
-  s.points = std::move(obj.positions);
-  s.polygons.reserve(obj.faces.size());
-  for (const auto& face : obj.faces) {
-    std::vector<uint32_t> poly;
-    poly.reserve(face.size());
-    for (const ObjCorner& c : face) poly.push_back(c.v);
-    s.polygons.push_back(std::move(poly));
-  }
-  if (!obj.groups.empty()) {
-    if (obj.groups.size() > 256) throw InputError(src, "more than 256 materials");
-    s.material_names = std::move(obj.groups);
-    s.material.reserve(obj.face_group.size());
-    for (const int g : obj.face_group) s.material.push_back(uint8_t(g));
-  }
-  return s;
-}
-
-// ---------------------------------------------------------------------------------------------
-// PLY: ascii, binary_little_endian, binary_big_endian; any element layout.
-
-enum class PlyType { kI8, kU8, kI16, kU16, kI32, kU32, kF32, kF64 };
-
-bool plyType(std::string_view name, PlyType& t) {
-  static const std::pair<const char*, PlyType> kTypes[] = {
-      {"char", PlyType::kI8},    {"int8", PlyType::kI8},     {"uchar", PlyType::kU8},
-      {"uint8", PlyType::kU8},   {"short", PlyType::kI16},   {"int16", PlyType::kI16},
-      {"ushort", PlyType::kU16}, {"uint16", PlyType::kU16},  {"int", PlyType::kI32},
-      {"int32", PlyType::kI32},  {"uint", PlyType::kU32},    {"uint32", PlyType::kU32},
-      {"float", PlyType::kF32},  {"float32", PlyType::kF32}, {"double", PlyType::kF64},
-      {"float64", PlyType::kF64}};
-  for (const auto& [n, v] : kTypes)
-    if (name == n) {
-      t = v;
-      return true;
-    }
-  return false;
-}
-
-size_t plySize(PlyType t) {
-  switch (t) {
-    case PlyType::kI8:
-    case PlyType::kU8:
-      return 1;
-    case PlyType::kI16:
-    case PlyType::kU16:
-      return 2;
-    case PlyType::kI32:
-    case PlyType::kU32:
-    case PlyType::kF32:
-      return 4;
-    case PlyType::kF64:
-      return 8;
-  }
-  return 1;
-}
-
-struct PlyProperty {
-  std::string name;
-  bool is_list = false;
-  PlyType count_type = PlyType::kU8, type = PlyType::kF32;
-};
-
-struct PlyElement {
-  std::string name;
-  size_t count = 0;
-  std::vector<PlyProperty> properties;
-};
-
-/// Reads PLY values from the data section, ascii or binary.
-class PlyData {
+/// Holds the vertex and face properties OpenMesh's PLY reader creates for properties it does not
+/// know (Options::Custom): it sizes new properties by n_vertices() and n_faces().
+class CustomPropertyKernel : public OpenMesh::BaseKernel {
  public:
-  PlyData(std::string_view data, int format, const std::string& src)
-      : data_(data), format_(format), src_(src) {}
-  size_t remaining() const { return data_.size() - pos_; }
-  bool ascii() const { return format_ == 0; }
-
-  double read(PlyType t) {
-    if (format_ == 0) {
-      while (pos_ < data_.size() && isSpace(data_[pos_])) ++pos_;
-      size_t end = pos_;
-      while (end < data_.size() && !isSpace(data_[end])) ++end;
-      if (end == pos_) throw InputError(src_, "unexpected end of data (truncated file?)");
-      const std::string_view tok = data_.substr(pos_, end - pos_);
-      pos_ = end;
-      double v = 0;
-      if (!parseDouble(tok, v)) {
-        throw InputError(src_, fmt::format("bad value '{}' in the data section", std::string(tok)));
-      }
-      if (t != PlyType::kF32 && t != PlyType::kF64 && v != std::floor(v))
-        throw InputError(
-            src_, fmt::format("non-integer value '{}' for an integer property", std::string(tok)));
-      return v;
-    }
-    const size_t n = plySize(t);
-    if (pos_ + n > data_.size()) throw InputError(src_, "unexpected end of data (truncated file?)");
-    unsigned char b[8];
-    std::memcpy(b, data_.data() + pos_, n);
-    pos_ += n;
-    if (format_ == 2) std::reverse(b, b + n);
-    switch (t) {
-      case PlyType::kI8:
-        return double(int8_t(b[0]));
-      case PlyType::kU8:
-        return double(b[0]);
-      case PlyType::kI16:
-        return double(get<int16_t>(b));
-      case PlyType::kU16:
-        return double(get<uint16_t>(b));
-      case PlyType::kI32:
-        return double(get<int32_t>(b));
-      case PlyType::kU32:
-        return double(get<uint32_t>(b));
-      case PlyType::kF32:
-        return double(get<float>(b));
-      case PlyType::kF64:
-        return get<double>(b);
-    }
-    return 0;
+  size_t n_vertices() const override { return vertices_; }
+  size_t n_faces() const override { return faces_; }
+  void setVertices(size_t n) {
+    vertices_ = n;
+    vprops_resize(n);
+  }
+  void setFaces(size_t n) {
+    faces_ = n;
+    fprops_resize(n);
   }
 
  private:
-  template <class T>
-  static T get(const unsigned char* b) {
-    T v;
-    std::memcpy(&v, b, sizeof v);
-    return v;
-  }
-  std::string_view data_;
-  int format_;
-  const std::string& src_;
-  size_t pos_ = 0;
+  size_t vertices_ = 0, faces_ = 0;
 };
 
-bool isMaterialProperty(const std::string& n) {
-  return n == "material" || n == "material_index" || n == "material_id" || n == "mat" ||
-         n == "label" || n == "face_material";
+/// An OpenMesh importer that records a polygon soup: points, polygons (vertex indices as
+/// listed), face and vertex colours. What windworn does not use is accepted and dropped.
+class SoupImporter final : public OpenMesh::IO::BaseImporter {
+ public:
+  std::vector<std::array<double, 3>> points;
+  std::vector<std::vector<int64_t>> polygons;
+  std::vector<Rgba> face_colour, vertex_colour;  // empty, or one per face / vertex
+  CustomPropertyKernel properties;
+
+  OpenMesh::BaseKernel* kernel() override { return &properties; }
+  size_t n_vertices() const override { return points.size(); }
+  size_t n_faces() const override { return polygons.size(); }
+  size_t n_edges() const override { return 0; }
+  void reserve(unsigned int nv, unsigned int, unsigned int nf) override {
+    // Header counts are checked against the file size before parsing; cap them anyway.
+    points.reserve(std::min<size_t>(nv, 1u << 24));
+    polygons.reserve(std::min<size_t>(nf, 1u << 24));
+  }
+
+  VertexHandle add_vertex(const OpenMesh::Vec3f& p) override {
+    return add_vertex(OpenMesh::Vec3d(p[0], p[1], p[2]));
+  }
+  VertexHandle add_vertex(const OpenMesh::Vec3d& p) override {
+    points.push_back({p[0], p[1], p[2]});
+    properties.setVertices(points.size());
+    return VertexHandle(int(points.size() - 1));
+  }
+  VertexHandle add_vertex() override { return add_vertex(OpenMesh::Vec3d(0, 0, 0)); }
+  void set_point(VertexHandle v, const OpenMesh::Vec3f& p) override {
+    if (valid(v)) points[size_t(v.idx())] = {p[0], p[1], p[2]};
+  }
+  FaceHandle add_face(const VHandles& vs) override {
+    std::vector<int64_t>& poly = polygons.emplace_back();
+    poly.reserve(vs.size());
+    for (const VertexHandle v : vs) poly.push_back(v.idx());
+    properties.setFaces(polygons.size());
+    return FaceHandle(int(polygons.size() - 1));
+  }
+
+  void set_color(VertexHandle v, const OpenMesh::Vec3uc& c) override {
+    set_color(v, OpenMesh::Vec4uc(c[0], c[1], c[2], 255));
+  }
+  void set_color(VertexHandle v, const OpenMesh::Vec4uc& c) override {
+    if (!valid(v)) return;
+    vertex_colour.resize(points.size(), Rgba{0, 0, 0, 0});
+    vertex_colour[size_t(v.idx())] = {c[0], c[1], c[2], c[3]};
+  }
+  void set_color(VertexHandle v, const OpenMesh::Vec3f& c) override {
+    set_color(v, toBytes(c[0], c[1], c[2], 1.0f));
+  }
+  void set_color(VertexHandle v, const OpenMesh::Vec4f& c) override {
+    set_color(v, toBytes(c[0], c[1], c[2], c[3]));
+  }
+  void set_color(FaceHandle f, const OpenMesh::Vec3uc& c) override {
+    set_color(f, OpenMesh::Vec4uc(c[0], c[1], c[2], 255));
+  }
+  void set_color(FaceHandle f, const OpenMesh::Vec4uc& c) override {
+    if (!f.is_valid() || size_t(f.idx()) >= polygons.size()) return;
+    face_colour.resize(polygons.size(), Rgba{0, 0, 0, 0});
+    face_colour[size_t(f.idx())] = {c[0], c[1], c[2], c[3]};
+  }
+  void set_color(FaceHandle f, const OpenMesh::Vec3f& c) override {
+    set_color(f, toBytes(c[0], c[1], c[2], 1.0f));
+  }
+  void set_color(FaceHandle f, const OpenMesh::Vec4f& c) override {
+    set_color(f, toBytes(c[0], c[1], c[2], c[3]));
+  }
+
+  // Normals, texture coordinates, edges, status: not used by the pipeline.
+  HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return HalfedgeHandle(); }
+  FaceHandle add_face(HalfedgeHandle) override { return FaceHandle(); }
+  void add_face_texcoords(FaceHandle, VertexHandle, const std::vector<OpenMesh::Vec2f>&) override {}
+  void add_face_texcoords(FaceHandle, VertexHandle, const std::vector<OpenMesh::Vec3f>&) override {}
+  void set_face_texindex(FaceHandle, int) override {}
+  void set_halfedge(VertexHandle, HalfedgeHandle) override {}
+  void set_normal(VertexHandle, const OpenMesh::Vec3f&) override {}
+  void set_normal(VertexHandle, const OpenMesh::Vec3d&) override {}
+  void set_texcoord(VertexHandle, const OpenMesh::Vec2f&) override {}
+  void set_status(VertexHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_next(HalfedgeHandle, HalfedgeHandle) override {}
+  void set_face(HalfedgeHandle, FaceHandle) override {}
+  void request_face_texcoords2D() override {}
+  void set_texcoord(HalfedgeHandle, const OpenMesh::Vec2f&) override {}
+  void set_texcoord(VertexHandle, const OpenMesh::Vec3f&) override {}
+  void set_texcoord(HalfedgeHandle, const OpenMesh::Vec3f&) override {}
+  void set_status(HalfedgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3uc&) override {}
+  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4uc&) override {}
+  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec3f&) override {}
+  void set_color(OpenMesh::EdgeHandle, const OpenMesh::Vec4f&) override {}
+  void set_status(OpenMesh::EdgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_normal(FaceHandle, const OpenMesh::Vec3f&) override {}
+  void set_normal(FaceHandle, const OpenMesh::Vec3d&) override {}
+  void set_status(FaceHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void add_texture_information(int, std::string) override {}
+
+ private:
+  bool valid(VertexHandle v) const { return v.is_valid() && size_t(v.idx()) < points.size(); }
+  static OpenMesh::Vec4uc toBytes(float r, float g, float b, float a) {
+    auto byte = [](float x) { return uint8_t(std::clamp(x, 0.0f, 1.0f) * 255.0f + 0.5f); };
+    return OpenMesh::Vec4uc(byte(r), byte(g), byte(b), byte(a));
+  }
+};
+
+/// Silences OpenMesh's log streams while it parses (its warnings are not one-line errors).
+class QuietOpenMesh {
+ public:
+  QuietOpenMesh() : err_(omerr().is_enabled()), log_(omlog().is_enabled()) {
+    omerr().disable();
+    omlog().disable();
+  }
+  ~QuietOpenMesh() {
+    if (err_) omerr().enable();
+    if (log_) omlog().enable();
+  }
+  QuietOpenMesh(const QuietOpenMesh&) = delete;
+  QuietOpenMesh& operator=(const QuietOpenMesh&) = delete;
+
+ private:
+  bool err_, log_;
+};
+
+/// Parses `text` as format `ext` ("obj", "ply", "off", "stl") with OpenMesh::IO. False when
+/// OpenMesh reports a failure (or throws on sizes read from corrupt data).
+bool readWithOpenMesh(const std::string& text, const char* ext, bool binary, SoupImporter& soup) {
+  OpenMesh::IO::Options opt = OpenMesh::IO::Options::Custom | OpenMesh::IO::Options::FaceColor |
+                              OpenMesh::IO::Options::VertexColor;
+  if (binary) opt += OpenMesh::IO::Options::Binary;
+  std::istringstream in(text);
+  const QuietOpenMesh quiet;
+  try {
+    return OpenMesh::IO::IOManager().read(in, ext, soup, opt);
+  } catch (const std::bad_alloc&) {
+    return false;
+  } catch (const std::length_error&) {
+    return false;
+  }
 }
 
-Soup readPly(std::string_view text, const std::string& src) {
-  if (text.substr(0, 3) != "ply") throw InputError(src, "not a PLY file (no 'ply' signature)");
-  const size_t header_end = text.find("end_header");
-  if (header_end == std::string_view::npos || header_end > (1u << 20))
-    throw InputError(src, "PLY header without end_header (truncated or not a PLY file)");
-  size_t data_start = text.find('\n', header_end);
-  if (data_start == std::string_view::npos)
-    data_start = text.size();
-  else
-    ++data_start;
-  const std::string_view header = text.substr(0, header_end);
-
-  int format = -1;
-  std::vector<PlyElement> elements;
-  std::vector<std::string_view> tok;
-  size_t pos = 0, line_no = 0;
-  while (pos < header.size()) {
-    size_t end = header.find('\n', pos);
-    if (end == std::string_view::npos) end = header.size();
-    tokenize(header.substr(pos, end - pos), tok);
-    pos = end + 1;
-    ++line_no;
-    if (tok.empty() || line_no == 1) continue;
-    if (tok[0] == "format") {
-      if (tok.size() < 2) throw InputError(src, "PLY header: bad format line");
-      if (tok[1] == "ascii")
-        format = 0;
-      else if (tok[1] == "binary_little_endian")
-        format = 1;
-      else if (tok[1] == "binary_big_endian")
-        format = 2;
-      else
-        throw InputError(src, fmt::format("unknown PLY format '{}'", std::string(tok[1])));
-    } else if (tok[0] == "element") {
-      long long n = 0;
-      if (tok.size() < 3 || !parseInt(tok[2], n) || n < 0)
-        throw InputError(src, fmt::format("PLY header line {}: bad element line", line_no));
-      elements.push_back({std::string(tok[1]), size_t(n), {}});
-    } else if (tok[0] == "property") {
-      if (elements.empty())
-        throw InputError(src,
-                         fmt::format("PLY header line {}: property before any element", line_no));
-      PlyProperty p;
-      bool ok = false;
-      if (tok.size() >= 5 && tok[1] == "list") {
-        p.is_list = true;
-        ok = plyType(tok[2], p.count_type) && plyType(tok[3], p.type);
-        p.name = std::string(tok[4]);
-      } else if (tok.size() >= 3) {
-        ok = plyType(tok[1], p.type);
-        p.name = std::string(tok[2]);
-      }
-      if (!ok) throw InputError(src, fmt::format("PLY header line {}: bad property", line_no));
-      elements.back().properties.push_back(p);
-    }
-    // comment, obj_info: ignored
-  }
-  if (format < 0) throw InputError(src, "PLY header without a format line");
-
+/// The soup as MeshSoup, with the checks OpenMesh leaves out: finite coordinates, polygons of 3
+/// or more vertices, indices in range (`format` names the reader in the message).
+Soup toSoup(SoupImporter& in, const std::string& src, const char* format) {
   Soup s;
-  PlyData data(text.substr(data_start), format, src);
-  int material_max = -1;
-  for (const PlyElement& e : elements) {
-    // Minimal bytes per item: rules out absurd counts (truncated or corrupt files) before
-    // allocating anything.
-    size_t min_bytes = 0;
-    for (const auto& p : e.properties)
-      min_bytes += format == 0 ? 2 : (p.is_list ? plySize(p.count_type) : plySize(p.type));
-    if (min_bytes > 0 && e.count > data.remaining() / min_bytes)
-      throw InputError(src, fmt::format("element '{}' claims {} items but the file is too short "
-                                        "(truncated file?)",
-                                        e.name, e.count));
-    const bool is_vertex = e.name == "vertex" || e.name == "vertices";
-    const bool is_face = e.name == "face" || e.name == "faces";
-    int ix = -1, iy = -1, iz = -1, ilist = -1, imat = -1;
-    for (size_t k = 0; k < e.properties.size(); ++k) {
-      const auto& p = e.properties[k];
-      if (is_vertex && !p.is_list) {
-        if (p.name == "x") ix = int(k);
-        if (p.name == "y") iy = int(k);
-        if (p.name == "z") iz = int(k);
-      }
-      if (is_face && p.is_list && (p.name == "vertex_indices" || p.name == "vertex_index"))
-        ilist = int(k);
-      if (is_face && !p.is_list && isMaterialProperty(p.name) && p.type != PlyType::kF32 &&
-          p.type != PlyType::kF64 && imat < 0)
-        imat = int(k);
-    }
-    if (is_vertex && (ix < 0 || iy < 0 || iz < 0))
-      throw InputError(src, "PLY vertex element without x, y, z");
-    if (is_face && ilist < 0) throw InputError(src, "PLY face element without vertex_indices");
-    if (is_vertex) s.points.reserve(e.count);
-    if (is_face) s.polygons.reserve(e.count);
-    std::vector<double> scalar(e.properties.size(), 0.0);
-    std::vector<uint32_t> list;
-    for (size_t item = 0; item < e.count; ++item) {
-      for (size_t k = 0; k < e.properties.size(); ++k) {
-        const auto& p = e.properties[k];
-        if (!p.is_list) {
-          scalar[k] = data.read(p.type);
-          continue;
-        }
-        const double n = data.read(p.count_type);
-        if (n < 0 || n > 4096)
-          throw InputError(
-              src, fmt::format("{} {}: list of {} entries (corrupt file?)", e.name, item, n));
-        const bool keep = int(k) == ilist;
-        if (keep) list.clear();
-        for (int j = 0; j < int(n); ++j) {
-          const double v = data.read(p.type);
-          if (keep) {
-            if (v < 0 || v >= double(std::numeric_limits<uint32_t>::max()))
-              throw InputError(src, fmt::format("face {}: bad vertex index {}", item, v));
-            list.push_back(uint32_t(v));
-          }
-        }
-      }
-      if (is_vertex) {
-        const Xyz p{scalar[size_t(ix)], scalar[size_t(iy)], scalar[size_t(iz)]};
-        for (double c : p)
-          if (!std::isfinite(c))
-            throw InputError(src, fmt::format("vertex {}: non-finite coordinate (NaN/Inf)", item));
-        s.points.push_back(p);
-      }
-      if (is_face) {
-        if (list.size() < 3)
-          throw InputError(
-              src, fmt::format("face {} has {} vertices (need at least 3)", item, list.size()));
-        s.polygons.push_back(list);
-        if (imat >= 0) {
-          const double m = scalar[size_t(imat)];
-          if (m < 0 || m > 255)
-            throw InputError(src, fmt::format("face {}: material id {} outside [0, 255]", item, m));
-          s.material.push_back(uint8_t(m));
-          material_max = std::max(material_max, int(m));
-        }
-      }
-    }
-  }
-  if (format != 0 && data.remaining() > 0 && s.polygons.empty() && s.points.empty())
-    throw InputError(src, "PLY file without vertex or face data");
-  for (int m = 0; m <= material_max; ++m) s.material_names.push_back(std::to_string(m));
-  return s;
-}
-
-// ---------------------------------------------------------------------------------------------
-// OFF and STL through CGAL.
-
-using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
-using Point = Kernel::Point_3;
-
-/// The OFF header's counts, when they can be read (ascii headers), to rule out counts larger
-/// than the file before CGAL allocates them.
-void checkOffHeader(std::string_view text, const std::string& src) {
-  std::vector<std::string_view> tok;
-  std::vector<std::string_view> all;
-  size_t pos = 0;
-  while (pos < text.size() && all.size() < 5) {
-    size_t end = text.find('\n', pos);
-    if (end == std::string_view::npos) end = text.size();
-    std::string_view line = text.substr(pos, end - pos);
-    pos = end + 1;
-    const size_t hash = line.find('#');
-    if (hash != std::string_view::npos) line = line.substr(0, hash);
-    tokenize(line, tok);
-    for (auto t : tok) all.push_back(t);
-  }
-  if (all.empty()) throw InputError(src, "empty OFF file");
-  size_t first = 0;
-  const std::string_view kw = all[0];
-  if (kw.size() >= 3 && kw.substr(kw.size() - 3) == "OFF") {
-    first = 1;
-    if (all.size() > 1 && all[1] == "BINARY") return;  // CGAL checks binary OFF itself
-  } else if (!(kw[0] >= '0' && kw[0] <= '9')) {
-    throw InputError(src, "not an OFF file (no OFF header)");
-  }
-  long long nv = 0, nf = 0;
-  if (all.size() < first + 2 || !parseInt(all[first], nv) || !parseInt(all[first + 1], nf) ||
-      nv < 0 || nf < 0)
-    throw InputError(src, "bad OFF header (vertex and face counts)");
-  const double need = 6.0 * double(nv) + 8.0 * double(nf);
-  if (need > double(text.size()))
-    throw InputError(src, fmt::format("OFF header claims {} vertices and {} faces but the file is "
-                                      "too short (truncated file?)",
-                                      nv, nf));
-}
-
-void convertPoints(const std::vector<Point>& in, Soup& s, const std::string& src) {
-  s.points.reserve(in.size());
-  for (size_t i = 0; i < in.size(); ++i) {
-    const Xyz p{in[i].x(), in[i].y(), in[i].z()};
-    for (double c : p)
+  for (size_t i = 0; i < in.points.size(); ++i)
+    for (double c : in.points[i])
       if (!std::isfinite(c))
         throw InputError(src, fmt::format("vertex {}: non-finite coordinate (NaN/Inf)", i));
-    s.points.push_back(p);
+  s.polygons.reserve(in.polygons.size());
+  for (size_t f = 0; f < in.polygons.size(); ++f) {
+    const auto& p = in.polygons[f];
+    if (p.size() < 3)
+      throw InputError(src, fmt::format("face {} has {} vertices (need at least 3)", f, p.size()));
+    std::vector<uint32_t>& poly = s.polygons.emplace_back();
+    poly.reserve(p.size());
+    for (const int64_t v : p) {
+      if (v < 0 || size_t(v) >= in.points.size())
+        throw InputError(src, fmt::format("not a valid {} file: face {} references vertex {} "
+                                          "(only {} vertices)",
+                                          format, f, v, in.points.size()));
+      poly.push_back(uint32_t(v));
+    }
   }
+  s.points = std::move(in.points);
+  return s;
 }
 
 std::string parseFailure(std::string_view text, const char* format) {
@@ -397,41 +259,337 @@ std::string parseFailure(std::string_view text, const char* format) {
   return fmt::format("not a valid {} file (parse error or truncated data)", format);
 }
 
+// ---------------------------------------------------------------------------------------------
+// Materials from labels and colours.
+
+/// Material ids from a face property of integers (`values`, one per polygon): kept when every
+/// value lies in [0, 255], else ignored with a note.
+void labelsAsMaterials(const std::string& name, const std::vector<long long>& values, Soup& s) {
+  const auto [lo, hi] = std::minmax_element(values.begin(), values.end());
+  if (values.empty()) return;
+  if (*lo < 0 || *hi > 255) {
+    s.notes.push_back(
+        fmt::format("face property '{}' has values in [{}, {}], outside [0, 255] "
+                    "for material ids: ignored",
+                    name, *lo, *hi));
+    return;
+  }
+  s.material.assign(values.begin(), values.end());
+  for (long long m = 0; m <= *hi; ++m) s.material_names.push_back(std::to_string(m));
+}
+
+bool isMaterialName(const std::string& n) {
+  return n == "material" || n == "material_index" || n == "material_id" || n == "mat" ||
+         n == "label" || n == "face_material";
+}
+
+/// The values of an integer face property (one per face), when `p` is one.
+template <class T>
+bool integerValues(OpenMesh::BaseProperty* p, std::vector<long long>& out) {
+  const auto* typed = dynamic_cast<OpenMesh::PropertyT<T>*>(p);
+  if (!typed) return false;
+  out.assign(typed->data_vector().begin(), typed->data_vector().end());
+  return true;
+}
+
+/// PLY face properties OpenMesh read as custom properties: the first integer one (a material
+/// name first) becomes the material ids.
+void faceLabels(const SoupImporter& in, Soup& s) {
+  std::optional<std::pair<std::string, std::vector<long long>>> best;
+  for (auto it = in.properties.fprops_begin(); it != in.properties.fprops_end(); ++it) {
+    OpenMesh::BaseProperty* p = *it;
+    if (!p) continue;
+    std::vector<long long> v;
+    if (!(integerValues<int>(p, v) || integerValues<unsigned int>(p, v) ||
+          integerValues<short>(p, v) || integerValues<unsigned short>(p, v) ||
+          integerValues<signed char>(p, v) || integerValues<unsigned char>(p, v) ||
+          integerValues<char>(p, v)))
+      continue;
+    if (v.size() != s.polygons.size()) continue;
+    if (!best || (isMaterialName(p->name()) && !isMaterialName(best->first)))
+      best.emplace(p->name(), std::move(v));
+  }
+  if (best) labelsAsMaterials(best->first, best->second, s);
+}
+
+/// One colour per polygon: its face colour, else its corners' common vertex colour. Empty when
+/// the file has no colours or a polygon's corners differ (a gradient, not a group).
+std::vector<Rgba> polygonColours(const SoupImporter& in, const Soup& s, bool& mixed) {
+  mixed = false;
+  if (!in.face_colour.empty()) {
+    std::vector<Rgba> c = in.face_colour;
+    c.resize(s.polygons.size(), Rgba{0, 0, 0, 0});
+    return c;
+  }
+  if (in.vertex_colour.size() != s.points.size()) return {};
+  std::vector<Rgba> c(s.polygons.size());
+  for (size_t f = 0; f < s.polygons.size(); ++f) {
+    c[f] = in.vertex_colour[s.polygons[f][0]];
+    for (uint32_t v : s.polygons[f])
+      if (in.vertex_colour[v] != c[f]) {
+        mixed = true;
+        return {};
+      }
+  }
+  return c;
+}
+
+/// True when the polygons of each colour form one region connected through shared vertices.
+bool eachColourConnected(const Soup& s, const std::vector<uint8_t>& id, size_t colours) {
+  std::vector<uint32_t> parent(s.points.size());
+  auto find = [&](uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  };
+  for (size_t c = 0; c < colours; ++c) {
+    std::iota(parent.begin(), parent.end(), 0u);
+    for (size_t f = 0; f < s.polygons.size(); ++f)
+      if (id[f] == c)
+        for (uint32_t v : s.polygons[f]) parent[find(v)] = find(s.polygons[f][0]);
+    std::optional<uint32_t> root;
+    for (size_t f = 0; f < s.polygons.size(); ++f) {
+      if (id[f] != c) continue;
+      const uint32_t r = find(s.polygons[f][0]);
+      if (root && *root != r) return false;
+      root = r;
+    }
+  }
+  return true;
+}
+
+/// Face or vertex colours as material groups (named "#rrggbb") when they look like groups: 2 to
+/// kMaxColourGroups distinct colours, each one connected region. Otherwise ignored (a note).
+void coloursAsMaterials(const SoupImporter& in, Soup& s) {
+  bool mixed = false;
+  const std::vector<Rgba> colour = polygonColours(in, s, mixed);
+  if (mixed) s.notes.push_back("vertex colours vary within faces (shading, not groups): ignored");
+  if (colour.empty()) return;
+  std::map<Rgba, uint8_t> ids;
+  std::vector<Rgba> order;
+  std::vector<uint8_t> id(colour.size());
+  for (size_t f = 0; f < colour.size(); ++f) {
+    auto [it, fresh] = ids.emplace(colour[f], uint8_t(std::min(order.size(), size_t(255))));
+    if (fresh) order.push_back(colour[f]);
+    id[f] = it->second;
+    if (order.size() > kMaxColourGroups) break;
+  }
+  if (order.size() < 2) return;  // one colour: no groups to keep
+  if (order.size() > kMaxColourGroups) {
+    s.notes.push_back(fmt::format("more than {} distinct colours (shading, not groups): ignored",
+                                  kMaxColourGroups));
+    return;
+  }
+  if (!eachColourConnected(s, id, order.size())) {
+    s.notes.push_back(
+        fmt::format("{} colours, not each one connected region: ignored", order.size()));
+    return;
+  }
+  s.material = std::move(id);
+  for (const Rgba& c : order)
+    s.material_names.push_back(fmt::format("#{:02x}{:02x}{:02x}", c[0], c[1], c[2]));
+}
+
+// ---------------------------------------------------------------------------------------------
+// OBJ: the contract's parser checks the file (line-numbered errors) and gives the usemtl groups
+// (faces before the first usemtl in a group "default", when there are groups); OpenMesh parses
+// the geometry.
+
+Soup readObj(const std::string& text, const std::string& src) {
+  const ObjFile obj = parseObj(text, src);
+  SoupImporter in;
+  if (!readWithOpenMesh(text, "obj", false, in)) throw InputError(src, parseFailure(text, "OBJ"));
+  Soup s = toSoup(in, src, "OBJ");
+  if (obj.groups.empty()) return s;
+  if (obj.groups.size() > 256) throw InputError(src, "more than 256 materials");
+  if (obj.face_group.size() != s.polygons.size()) {
+    s.notes.push_back(
+        fmt::format("usemtl groups of {} faces do not match the {} faces read: "
+                    "ignored",
+                    obj.face_group.size(), s.polygons.size()));
+    return s;
+  }
+  s.material_names = obj.groups;
+  s.material.assign(obj.face_group.begin(), obj.face_group.end());
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// PLY: ascii, binary_little_endian, binary_big_endian.
+
+/// The element counts of a PLY header ("vertex", "face"), to tell a complete file from one that
+/// OpenMesh read up to its end, and to rule out counts larger than the file.
+struct PlyCounts {
+  size_t vertices = 0, faces = 0;
+  bool binary = false;
+};
+
+PlyCounts plyHeader(std::string_view text, const std::string& src) {
+  if (text.substr(0, 3) != "ply") throw InputError(src, "not a PLY file (no 'ply' signature)");
+  const size_t header_end = text.find("end_header");
+  if (header_end == std::string_view::npos || header_end > (1u << 20))
+    throw InputError(src, "PLY header without end_header (truncated or not a PLY file)");
+  PlyCounts c;
+  bool format = false;
+  std::vector<std::string_view> tok;
+  size_t pos = 0;
+  while (pos < header_end) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos || end > header_end) end = header_end;
+    tokenize(text.substr(pos, end - pos), tok);
+    pos = end + 1;
+    if (tok.size() >= 2 && tok[0] == "format") {
+      format = true;
+      c.binary = tok[1] != "ascii";
+      if (tok[1] != "ascii" && tok[1] != "binary_little_endian" && tok[1] != "binary_big_endian")
+        throw InputError(src, fmt::format("unknown PLY format '{}'", std::string(tok[1])));
+    }
+    long long n = 0;
+    if (tok.size() >= 3 && tok[0] == "element") {
+      if (!parseInt(tok[2], n) || n < 0) throw InputError(src, "PLY header: bad element line");
+      if (tok[1] == "vertex") c.vertices = size_t(n);
+      if (tok[1] == "face") c.faces = size_t(n);
+    }
+  }
+  if (!format) throw InputError(src, "PLY header without a format line");
+  // At least one byte per vertex coordinate and per face list (two characters in ascii).
+  const size_t data = text.size() - header_end;
+  if (double(c.vertices) * 3 + double(c.faces) > double(data))
+    throw InputError(src, fmt::format("PLY header claims {} vertices and {} faces but the file is "
+                                      "too short (truncated file?)",
+                                      c.vertices, c.faces));
+  return c;
+}
+
+/// An ascii PLY's header with its 8-bit scalar properties declared `int`: OpenMesh's ascii reader
+/// reads a char-typed custom property as one character ("12" as '1', leaving "2" for the next
+/// property). In ascii the values are decimal tokens either way.
+std::string widenAsciiCharProperties(const std::string& text) {
+  const size_t header_end = text.find("end_header");
+  std::string out;
+  out.reserve(text.size() + 64);
+  std::vector<std::string_view> tok;
+  size_t pos = 0;
+  while (pos < header_end) {
+    const size_t end = std::min(text.find('\n', pos), header_end);
+    const std::string_view line = std::string_view(text).substr(pos, end - pos);
+    tokenize(line, tok);
+    const bool narrow =
+        tok.size() == 3 && tok[0] == "property" &&
+        (tok[1] == "char" || tok[1] == "uchar" || tok[1] == "int8" || tok[1] == "uint8");
+    if (narrow)
+      out += "property int " + std::string(tok[2]);
+    else
+      out += line;
+    if (end < header_end) out += '\n';
+    pos = end + 1;
+  }
+  out.append(text, header_end, std::string::npos);
+  return out;
+}
+
+Soup readPly(const std::string& text, const std::string& src) {
+  const PlyCounts counts = plyHeader(text, src);
+  if (!counts.binary && hasNonFiniteToken(std::string_view(text).substr(text.find("end_header"))))
+    throw InputError(src, "non-finite coordinate (NaN/Inf)");
+  SoupImporter in;
+  if (!readWithOpenMesh(counts.binary ? text : widenAsciiCharProperties(text), "ply", counts.binary,
+                        in))
+    throw InputError(src, "not a valid PLY file (truncated or corrupt data)");
+  if (in.points.size() < counts.vertices || in.polygons.size() < counts.faces) {
+    throw InputError(
+        src, fmt::format("PLY file holds {} of {} vertices and {} of {} faces "
+                         "(truncated file?)",
+                         in.points.size(), counts.vertices, in.polygons.size(), counts.faces));
+  }
+  Soup s = toSoup(in, src, "PLY");
+  faceLabels(in, s);
+  if (s.material.empty()) coloursAsMaterials(in, s);
+  return s;
+}
+
+// ---------------------------------------------------------------------------------------------
+// OFF (with COFF colours) and STL.
+
+/// The OFF text without '#' comments (OpenMesh's OFF reader takes them for numbers), after
+/// checking its header counts (ascii headers) against the file size; `counts` receives them.
+std::string offWithoutComments(const std::string& text, const std::string& src,
+                               std::array<long long, 2>& counts) {
+  counts = {-1, -1};
+  std::string out;
+  out.reserve(text.size());
+  size_t pos = 0;
+  while (pos < text.size()) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    const size_t hash = text.find('#', pos);
+    out.append(text, pos, (hash < end ? hash : end) - pos);
+    out.push_back('\n');
+    pos = end + 1;
+  }
+  std::vector<std::string_view> tok, all;
+  std::string_view rest(out);
+  while (!rest.empty() && all.size() < 3) {
+    const size_t end = std::min(rest.find('\n'), rest.size());
+    tokenize(rest.substr(0, end), tok);
+    all.insert(all.end(), tok.begin(), tok.end());
+    rest.remove_prefix(std::min(end + 1, rest.size()));
+  }
+  if (all.empty()) throw InputError(src, "empty OFF file");
+  const std::string_view kw = all[0];
+  size_t first = 0;
+  if (kw.size() >= 3 && kw.substr(kw.size() - 3) == "OFF")
+    first = 1;
+  else if (!(kw[0] >= '0' && kw[0] <= '9'))
+    throw InputError(src, "not an OFF file (no OFF header)");
+  long long nv = 0, nf = 0;
+  if (all.size() < first + 2 || !parseInt(all[first], nv) || !parseInt(all[first + 1], nf) ||
+      nv < 0 || nf < 0)
+    throw InputError(src, "bad OFF header (vertex and face counts)");
+  if (6.0 * double(nv) + 8.0 * double(nf) > double(text.size()))
+    throw InputError(src, fmt::format("OFF header claims {} vertices and {} faces but the file is "
+                                      "too short (truncated file?)",
+                                      nv, nf));
+  counts = {nv, nf};
+  return out;
+}
+
+/// True when the OFF text has at least the tokens its content needs (the header's keyword and
+/// two counts, three coordinates per vertex, a count and the indices per face): OpenMesh reads a
+/// face cut short at the end of the file as if its indices were there.
+bool offTokensSuffice(const std::string& text, const SoupImporter& in) {
+  size_t need = 3 + 3 * in.points.size();
+  for (const auto& p : in.polygons) need += 1 + p.size();
+  size_t tokens = 0;
+  for (size_t i = 0; i < text.size();) {
+    while (i < text.size() && isSpace(text[i])) ++i;
+    if (i < text.size()) ++tokens;
+    while (i < text.size() && !isSpace(text[i])) ++i;
+  }
+  return tokens >= need;
+}
+
 Soup readOff(const std::string& text, const std::string& src) {
-  if (text.substr(0, 3) == "OFF" || text.substr(0, 4) == "COFF" || text.substr(0, 4) == "NOFF" ||
-      !looksBinary(text))
-    checkOffHeader(text, src);
-  else
-    throw InputError(src, "binary data, not an OFF file");
-  std::istringstream in(text);
-  std::vector<Point> points;
-  std::vector<std::vector<std::size_t>> polygons;
-  bool ok = false;
-  try {
-    ok = CGAL::IO::read_OFF(in, points, polygons, CGAL::parameters::verbose(false));
-  } catch (const std::bad_alloc&) {
-    ok = false;
-  } catch (const std::length_error&) {
-    ok = false;
-  }
-  if (!ok) throw InputError(src, parseFailure(text, "OFF"));
-  Soup s;
-  convertPoints(points, s, src);
-  s.polygons.reserve(polygons.size());
-  for (const auto& p : polygons) {
-    if (p.size() < 3)
-      throw InputError(src, fmt::format("face {} has {} vertices (need at least 3)",
-                                        s.polygons.size(), p.size()));
-    s.polygons.emplace_back(p.begin(), p.end());
-  }
+  // "OFF BINARY" (and COFF, NOFF... BINARY): OpenMesh reads it; it has no comments to strip.
+  const bool binary =
+      text.substr(0, std::min(text.find('\n'), size_t(64))).find("BINARY") != std::string::npos;
+  if (!binary && looksBinary(text)) throw InputError(src, "binary data, not an OFF file");
+  std::array<long long, 2> counts{-1, -1};
+  const std::string clean = binary ? text : offWithoutComments(text, src, counts);
+  if (!binary && hasNonFiniteToken(clean)) throw InputError(src, "non-finite coordinate (NaN/Inf)");
+  SoupImporter in;
+  const bool ok = readWithOpenMesh(clean, "off", binary, in);
+  if (!ok || (!binary && (in.points.size() != size_t(counts[0]) ||
+                          in.polygons.size() != size_t(counts[1]) || !offTokensSuffice(clean, in))))
+    throw InputError(src, parseFailure(text, "OFF"));
+  Soup s = toSoup(in, src, "OFF");
+  coloursAsMaterials(in, s);
   return s;
 }
 
 Soup readStl(const std::string& text, const std::string& src) {
-  // Binary STL: 80-byte header, uint32 count, 50 bytes per facet. CGAL's reader keys vertices
-  // in a std::map, where NaN breaks the ordering: rule NaN/Inf out here first.
-  const bool ascii_start = text.compare(0, 5, "solid") == 0 && !looksBinary(text);
-  if (!ascii_start) {
+  // Binary STL: 80-byte header, uint32 count, 50 bytes per facet; many start with "solid" too.
+  const bool ascii = text.compare(0, 5, "solid") == 0 && !looksBinary(text);
+  if (!ascii) {
     if (text.size() < 84) throw InputError(src, "too short for a binary STL file (truncated?)");
     uint32_t n = 0;
     std::memcpy(&n, text.data() + 80, 4);
@@ -446,22 +604,13 @@ Soup readStl(const std::string& text, const std::string& src) {
         if (!std::isfinite(v))
           throw InputError(src, fmt::format("triangle {}: non-finite value (NaN/Inf)", f));
       }
+  } else if (hasNonFiniteToken(
+                 std::string_view(text).substr(std::min(text.find('\n'), text.size())))) {
+    throw InputError(src, "non-finite coordinate (NaN/Inf)");
   }
-  std::istringstream in(text);
-  std::vector<Point> points;
-  std::vector<std::array<std::size_t, 3>> facets;
-  bool ok = false;
-  try {
-    ok = CGAL::IO::read_STL(in, points, facets, CGAL::parameters::verbose(false));
-  } catch (const std::bad_alloc&) {
-    ok = false;
-  }
-  if (!ok) throw InputError(src, parseFailure(text, "STL"));
-  Soup s;
-  convertPoints(points, s, src);
-  for (const auto& f : facets)
-    s.polygons.push_back({uint32_t(f[0]), uint32_t(f[1]), uint32_t(f[2])});
-  return s;
+  SoupImporter in;
+  if (!readWithOpenMesh(text, "stl", !ascii, in)) throw InputError(src, parseFailure(text, "STL"));
+  return toSoup(in, src, "STL");
 }
 
 }  // namespace
@@ -481,16 +630,10 @@ MeshSoup readMeshFile(const fs::path& file) {
       break;
     }
   if (only_space) throw InputError(src, "empty file (whitespace only)");
-  Soup s;
-  if (ext == ".obj")
-    s = readObj(text, src);
-  else if (ext == ".ply")
-    s = readPly(text, src);
-  else if (ext == ".off")
-    s = readOff(text, src);
-  else
-    s = readStl(text, src);
-  return s;
+  if (ext == ".obj") return readObj(text, src);
+  if (ext == ".ply") return readPly(text, src);
+  if (ext == ".off") return readOff(text, src);
+  return readStl(text, src);
 }
 
 }  // namespace windworn::detail

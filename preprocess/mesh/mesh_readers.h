@@ -1,5 +1,5 @@
-// The mesh file readers (OBJ, PLY, OFF, STL; mesh_readers.cpp): a file to the polygon soup that
-// cleanMesh (mesh_io.cpp) turns into a TriMesh.
+// The mesh file readers (OBJ, PLY, OFF, STL through OpenMesh::IO and a shim; mesh_readers.cpp): a
+// file to the polygon soup that cleanMesh (mesh_io.cpp) turns into a TriMesh.
 #pragma once
 
 #include <array>
@@ -16,9 +16,12 @@ struct MeshSoup {
   std::vector<std::vector<uint32_t>> polygons;
   std::vector<uint8_t> material;  // per polygon, empty = none
   std::vector<std::string> material_names;
+  std::vector<std::string> notes;  // what the reader ignored (labels, colours), one line each
 };
 
-/// Reads OBJ, PLY (ascii/binary), OFF or STL by extension (case-insensitive). Throws
+/// Reads OBJ, PLY (ascii/binary), OFF (ascii/binary) or STL (ascii/binary) by extension
+/// (case-insensitive). Material ids: OBJ usemtl groups, a PLY face property of integers in
+/// [0, 255], or face/vertex colours that look like groups (see mesh_readers.cpp). Throws
 /// InputError("FILE: problem") for unknown extensions and missing, empty, truncated or garbage
 /// files, and for NaN/Inf coordinates and out-of-range indices.
 MeshSoup readMeshFile(const std::filesystem::path& file);

@@ -38,6 +38,7 @@ struct PreprocessReport {
   size_t merged_vertices = 0, degenerate_faces = 0;
   size_t boundary_edges = 0, non_manifold_edges = 0;
   std::vector<std::string> material_names;  // index = material id
+  std::vector<std::string> input_notes;     // what the reader ignored (labels, colours)
 
   // Cleaning and shell/base stages (mesh pipeline)
   size_t duplicate_faces = 0;        // faces dropped because another had the same 3 vertices

@@ -1,5 +1,6 @@
-// Tests of mesh loading and cleaning (preprocess/mesh/): every format (OBJ with usemtl,
-// ascii and binary PLY with a face material property, OFF, ascii and binary STL) written here,
+// Tests of mesh loading and cleaning (preprocess/mesh/, OpenMesh::IO and its shim): every format
+// (OBJ with usemtl, ascii and binary PLY with a face material property, other integer labels
+// and face/vertex colours, OFF, ascii and binary STL) written here,
 // the cleaning counts (merged vertices, degenerate and duplicate faces, triangulated polygons,
 // boundary and non-manifold edges, orientation), and bad input: every failure is an InputError
 // whose one-line message names the file and the problem.
@@ -209,6 +210,129 @@ TEST_F(MeshIo, PlyAsciiAndBinaryWithMaterialProperty) {
     EXPECT_NEAR(signedVolume(m), 1.0 / 6.0, 1e-7);
     EXPECT_DOUBLE_EQ(m.positions[3][2], 1.0);
   }
+}
+
+// The cube as PLY with one int face property `name` (values `ids`, one per quad) or, when
+// `colours` is given, per-face (or per-vertex, `vertex_colours`) red/green/blue. `format`: ascii
+// or binary_little_endian.
+std::string cubePly(const std::string& format, const std::string& name,
+                    const std::vector<int32_t>& ids,
+                    const std::vector<std::array<uint8_t, 3>>& colours = {},
+                    bool vertex_colours = false) {
+  const bool face_colours = !colours.empty() && !vertex_colours;
+  std::string s = "ply\nformat " + format +
+                  " 1.0\nelement vertex 8\nproperty float x\nproperty float y\nproperty float z\n";
+  if (vertex_colours) s += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  s += "element face 6\nproperty list uchar int vertex_indices\n";
+  if (!ids.empty()) s += "property int " + name + "\n";
+  if (face_colours) s += "property uchar red\nproperty uchar green\nproperty uchar blue\n";
+  s += "end_header\n";
+  const bool ascii = format == "ascii";
+  auto put = [&](const auto& value) {
+    if (ascii)
+      s += std::to_string(+value) + " ";
+    else
+      s.append(reinterpret_cast<const char*>(&value), sizeof value);
+  };
+  auto endLine = [&] {
+    if (ascii) s += "\n";
+  };
+  for (size_t v = 0; v < 8; ++v) {
+    for (double c : kCube[v]) put(float(c));
+    if (vertex_colours)
+      for (uint8_t c : colours[v]) put(c);
+    endLine();
+  }
+  for (size_t f = 0; f < 6; ++f) {
+    put(uint8_t(4));
+    for (int v : kQuads[f]) put(int32_t(v));
+    if (!ids.empty()) put(ids[f]);
+    if (face_colours)
+      for (uint8_t c : colours[f]) put(c);
+    endLine();
+  }
+  return s;
+}
+
+TEST_F(MeshIo, PlyIntegerFacePropertyAsMaterials) {
+  for (const std::string format : {"ascii", "binary_little_endian"}) {
+    SCOPED_TRACE(format);
+    PreprocessReport r;
+    const TriMesh m = loadMesh(
+        write("labels_" + format + ".ply", cubePly(format, "label", {0, 0, 1, 1, 2, 0})), &r);
+    ASSERT_EQ(m.faces.size(), 12u);
+    EXPECT_EQ(m.face_material, (std::vector<uint8_t>{0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 0, 0}));
+    EXPECT_EQ(r.material_names, (std::vector<std::string>{"0", "1", "2"}));
+    EXPECT_TRUE(r.input_notes.empty());
+    // Any integer property name works (segment ids, part numbers).
+    const TriMesh p =
+        loadMesh(write("parts_" + format + ".ply", cubePly(format, "part", {3, 3, 3, 3, 3, 4})));
+    EXPECT_EQ(p.face_material, (std::vector<uint8_t>{3, 3, 3, 3, 3, 3, 3, 3, 3, 3, 4, 4}));
+  }
+}
+
+TEST_F(MeshIo, PlyLabelsOutsideMaterialRangeAreIgnoredNotRefused) {
+  // Scanned meshes label unclassified faces -1; the mesh is still a mesh.
+  for (const std::string format : {"ascii", "binary_little_endian"}) {
+    SCOPED_TRACE(format);
+    PreprocessReport r;
+    const TriMesh m = loadMesh(
+        write("unlabelled_" + format + ".ply", cubePly(format, "label", {-1, 0, 7, 7, 300, 0})),
+        &r);
+    EXPECT_EQ(m.faces.size(), 12u);
+    EXPECT_TRUE(m.face_material.empty());
+    EXPECT_TRUE(r.material_names.empty());
+    ASSERT_EQ(r.input_notes.size(), 1u);
+    EXPECT_NE(r.input_notes[0].find("'label'"), std::string::npos) << r.input_notes[0];
+    EXPECT_NE(r.input_notes[0].find("[-1, 300]"), std::string::npos) << r.input_notes[0];
+  }
+}
+
+TEST_F(MeshIo, PlyFaceColoursAsGroupsWhenTheyLookLikeGroups) {
+  const std::array<uint8_t, 3> red{200, 10, 10}, grey{128, 128, 128};
+  for (const std::string format : {"ascii", "binary_little_endian"}) {
+    SCOPED_TRACE(format);
+    // Bottom and top red, the four sides grey: the sides are one connected band, but red is
+    // two separate regions: not groups.
+    PreprocessReport split;
+    const TriMesh a = loadMesh(write("split_" + format + ".ply",
+                                     cubePly(format, "", {}, {red, red, grey, grey, grey, grey})),
+                               &split);
+    EXPECT_TRUE(a.face_material.empty());
+    ASSERT_EQ(split.input_notes.size(), 1u);
+    EXPECT_NE(split.input_notes[0].find("connected"), std::string::npos) << split.input_notes[0];
+    // Bottom red, the rest grey: two connected regions, two materials in order of first use.
+    PreprocessReport r;
+    const TriMesh m = loadMesh(write("colours_" + format + ".ply",
+                                     cubePly(format, "", {}, {red, grey, grey, grey, grey, grey})),
+                               &r);
+    EXPECT_EQ(m.face_material, (std::vector<uint8_t>{0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1}));
+    EXPECT_EQ(r.material_names, (std::vector<std::string>{"#c80a0a", "#808080"}));
+    EXPECT_TRUE(r.input_notes.empty());
+    // One colour everywhere: nothing to group.
+    const TriMesh one =
+        loadMesh(write("grey_" + format + ".ply", cubePly(format, "", {}, std::vector(6, grey))));
+    EXPECT_TRUE(one.face_material.empty());
+  }
+}
+
+TEST_F(MeshIo, PlyVertexColoursShadingIsIgnored) {
+  // Eight different vertex colours (a gradient): no face has one colour, nothing is grouped.
+  std::vector<std::array<uint8_t, 3>> gradient;
+  for (uint8_t v = 0; v < 8; ++v) gradient.push_back({uint8_t(30 * v), 0, 0});
+  PreprocessReport r;
+  const TriMesh m =
+      loadMesh(write("gradient.ply", cubePly("binary_little_endian", "", {}, gradient, true)), &r);
+  EXPECT_EQ(m.faces.size(), 12u);
+  EXPECT_TRUE(m.face_material.empty());
+  ASSERT_EQ(r.input_notes.size(), 1u);
+  EXPECT_NE(r.input_notes[0].find("vary within faces"), std::string::npos) << r.input_notes[0];
+  // Vertex colours constant per region (the bottom corners red, the top corners grey) colour
+  // the faces whose corners agree; the sides mix both: ignored as well.
+  std::vector<std::array<uint8_t, 3>> halves(8, {128, 128, 128});
+  for (int v = 0; v < 4; ++v) halves[size_t(v)] = {200, 10, 10};
+  EXPECT_TRUE(
+      loadMesh(write("halves.ply", cubePly("ascii", "", {}, halves, true))).face_material.empty());
 }
 
 TEST_F(MeshIo, OffWithDuplicatesDegenerateAndDuplicateFaces) {
