@@ -2,10 +2,11 @@
 // span at most a given fraction of its bbox diagonal are closed with
 // CGAL::Polygon_mesh_processing::triangulate_refine_and_fair_hole (a minimal-weight
 // triangulation of the loop, refined to the density around it, then faired to tangent
-// continuity with Eigen), so that a scan with missing patches becomes the solid it was and the
-// wind erodes it as one. Larger loops are left open: the outer shell then wraps both sides of
-// that sheet. Fill faces are appended after the input's faces, flagged in TriMesh::face_fill,
-// and take the majority material of the faces around their loop.
+// continuity with Eigen) on the pipeline's halfedge mesh (OpenMesh, mesh/halfedge_mesh.h), so
+// that a scan with missing patches becomes the solid it was and the wind erodes it as one. Larger
+// loops are left open: the outer shell then wraps both sides of that sheet. Fill faces are appended
+// after the input's faces, flagged in TriMesh::face_fill, and take the majority material of the
+// faces around their loop.
 #include <algorithm>
 #include <cmath>
 #include <iterator>
@@ -23,6 +24,7 @@ namespace windworn {
 namespace {
 
 using Mesh = detail::CgalMesh;
+using Traits = detail::CgalTraits;
 namespace PMP = CGAL::Polygon_mesh_processing;
 
 double triangleArea(const TriMesh& m, size_t f) {
@@ -36,28 +38,28 @@ HoleFillStats fillHoles(TriMesh& mesh, double max_extent) {
   const detail::EdgeCounts edges = detail::countEdges(detail::edgeUses(mesh));
   if (edges.boundary == 0) return st;
   Mesh sm;
-  if (!detail::toSurfaceMesh(mesh, sm)) {
+  if (!detail::toHalfedgeMesh(mesh, sm)) {
     // A non-manifold vertex or edge: no halfedge structure to fill on. The loops stay open.
     st.non_manifold = true;
     return st;
   }
-  std::vector<Mesh::Halfedge_index> cycles;
+  std::vector<Traits::halfedge_descriptor> cycles;
   PMP::extract_boundary_cycles(sm, std::back_inserter(cycles));
   st.holes = cycles.size();
 
   const size_t input_faces = mesh.faces.size();
   std::vector<uint8_t> material = mesh.face_material;
-  for (const Mesh::Halfedge_index start : cycles) {
+  for (const Traits::halfedge_descriptor start : cycles) {
     // The loop's extent (largest distance between two of its vertices) and the material of the
     // faces around it.
     std::vector<glm::dvec3> loop;
     std::unordered_map<uint8_t, size_t> votes;
     for (const auto h : CGAL::halfedges_around_face(start, sm)) {
-      const auto& p = sm.point(sm.target(h));
-      loop.push_back({p.x(), p.y(), p.z()});
-      const auto f = sm.face(sm.opposite(h));
-      if (!material.empty() && f != Mesh::null_face() && f.idx() < input_faces)
-        ++votes[material[f.idx()]];
+      const auto& p = sm.point(target(h, sm));
+      loop.push_back({p[0], p[1], p[2]});
+      const auto f = face(opposite(h, sm), sm);
+      if (!material.empty() && f != Traits::null_face() && size_t(f.idx()) < input_faces)
+        ++votes[material[size_t(f.idx())]];
     }
     double extent = 0;
     for (size_t i = 0; i < loop.size(); ++i)
@@ -68,8 +70,8 @@ HoleFillStats fillHoles(TriMesh& mesh, double max_extent) {
       ++st.open;
       continue;
     }
-    std::vector<Mesh::Face_index> new_faces;
-    std::vector<Mesh::Vertex_index> new_vertices;
+    std::vector<Traits::face_descriptor> new_faces;
+    std::vector<Traits::vertex_descriptor> new_vertices;
     const auto result = PMP::triangulate_refine_and_fair_hole(
         sm, start, std::back_inserter(new_faces), std::back_inserter(new_vertices),
         CGAL::parameters::fairing_continuity(1));
@@ -87,14 +89,14 @@ HoleFillStats fillHoles(TriMesh& mesh, double max_extent) {
         mat = id;
       }
     if (!material.empty()) {
-      material.resize(sm.number_of_faces(), 0);
-      for (const auto f : new_faces) material[f.idx()] = mat;
+      material.resize(sm.n_faces(), 0);
+      for (const auto f : new_faces) material[size_t(f.idx())] = mat;
     }
   }
   if (st.filled == 0) return st;
 
   // Nothing was removed, so indices are kept: input faces first, fill faces after them.
-  TriMesh filled = detail::fromSurfaceMesh(sm);
+  TriMesh filled = detail::fromHalfedgeMesh(sm);
   WINDWORN_CHECK(filled.faces.size() >= input_faces &&
                  filled.positions.size() >= mesh.positions.size());
   st.faces_added = filled.faces.size() - input_faces;

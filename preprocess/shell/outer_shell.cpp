@@ -3,7 +3,8 @@
 // the AABB-tree machinery: the outward orientation of the input's components relative to the
 // shell, and the checks of a closed mesh (watertight, self-intersection free via
 // CGAL::Polygon_mesh_processing::does_self_intersect, outward, enclosing another mesh) that
-// validate both the shell and the base.
+// validate both the shell and the base. CGAL runs on the halfedge mesh (OpenMesh's TriMesh,
+// mesh/halfedge_mesh.h) through its BGL adapter.
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -32,8 +33,8 @@ namespace {
 using Kernel = detail::CgalKernel;
 using Point = Kernel::Point_3;
 using Mesh = detail::CgalMesh;
-using detail::fromSurfaceMesh;
-using detail::toSurfaceMesh;
+using detail::fromHalfedgeMesh;
+using detail::toHalfedgeMesh;
 using Primitive = CGAL::AABB_face_graph_triangle_primitive<Mesh>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, Primitive>>;
 namespace PMP = CGAL::Polygon_mesh_processing;
@@ -58,8 +59,8 @@ TriMesh outerShell(const TriMesh& mesh, double alpha, double offset) {
   for (const auto& f : mesh.faces) faces.push_back({f[0], f[1], f[2]});
   Mesh wrap;
   CGAL::alpha_wrap_3(points, faces, alpha, offset, wrap);
-  if (wrap.is_empty()) throw Error("alpha_wrap_3 produced an empty shell");
-  TriMesh shell = fromSurfaceMesh(wrap);
+  if (wrap.n_faces() == 0) throw Error("alpha_wrap_3 produced an empty shell");
+  TriMesh shell = fromHalfedgeMesh(wrap);
   if (signedVolume(shell) < 0)
     for (auto& t : shell.faces) std::swap(t[1], t[2]);
   return shell;
@@ -81,7 +82,7 @@ size_t orientTowardShell(TriMesh& mesh, const TriMesh& shell) {
     i = j;
   }
   Mesh sm;
-  toSurfaceMesh(shell, sm);
+  toHalfedgeMesh(shell, sm);
   Tree tree(faces(sm).first, faces(sm).second, sm);
   tree.accelerate_distance_queries();
   std::vector<double> vote(mesh.faces.size(), 0.0);
@@ -119,7 +120,7 @@ std::string ClosedMeshCheck::problem() const {
 ClosedMeshCheck checkClosedMesh(const TriMesh& mesh, const TriMesh& inside) {
   ClosedMeshCheck r;
   Mesh sm;
-  const bool built = toSurfaceMesh(mesh, sm);
+  const bool built = toHalfedgeMesh(mesh, sm);
   const detail::EdgeCounts ec = detail::countEdges(detail::edgeUses(mesh));
   bool manifold_vertices = built;
   if (built) {
@@ -133,7 +134,7 @@ ClosedMeshCheck checkClosedMesh(const TriMesh& mesh, const TriMesh& inside) {
         (void)h;
         ++around;
       }
-      if (around != uses[v.idx()]) manifold_vertices = false;
+      if (around != uses[size_t(v.idx())]) manifold_vertices = false;
     }
   }
   r.watertight = built && manifold_vertices && ec.boundary == 0 && ec.non_manifold == 0 &&
