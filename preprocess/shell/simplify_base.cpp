@@ -1,6 +1,7 @@
 // The base mesh (docs/design.md §2 step 3, seed §3.2.1): QEM edge collapses of the outer shell
-// (CGAL Surface_mesh_simplification, Garland–Heckbert plane policies) under a veto filter for
-// the seed's two constraints, and the height-field check used to validate the result.
+// (CGAL Surface_mesh_simplification, Garland–Heckbert plane policies, on the halfedge mesh:
+// OpenMesh's TriMesh through CGAL's BGL adapter, mesh/cgal_mesh.h) under a veto filter for the
+// seed's two constraints, and the height-field check used to validate the result.
 //
 // Input samples: every input face centroid (normal: the crease-aware interpolated normal a bake
 // sees there) and every input vertex (area-weighted normal). Each sample is assigned to the base
@@ -28,17 +29,22 @@
 #include <unordered_map>
 #include <vector>
 
+// The BGL adapter for OpenMesh (and CGAL's BGL helpers) before the simplification headers: their
+// templates call is_border etc. unqualified on OpenMesh handles, which ADL does not find.
+#include <CGAL/boost/graph/graph_traits_TriMesh_ArrayKernelT.h>
+#include <CGAL/boost/graph/helpers.h>
+
 #include <CGAL/AABB_traits.h>
 #include <CGAL/AABB_tree.h>
 #include <CGAL/AABB_triangle_primitive.h>
 #include <CGAL/Exact_predicates_inexact_constructions_kernel.h>
-#include <CGAL/Surface_mesh.h>
 #include <CGAL/Surface_mesh_simplification/Edge_collapse_visitor_base.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/Count_stop_predicate.h>
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/GarlandHeckbert_plane_policies.h>
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 #include <fmt/format.h>
 
+#include "mesh/cgal_mesh.h"
 #include "mesh/mesh_topology.h"
 #include "windworn/error.h"
 #include "windworn/mesh_preprocess.h"
@@ -49,7 +55,8 @@ namespace {
 using Kernel = CGAL::Exact_predicates_inexact_constructions_kernel;
 using Point = Kernel::Point_3;
 using Triangle = Kernel::Triangle_3;
-using Mesh = CGAL::Surface_mesh<Point>;
+using Mesh = detail::CgalMesh;  // OpenMesh through CGAL's BGL adapter
+using Traits = detail::CgalTraits;
 using TriangleVector = std::vector<Triangle>;
 using TrianglePrimitive = CGAL::AABB_triangle_primitive<Kernel, TriangleVector::const_iterator>;
 using TriangleTree = CGAL::AABB_tree<CGAL::AABB_traits<Kernel, TrianglePrimitive>>;
@@ -59,6 +66,9 @@ constexpr double kPi = 3.14159265358979323846;
 
 glm::dvec3 toDvec3(const Point& p) {
   return {p.x(), p.y(), p.z()};
+}
+glm::dvec3 toDvec3(const Mesh::Point& p) {
+  return {p[0], p[1], p[2]};
 }
 using windworn::toDvec3;
 Point toPoint(const glm::dvec3& p) {
@@ -205,12 +215,12 @@ struct Context {
 
   // The star of the candidate collapse, and the pending re-assignment.
   struct StarFace {
-    Mesh::Face_index face;
+    Traits::face_descriptor face;
     glm::dvec3 a, b, c;  // new triangle (the moved vertex replaced by the placement)
     glm::dvec3 normal;   // unit normal of the new triangle
   };
   std::vector<StarFace> star;
-  std::vector<Mesh::Face_index> removed;
+  std::vector<Traits::face_descriptor> removed;
   struct Pending {
     uint32_t sample;
     uint32_t star;
@@ -250,12 +260,12 @@ class VetoFilter {
     };
     double old_quality = 1.0;
     for (const auto v : {v0, v1}) {
-      for (const auto h : CGAL::halfedges_around_target(m.halfedge(v), m)) {
-        const auto f = m.face(h);
-        if (f == Mesh::null_face()) continue;
-        std::array<Mesh::Vertex_index, 3> tv;
+      for (const auto h : CGAL::halfedges_around_target(halfedge(v, m), m)) {
+        const auto f = face(h, m);
+        if (f == Traits::null_face()) continue;
+        std::array<Traits::vertex_descriptor, 3> tv;
         int k = 0;
-        for (const auto w : CGAL::vertices_around_face(m.halfedge(f), m)) tv[size_t(k++)] = w;
+        for (const auto w : CGAL::vertices_around_face(halfedge(f, m), m)) tv[size_t(k++)] = w;
         const bool has0 = tv[0] == v0 || tv[1] == v0 || tv[2] == v0;
         const bool has1 = tv[0] == v1 || tv[1] == v1 || tv[2] == v1;
         glm::dvec3 p[3], np[3];
@@ -271,7 +281,7 @@ class VetoFilter {
             if (!(has0 && has1)) moved_sum = moved_sum + cornerNormal(np, i);
             continue;
           }
-          auto& d = delta(w.idx());
+          auto& d = delta(uint32_t(w.idx()));
           d = d - cornerNormal(p, i);
           if (!(has0 && has1)) d = d + cornerNormal(np, i);
         }
@@ -298,7 +308,7 @@ class VetoFilter {
 
     // Samples of the star (kept and removed faces) onto the new faces.
     c.pending.clear();
-    auto check_face = [&](Mesh::Face_index f) -> int {
+    auto check_face = [&](Traits::face_descriptor f) -> int {
       for (const uint32_t si : c.face_samples[f.idx()]) {
         const Sample& s = c.samples[si];
         double best = std::numeric_limits<double>::max();
@@ -372,9 +382,9 @@ class VetoFilter {
       ++c.stats.vetoed_rays;
       return boost::none;
     }
-    auto normal_of = [&](Mesh::Vertex_index w) {
+    auto normal_of = [&](Traits::vertex_descriptor w) {
       for (const auto& [id, sum] : c.pending_normals)
-        if (id == w.idx()) return normalizeOrZero(sum);
+        if (id == uint32_t(w.idx())) return normalizeOrZero(sum);
       return normalizeOrZero(c.vnsum[w.idx()]);
     };
     auto bad_edge = [&](const glm::dvec3& pa, const glm::dvec3& na, const glm::dvec3& pb,
@@ -387,7 +397,7 @@ class VetoFilter {
       return false;
     };
     for (const auto& [w, sum] : c.pending_normals) {
-      const glm::dvec3 pw = toDvec3(m.point(Mesh::Vertex_index(w)));
+      const glm::dvec3 pw = toDvec3(m.point(Traits::vertex_descriptor(int(w))));
       const glm::dvec3 nw = normalizeOrZero(sum);
       if (bad_ray(pw, nw) || bad_edge(q, nq, pw, nw)) {
         ++c.stats.vetoed_rays;
@@ -396,7 +406,7 @@ class VetoFilter {
     }
     // Centroids of the new faces (their normals: the corners' new normals).
     for (const auto& sf : c.star) {
-      const auto h = m.halfedge(sf.face);
+      const auto h = halfedge(sf.face, m);
       glm::dvec3 n{0, 0, 0};
       for (const auto w : CGAL::vertices_around_face(h, m))
         n = n + ((w == v0 || w == v1) ? nq : normal_of(w));
@@ -413,6 +423,16 @@ class VetoFilter {
 
  private:
   Context* c_;
+};
+
+/// The edges the simplification may not collapse, as a property map (one flag per edge index).
+struct ProtectedEdges {
+  using key_type = Traits::edge_descriptor;
+  using value_type = bool;
+  using reference = bool;
+  using category = boost::readable_property_map_tag;
+  const std::vector<uint8_t>* flags;
+  friend bool get(const ProtectedEdges& p, key_type e) { return (*p.flags)[e.idx()] != 0; }
 };
 
 class Visitor : public SMS::Edge_collapse_visitor_base<Mesh> {
@@ -491,14 +511,7 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
   c.original_tree.build();
 
   Mesh m;
-  m.reserve(Mesh::size_type(shell.positions.size()), Mesh::size_type(3 * shell.faces.size() / 2),
-            Mesh::size_type(shell.faces.size()));
-  for (const auto& p : shell.positions) m.add_vertex(toPoint(p));
-  for (const auto& f : shell.faces) {
-    const auto fd =
-        m.add_face(Mesh::Vertex_index(f[0]), Mesh::Vertex_index(f[1]), Mesh::Vertex_index(f[2]));
-    if (fd == Mesh::null_face()) throw Error("outer shell is not a 2-manifold mesh");
-  }
+  if (!detail::toHalfedgeMesh(shell, m)) throw Error("outer shell is not a 2-manifold mesh");
 
   // Initial assignment: each sample to its closest shell face.
   {
@@ -530,7 +543,7 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
   }
 
   // Protected edges: an end within protect_radius of a protect point (hash grid of the points).
-  auto protected_edge = m.add_property_map<Mesh::Edge_index, bool>("e:protected", false).first;
+  std::vector<uint8_t> protected_flags(m.n_edges(), 0);
   if (!options.protect.empty() && options.protect_radius > 0) {
     const double cell = options.protect_radius;
     auto key = [&](const glm::dvec3& p, int dx, int dy, int dz) {
@@ -558,12 +571,12 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
               }
           }
       if (!near) continue;
-      for (const auto h : CGAL::halfedges_around_target(m.halfedge(v), m))
-        protected_edge[m.edge(h)] = true;
+      for (const auto h : CGAL::halfedges_around_target(halfedge(v, m), m))
+        protected_flags[edge(h, m).idx()] = 1;
     }
   }
 
-  const size_t edges_now = m.number_of_edges();
+  const size_t edges_now = m.n_edges();
   const size_t target_edges = options.target_faces * 3 / 2;
   c.progress = false;
   c.progress_every = std::max<size_t>(1, edges_now / 10);
@@ -575,21 +588,10 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
                            .get_placement(gh.get_placement())
                            .filter(VetoFilter(&c))
                            .visitor(Visitor(&c))
-                           .edge_is_constrained_map(protected_edge));
+                           .edge_is_constrained_map(ProtectedEdges{&protected_flags}));
   }
-  m.collect_garbage();
-  TriMesh base;
-  std::vector<uint32_t> index(m.number_of_vertices(), 0);
-  for (auto v : m.vertices()) {
-    index[v.idx()] = uint32_t(base.positions.size());
-    base.positions.push_back(toArray(toDvec3(m.point(v))));
-  }
-  for (auto f : m.faces()) {
-    std::array<uint32_t, 3> t{};
-    int k = 0;
-    for (auto v : CGAL::vertices_around_face(m.halfedge(f), m)) t[size_t(k++)] = index[v.idx()];
-    base.faces.push_back(t);
-  }
+  m.garbage_collection();
+  TriMesh base = detail::fromHalfedgeMesh(m);
   if (stats) *stats = c.stats;
   return base;
 }
