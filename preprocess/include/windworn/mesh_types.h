@@ -1,6 +1,8 @@
 // Plain triangle meshes passed between the stages of the mesh pipeline: loading and
-// cleaning, the outer shell, the simplified base, and the atlas/bake stage. Double precision;
-// CGAL and OpenMesh types stay inside the .cpp files that use them.
+// cleaning, the outer shell, the simplified base, and the atlas/bake stage. Double precision.
+// The stages that need a halfedge structure (hole filling, alpha wrap, closed-mesh checks,
+// simplification) build OpenMesh's TriMesh from it (preprocess/mesh/halfedge_mesh.h) and run
+// CGAL on that through CGAL's BGL adapter; CGAL and OpenMesh stay out of the public headers.
 #pragma once
 
 #include <array>

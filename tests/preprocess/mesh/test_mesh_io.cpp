@@ -271,6 +271,23 @@ TEST_F(MeshIo, PlyIntegerFacePropertyAsMaterials) {
   }
 }
 
+TEST_F(MeshIo, AsciiPlyByteLabelsOfSeveralDigits) {
+  // A uchar face property followed by another property, values of two and three digits (OpenMesh
+  // alone reads an ascii char property one character at a time).
+  std::string s =
+      "ply\nformat ascii 1.0\nelement vertex 4\nproperty float x\nproperty float y\n"
+      "property float z\nelement face 4\nproperty list uchar int vertex_indices\n"
+      "property uchar material\nproperty float quality\nend_header\n"
+      "0 0 0\n1 0 0\n0 1 0\n0 0 1\n";
+  s += "3 0 2 1 12 0.5\n3 0 1 3 200 0.25\n3 0 3 2 12 1\n3 1 2 3 7 0\n";
+  PreprocessReport r;
+  const TriMesh m = loadMesh(write("bytes.ply", s), &r);
+  ASSERT_EQ(m.faces.size(), 4u);
+  EXPECT_EQ(m.face_material, (std::vector<uint8_t>{12, 200, 12, 7}));
+  EXPECT_EQ(r.material_names.size(), 201u);
+  EXPECT_GT(signedVolume(m), 0);
+}
+
 TEST_F(MeshIo, PlyLabelsOutsideMaterialRangeAreIgnoredNotRefused) {
   // Scanned meshes label unclassified faces -1; the mesh is still a mesh.
   for (const std::string format : {"ascii", "binary_little_endian"}) {
