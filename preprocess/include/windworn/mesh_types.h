@@ -1,6 +1,8 @@
 // Plain triangle meshes passed between the stages of the mesh pipeline: loading and
-// cleaning, the outer shell, the simplified base, and the atlas/bake stage. Double precision;
-// CGAL and OpenMesh types stay inside the .cpp files that use them.
+// cleaning, the outer shell, the simplified base, and the atlas/bake stage. Double precision.
+// The stages that need a halfedge structure (hole filling, alpha wrap, closed-mesh checks,
+// simplification) build OpenMesh's TriMesh from it (preprocess/mesh/halfedge_mesh.h) and run
+// CGAL on that through CGAL's BGL adapter; CGAL and OpenMesh stay out of the public headers.
 #pragma once
 
 #include <array>
@@ -38,6 +40,7 @@ struct PreprocessReport {
   size_t merged_vertices = 0, degenerate_faces = 0;
   size_t boundary_edges = 0, non_manifold_edges = 0;
   std::vector<std::string> material_names;  // index = material id
+  std::vector<std::string> input_notes;     // what the reader ignored (labels, colours)
 
   // Cleaning and shell/base stages (mesh pipeline)
   size_t duplicate_faces = 0;        // faces dropped because another had the same 3 vertices
