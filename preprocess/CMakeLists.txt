@@ -8,7 +8,7 @@
 #   driver/  preprocessMesh: the mesh pipeline end to end                    windworn::preprocess
 # common/ holds the private helpers the stages share (parallel loop, vector helpers, seam taps).
 # Public headers live in include/windworn/ (one folder for all stages). CGAL is included only by
-# mesh/mesh_io.cpp, mesh/fill_holes.cpp, shell/*.cpp, atlas/bake.cpp and
+# mesh/fill_holes.cpp, shell/outer_shell.cpp, shell/simplify_base.cpp, atlas/bake.cpp and
 # export/self_intersections.cpp; mesh files are read with OpenMesh::IO (mesh/mesh_readers.cpp).
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
