@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "windworn/bundle.h"
 #include "windworn/mesh_types.h"
@@ -42,6 +43,19 @@ struct MeshPreprocessOptions {
   int gutter = 4;                   // --gutter: gutter width, texels; [2, 64]
   int threads = 0;                  // --threads: worker threads, 0 = all cores; [0, 256]
   bool progress = true;             // --quiet clears it: one line per stage on stderr
+
+  // The quality bars the bundle is checked against after the bake (docs/design.md §2), and the
+  // retries when one is missed (preprocessMesh).
+  double max_hausdorff = 0.005;     // --max-hausdorff: hausdorff_rel at most; (0, 1]
+  double min_hit_fraction = 0.995;  // --min-hit-fraction: ray_hit_fraction at least; [0, 1]
+  int max_violations = 0;           // --max-violations: heightfield_violations at most; >= 0
+  double quality_budget = 0;        // --quality-budget: seconds for the whole run, retries
+                                    //   included; a retry starts only while the seconds so far
+                                    //   plus the last attempt's fit in it; 0 = three times the
+                                    //   first attempt (at least 20 s); [0, 86400]
+  int quality_retries = 4;          // --quality-retries: at most this many retries; [0, 8]
+  bool accept_quality = false;      // --accept-quality: write the best attempt even when it
+                                    //   misses a bar (manifest quality_targets_met: false)
 };
 
 /// Loads OBJ, PLY (ascii/binary), OFF or STL (by extension, case-insensitive) and cleans it:
@@ -188,9 +202,30 @@ struct BaseResult {
 BaseResult buildBase(TriMesh& original, const MeshPreprocessOptions& options,
                      const std::string& source, PreprocessReport* report = nullptr);
 
+/// A missed quality bar: which, the value, the bar.
+struct QualityMiss {
+  std::string bar;  // "hausdorff_rel", "ray_hit_fraction", "heightfield_violations", "base"
+  double value = 0, limit = 0;
+  std::string describe() const;  // e.g. "hausdorff_rel 0.0093 > 0.005 (1.9x the bar)"
+};
+
+/// The bars of `options` against the metrics in `report`; empty when all are met.
+std::vector<QualityMiss> qualityMisses(const PreprocessReport& report,
+                                       const MeshPreprocessOptions& options);
+
+/// Throws InputError naming `source` when float32 (the bundle's maps) cannot hold the shape:
+/// coordinates beyond 1e18 (squared lengths overflow), an extent below 1e-18, or coordinates so
+/// far from the origin relative to the extent that float32's spacing there exceeds 1e-4 of the
+/// bbox diagonal.
+void checkFloatRange(const Bbox& bbox, const std::string& source);
+
 /// The whole pipeline: load and clean, shell, simplify, validate (retrying with stricter
-/// settings; InputError when no valid base can be built), atlas and bake, manifest. Progress on
-/// stderr when options.progress. `report` (optional) receives everything measured.
+/// settings; InputError when no valid base can be built), atlas and bake, manifest; then the
+/// quality bars. A missed bar is retried with what it points at (a finer wrap, more base faces
+/// and a tighter height-field angle, larger hole fills) within options.quality_budget; when the
+/// best attempt still misses, InputError (one line: the file, the bar, by how much, what to try)
+/// unless options.accept_quality. manifest "quality_targets_met" says which. Progress on stderr
+/// when options.progress. `report` (optional) receives everything measured (of the attempt kept).
 ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreprocessOptions& options,
                            PreprocessReport* report = nullptr);
 
