@@ -1,6 +1,9 @@
 // `windworn preprocess SOURCE -o MODEL`: a built-in shape through the parametric producer or a
 // mesh file through the mesh pipeline into a model bundle. Flags of the other kind of source
-// are refused, not ignored.
+// are refused, not ignored; the output path is checked before the work starts; a mesh whose
+// bundle misses a quality bar is an error unless --accept-quality (preprocessMesh).
+#include <unistd.h>
+
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -24,8 +27,32 @@ namespace {
 const std::vector<std::string> kParametricFlags = {"--base-vertices", "--major-radius",
                                                    "--minor-radius", "--radius", "--height"};
 const std::vector<std::string> kMeshFlags = {
-    "--base-faces", "--alpha",         "--offset",     "--outer-bound", "--heightfield-angle",
-    "--retries",    "--shell-retries", "--fill-holes", "--threads"};
+    "--base-faces",        "--alpha",           "--offset",           "--outer-bound",
+    "--heightfield-angle", "--retries",         "--shell-retries",    "--fill-holes",
+    "--threads",           "--max-hausdorff",   "--min-hit-fraction", "--max-violations",
+    "--quality-budget",    "--quality-retries", "--accept-quality"};
+
+/// The output checks before any work (so a bad path fails in milliseconds, not after the whole
+/// pipeline): the parent is a writable directory, and the output is not the input, not a file
+/// and not a non-empty directory other than a model bundle (writeModelBundle replaces it).
+void checkModelOutput(const fs::path& output, const std::string& source) {
+  std::error_code ec;
+  const fs::path parent = output.parent_path().empty() ? fs::path(".") : output.parent_path();
+  if (!fs::is_directory(parent, ec))
+    throw InputError(output.string(), "output directory's parent does not exist");
+  if (::access(parent.c_str(), W_OK | X_OK) != 0)
+    throw InputError(output.string(),
+                     "cannot write output: " + parent.string() + " is not writable");
+  if (fs::exists(source, ec) && fs::exists(output, ec) && fs::equivalent(source, output, ec))
+    throw InputError(output.string(), "is the input; write the model bundle elsewhere");
+  if (!fs::exists(output, ec)) return;
+  if (!fs::is_directory(output, ec))
+    throw InputError(output.string(), "exists and is not a bundle directory");
+  if (!fs::is_empty(output, ec) && !fs::exists(output / "manifest.json", ec))
+    throw InputError(output.string(),
+                     "exists and is not a model bundle (a non-empty directory without "
+                     "manifest.json would be replaced)");
+}
 
 }  // namespace
 
@@ -75,10 +102,28 @@ Subcommand addPreprocessCommand(CLI::App& app) {
                   "Mesh: fill holes up to this size / bbox diagonal (0: none)")
       ->capture_default_str();
   cmd->add_option("--threads", m.threads, "Mesh: worker threads (0: all cores)");
+  cmd->add_option("--max-hausdorff", m.max_hausdorff, "Mesh: quality bar, max hausdorff_rel")
+      ->capture_default_str();
+  cmd->add_option("--min-hit-fraction", m.min_hit_fraction,
+                  "Mesh: quality bar, min ray_hit_fraction")
+      ->capture_default_str();
+  cmd->add_option("--max-violations", m.max_violations,
+                  "Mesh: quality bar, max heightfield_violations")
+      ->capture_default_str();
+  cmd->add_option("--quality-budget", m.quality_budget,
+                  "Mesh: seconds for the run with its retries (0: 3x the first attempt, >= 20 s)")
+      ->capture_default_str();
+  cmd->add_option("--quality-retries", m.quality_retries,
+                  "Mesh: at most this many retries for missed quality bars")
+      ->capture_default_str();
+  cmd->add_flag("--accept-quality", m.accept_quality,
+                "Mesh: write the bundle even when a quality bar is missed "
+                "(manifest quality_targets_met: false)");
   cmd->add_flag("-q,--quiet", f->quiet, "No progress on stderr");
   return {cmd, [f, cmd] {
             const auto t0 = std::chrono::steady_clock::now();
             ModelBundle model;
+            checkModelOutput(f->output, f->source);
             if (f->source.rfind("builtin:", 0) == 0) {
               rejectFlags(*cmd, kMeshFlags, "applies to mesh files only, not to " + f->source);
               f->parametric.shape = f->source.substr(8);
