@@ -2,13 +2,25 @@
 // the six kernels and the refreshes from profiling events after warm-up, per-kernel ms, bytes moved
 // per step, the bandwidth of a triad kernel on the same device in the same run, their ratio, and
 // the scalar C++ reference's ms per step; the renderer's lines; the mesh pipeline's seconds per
-// stage and quality metrics on the bunny at 1024^2. One JSON object per line on stdout.
+// stage and quality metrics on the bunny at 1024^2. One JSON object per line on stdout. With
+// --corpus DIR instead: the corpus sweep (every mesh file under DIR through `windworn preprocess`
+// in a child process each: outcome, seconds, peak memory, metrics or the error line).
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
 #include <unistd.h>
+
 #include <algorithm>
+#include <cctype>
+#include <cerrno>
 #include <chrono>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -33,6 +45,11 @@ struct BenchOptions {
   // Meshes for the preprocess benchmark (--mesh); empty: the bunny of the libcgal-demo corpus
   // when it is installed.
   std::vector<std::string> meshes;
+  // The corpus sweep (--corpus DIR): every mesh file under DIR through `windworn preprocess` in
+  // a child process each, instead of the benchmarks.
+  std::string corpus;
+  int resolution = 512;  // --resolution of the sweep
+  double timeout = 600;  // --timeout: seconds per mesh before the child is killed
 };
 
 /// Best-of-N triad bandwidth in GB/s (12 bytes per element: two reads and a write).
@@ -98,16 +115,15 @@ void preprocessBench(const BenchOptions& options) {
     MeshPreprocessOptions mo;
     mo.resolution = 1024;
     mo.progress = false;
+    mo.accept_quality = true;  // the figures either way; quality_targets_met says which
     PreprocessReport r;
     const auto t0 = std::chrono::steady_clock::now();
-    (void)preprocessMesh(mesh, mo, &r);
+    const ModelBundle model = preprocessMesh(mesh, mo, &r);
     const double total =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     nlohmann::json stages = nlohmann::json::object();
     for (const auto& [name, sec] : r.seconds) stages[name] = sec;
-    const bool quality = r.hausdorff_rel <= 0.005 && r.ray_hit_fraction >= 0.995 &&
-                         r.heightfield_violations == 0 && r.base_watertight &&
-                         !r.base_self_intersects;
+    const bool quality = model.manifest.value("quality_targets_met", false);
     nlohmann::json line = {{"bench", "preprocess"},
                            {"mesh", fs::path(mesh).filename().string()},
                            {"input_faces", r.input_faces},
@@ -128,7 +144,161 @@ void preprocessBench(const BenchOptions& options) {
   if (!extracted.empty()) fs::remove_all(extracted);
 }
 
+/// One mesh of a corpus sweep: `windworn preprocess FILE -o TMP --resolution R --quiet` in a child
+/// process (its own process group, so a timeout kills all of it), its exit status, wall seconds,
+/// peak resident memory (wait4's ru_maxrss) and the last line of its stderr.
+struct ChildRun {
+  int exit_code = -1;  // -1: killed by a signal
+  int signal = 0;
+  bool timed_out = false;
+  double seconds = 0, peak_rss_mb = 0;
+  std::string last_line;
+};
+
+ChildRun runPreprocessChild(const std::string& mesh, const std::filesystem::path& out,
+                            const std::filesystem::path& log, int resolution, double timeout) {
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
+  const std::string res = std::to_string(resolution);
+  std::vector<std::string> args = {self,         "preprocess",   mesh, "-o",
+                                   out.string(), "--resolution", res,  "--quiet"};
+  const auto t0 = std::chrono::steady_clock::now();
+  const pid_t pid = ::fork();
+  if (pid < 0) throw Error(std::string("fork: ") + std::strerror(errno));
+  if (pid == 0) {
+    ::setpgid(0, 0);
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+      ::close(fd);
+    }
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ::execv(self.c_str(), argv.data());
+    ::_exit(127);
+  }
+  ::setpgid(pid, pid);
+  ChildRun run;
+  int status = 0;
+  struct rusage usage {};
+  for (;;) {
+    const pid_t done = ::wait4(pid, &status, WNOHANG, &usage);
+    if (done == pid) break;
+    if (done < 0 && errno != EINTR) throw Error(std::string("wait4: ") + std::strerror(errno));
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (!run.timed_out && s > timeout) {
+      run.timed_out = true;
+      ::kill(-pid, SIGKILL);
+    }
+    ::usleep(20000);
+  }
+  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  run.peak_rss_mb = double(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
+  if (WIFEXITED(status)) run.exit_code = WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) run.signal = WTERMSIG(status);
+  std::ifstream in(log);
+  for (std::string line; std::getline(in, line);)
+    if (!line.empty()) run.last_line = line;
+  return run;
+}
+
+/// True for the mesh files the pipeline reads (by extension, case-insensitive).
+bool isMeshFile(const std::filesystem::path& p) {
+  std::string ext = p.extension().string();
+  for (char& c : ext) c = char(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".off" || ext == ".obj" || ext == ".ply" || ext == ".stl";
+}
+
+/// `windworn bench --corpus DIR`: every mesh file under DIR (recursively, sorted), one JSON line
+/// each with its outcome: "meets_bars" (exit 0 and the manifest's metrics meet the bars),
+/// "clear_error" (exit 2 with its one line), or "other" (a crash, a kill, a timeout, exit 1, or
+/// exit 0 with a missed bar); then a summary line with the counts.
+int corpusSweep(const BenchOptions& options) {
+  namespace fs = std::filesystem;
+  const fs::path dir = options.corpus;
+  if (!fs::is_directory(dir)) throw InputError(options.corpus, "not a directory");
+  if (options.resolution < 64 || options.resolution > 8192)
+    throw InputError("--resolution", fmt::format("{} outside [64, 8192]", options.resolution));
+  if (!(options.timeout > 0)) throw InputError("--timeout", "must be positive");
+  std::vector<fs::path> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir))
+    if (e.is_regular_file() && isMeshFile(e.path())) files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  const fs::path work = fs::temp_directory_path() / fmt::format("windworn-corpus-{}", ::getpid());
+  fs::create_directories(work);
+  const MeshPreprocessOptions bars;  // the default quality bars
+  std::map<std::string, int> counts = {{"meets_bars", 0}, {"clear_error", 0}, {"other", 0}};
+  const auto t0 = std::chrono::steady_clock::now();
+  for (const fs::path& file : files) {
+    const fs::path out = work / "model", log = work / "log.txt";
+    fs::remove_all(out);
+    const ChildRun run =
+        runPreprocessChild(file.string(), out, log, options.resolution, options.timeout);
+    nlohmann::json line = {{"bench", "corpus"},
+                           {"file", fs::relative(file, dir).string()},
+                           {"resolution", options.resolution},
+                           {"seconds", run.seconds},
+                           {"peak_rss_mb", run.peak_rss_mb},
+                           {"exit", run.exit_code}};
+    std::string outcome = "other";
+    if (run.timed_out) {
+      line["error"] = fmt::format("timeout after {} s", options.timeout);
+    } else if (run.signal) {
+      line["error"] = fmt::format("killed by signal {} ({})", run.signal, strsignal(run.signal));
+    } else if (run.exit_code == 2) {
+      outcome = "clear_error";
+      line["error"] = run.last_line;
+    } else if (run.exit_code == 0) {
+      nlohmann::json manifest;
+      std::ifstream in(out / "manifest.json");
+      try {
+        in >> manifest;
+      } catch (const std::exception&) {
+        manifest = nlohmann::json::object();
+      }
+      const nlohmann::json q = manifest.value("quality", nlohmann::json::object());
+      line["metrics"] = {
+          {"hausdorff_rel", q.value("hausdorff_rel", -1.0)},
+          {"ray_hit_fraction", q.value("ray_hit_fraction", -1.0)},
+          {"heightfield_violations", q.value("heightfield_violations", -1)},
+          {"atlas_coverage", q.value("atlas_coverage", -1.0)},
+          {"base_faces", manifest.value("base_faces", -1)},
+          {"charts", manifest.value("charts", -1)},
+          {"attempts",
+           manifest.contains("preprocess")
+               ? manifest["preprocess"].value("attempts", nlohmann::json::array()).size()
+               : 0}};
+      const double h = q.value("hausdorff_rel", 1e30), hit = q.value("ray_hit_fraction", -1.0);
+      const long v = q.value("heightfield_violations", long(1) << 40);
+      if (h <= bars.max_hausdorff && hit >= bars.min_hit_fraction && v <= bars.max_violations)
+        outcome = "meets_bars";
+      else
+        line["error"] = "exit 0 with a missed bar";
+    } else {
+      line["error"] = fmt::format("exit {}: {}", run.exit_code, run.last_line);
+    }
+    line["outcome"] = outcome;
+    ++counts[outcome];
+    std::cout << line.dump() << std::endl;
+    std::cerr << fmt::format("windworn: {:<44} {:<11} {:7.1f} s {:7.0f} MB  {}\n",
+                             fs::relative(file, dir).string(), outcome, run.seconds,
+                             run.peak_rss_mb, line.value("error", ""));
+  }
+  fs::remove_all(work);
+  nlohmann::json summary = {
+      {"bench", "corpus_summary"},
+      {"dir", dir.string()},
+      {"resolution", options.resolution},
+      {"meshes", files.size()},
+      {"seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+  for (const auto& [k, n] : counts) summary[k] = n;
+  std::cout << summary.dump() << std::endl;
+  return 0;
+}
+
 int runBench(const BenchOptions& options) {
+  if (!options.corpus.empty()) return corpusSweep(options);
   OpenClContext cl;
   const DeviceInfo info = cl.info();
   const std::vector<int> sizes = {512, 1024, 2048};
@@ -217,7 +387,19 @@ Subcommand addBenchCommand(CLI::App& app) {
   cmd->add_flag("--json", options->json, "JSON lines only (the default output is JSON too)");
   cmd->add_option("--mesh", options->meshes,
                   "Mesh to preprocess at 1024^2 (repeatable; default: the libcgal-demo bunny)");
-  return {cmd, [options] { return runBench(*options); }};
+  cmd->add_option("--corpus", options->corpus,
+                  "Sweep: preprocess every mesh file under DIR (recursively) in a child process "
+                  "each, one JSON line per mesh and a summary (instead of the benchmarks)");
+  cmd->add_option("--resolution", options->resolution, "Sweep: atlas size in texels")
+      ->capture_default_str();
+  cmd->add_option("--timeout", options->timeout, "Sweep: seconds per mesh before it is killed")
+      ->capture_default_str();
+  return {cmd, [options, cmd] {
+            for (const char* flag : {"--resolution", "--timeout"})
+              if (cmd->count(flag) && options->corpus.empty())
+                throw InputError(flag, "applies to --corpus only");
+            return runBench(*options);
+          }};
 }
 
 }  // namespace windworn
