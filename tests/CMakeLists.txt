@@ -14,14 +14,16 @@ add_library(windworn_test_support INTERFACE)
 add_library(windworn::test_support ALIAS windworn_test_support)
 target_include_directories(windworn_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
-# windworn_add_test(NAME LABEL unit|opencl|gl|corpus SOURCES... LIBS ... [TIMEOUT s])
+# windworn_add_test(NAME LABEL unit|opencl|gl|sample|corpus SOURCES... LIBS ... [TIMEOUT s])
 # Labels: `unit` needs no device and runs in seconds (`ctest -L unit` is the fast loop);
-# `opencl` runs kernels on PoCL; `gl` renders through OSMesa/llvmpipe; `corpus` runs the mesh
-# pipeline on the libcgal-demo corpus (minutes).
+# `opencl` runs kernels on PoCL; `gl` renders through OSMesa/llvmpipe; `sample` runs the mesh
+# pipeline on a fast sample of the libcgal-demo corpus (about a minute); `corpus` on the whole
+# corpus (minutes).
 function(windworn_add_test name)
   cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS;DEFINITIONS" ${ARGN})
-  if(NOT ARG_LABEL MATCHES "^(unit|opencl|gl|corpus)$")
-    message(FATAL_ERROR "windworn_add_test(${name}): LABEL must be unit, opencl, gl or corpus")
+  if(NOT ARG_LABEL MATCHES "^(unit|opencl|gl|sample|corpus)$")
+    message(FATAL_ERROR
+      "windworn_add_test(${name}): LABEL must be unit, opencl, gl, sample or corpus")
   endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)

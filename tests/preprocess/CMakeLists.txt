@@ -24,28 +24,34 @@ windworn_add_test(test_export LABEL unit
   SOURCES export/test_export.cpp
   LIBS windworn::preprocess)
 
-# Slow: the pipeline (shell and base stages, preprocessMesh, `windworn run`) on the libcgal-demo
-# corpus, extracted here at configure time (only the meshes the tests use). Skipped when the
-# archive is not installed.
+# The checks of `windworn preprocess` around the pipeline (quality bars and their flags and
+# retries, --accept-quality, the output path before the work, float32 range) on small meshes.
+windworn_add_test(test_quality_gate LABEL unit
+  SOURCES driver/test_quality_gate.cpp
+  LIBS windworn::preprocess)
+target_include_directories(test_quality_gate PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)
+
+# The pipeline (shell and base stages, preprocessMesh, `windworn run`, the corpus sweep) on the
+# libcgal-demo corpus, every surface mesh of it extracted here at configure time. Skipped when
+# the archive is not installed.
 set(WINDWORN_CORPUS_ARCHIVE /usr/share/doc/libcgal-dev/data.tar.gz)
 set(WINDWORN_CORPUS_DIR ${CMAKE_BINARY_DIR}/corpus)
-set(_corpus_meshes bunny00.off armadillo.off knot1.off eight.off fandisk.off
-  elephant-with-holes.off)
-if(EXISTS ${WINDWORN_CORPUS_ARCHIVE})
-  set(_corpus_missing FALSE)
-  foreach(_m IN LISTS _corpus_meshes)
-    if(NOT EXISTS ${WINDWORN_CORPUS_DIR}/data/meshes/${_m})
-      set(_corpus_missing TRUE)
-    endif()
-  endforeach()
-  if(_corpus_missing)
-    list(TRANSFORM _corpus_meshes PREPEND data/meshes/ OUTPUT_VARIABLE _corpus_patterns)
-    file(ARCHIVE_EXTRACT INPUT ${WINDWORN_CORPUS_ARCHIVE} DESTINATION ${WINDWORN_CORPUS_DIR}
-      PATTERNS ${_corpus_patterns})
-  endif()
+if(EXISTS ${WINDWORN_CORPUS_ARCHIVE} AND NOT EXISTS ${WINDWORN_CORPUS_DIR}/meshes.extracted)
+  file(ARCHIVE_EXTRACT INPUT ${WINDWORN_CORPUS_ARCHIVE} DESTINATION ${WINDWORN_CORPUS_DIR}
+    PATTERNS "data/meshes/*")
+  file(TOUCH ${WINDWORN_CORPUS_DIR}/meshes.extracted)
 endif()
 # ~3 min on 2 cores: the whole pipeline at 1024^2 per mesh.
 windworn_add_test(test_mesh_corpus LABEL corpus TIMEOUT 900
   SOURCES driver/test_mesh_pipeline.cpp
   LIBS windworn::preprocess windworn::render OpenImageIO::OpenImageIO
   DEFINITIONS WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}")
+
+# A fast sample of the corpus in the default run: small meshes of every kind (multi-component,
+# open, self-intersecting, coloured, holed, planar) through `windworn preprocess` at 256^2, each
+# meeting the bars or giving its clear error.
+windworn_add_test(test_corpus_sample LABEL sample TIMEOUT 300
+  SOURCES driver/test_corpus_sample.cpp
+  LIBS windworn::preprocess
+  DEFINITIONS WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}")
+target_include_directories(test_corpus_sample PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)

@@ -1,0 +1,94 @@
+// A fast sample of the libcgal-demo corpus (WINDWORN_CORPUS_DIR, extracted at configure time)
+// through `windworn preprocess` at 256^2, one input of each kind the corpus holds: several
+// components, open sheets and open boxes, holes, self-intersections, colours, and the inputs
+// with no surface to wrap. Each either meets the quality bars (exit 0, manifest
+// quality_targets_met and its metrics within the bars) or gives its clear error (exit 2, one
+// line naming the file and the problem, no output written).
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <ostream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "cli_test_util.h"
+
+#ifndef WINDWORN_CORPUS_DIR
+#define WINDWORN_CORPUS_DIR ""
+#endif
+
+namespace windworn {
+namespace {
+namespace fs = std::filesystem;
+
+struct SampleMesh {
+  const char* file;
+  const char* what;
+  const char* error;  // nullptr: meets the bars; else a part of its one-line error
+};
+
+void PrintTo(const SampleMesh& m, std::ostream* os) {
+  *os << m.file;
+}
+
+const SampleMesh kSample[] = {
+    {"tetra_intersected_by_triangle.off", "self-intersecting: a tetrahedron crossed by a triangle",
+     nullptr},
+    {"colored_tetra.ply", "per-vertex colours and normals (PLY)", nullptr},
+    {"mesh_with_colors.off", "per-vertex colours (COFF), an open sheet", nullptr},
+    {"cube-ouvert.off", "an open box", nullptr},
+    {"hole.off", "a hole", nullptr},
+    {"corner_with_hole.off", "an open corner with a hole", nullptr},
+    {"cube4-shuffled.off", "several components", nullptr},
+    {"3torus.off", "genus 3", nullptr},
+    {"triangle.off", "a single triangle", "fewer than 4 faces"},
+    {"quad.off", "a single planar quad", "fewer than 4 faces"},
+};
+
+fs::path corpusFile(const char* name) {
+  return fs::path(WINDWORN_CORPUS_DIR) / "data" / "meshes" / name;
+}
+
+std::string caseName(const ::testing::TestParamInfo<SampleMesh>& info) {
+  std::string n = info.param.file;
+  n = n.substr(0, n.find('.'));
+  for (char& c : n)
+    if (!isalnum(static_cast<unsigned char>(c))) c = '_';
+  return n;
+}
+
+class CorpusSample : public ::testing::TestWithParam<SampleMesh> {};
+
+TEST_P(CorpusSample, MeetsTheBarsOrGivesItsClearError) {
+  const fs::path file = corpusFile(GetParam().file);
+  if (!fs::exists(file)) GTEST_SKIP() << file << " not found (libcgal-demo not installed?)";
+  const test::TempDir dir("corpus-sample");
+  const fs::path out = dir / "model";
+  const test::CliResult r = test::runCommand(
+      dir, "preprocess " + file.string() + " -o " + out.string() + " --resolution 256 -q");
+  if (GetParam().error) {
+    test::expectInputError(r, file.string() + ": ");
+    EXPECT_NE(r.log.find(GetParam().error), std::string::npos) << r.log;
+    EXPECT_FALSE(fs::exists(out));
+    EXPECT_FALSE(test::leftovers(dir));
+    return;
+  }
+  ASSERT_EQ(r.code, 0) << r.log;
+  nlohmann::json m;
+  std::ifstream(out / "manifest.json") >> m;
+  EXPECT_TRUE(m["quality_targets_met"].get<bool>());
+  const nlohmann::json& q = m["quality"];
+  EXPECT_LE(q["hausdorff_rel"].get<double>(), 0.005);
+  EXPECT_GE(q["ray_hit_fraction"].get<double>(), 0.995);
+  EXPECT_EQ(q["heightfield_violations"].get<int>(), 0);
+  std::printf("%-36s %-55s hausdorff_rel %.2e, ray_hit_fraction %.5f, %zu attempt(s)\n",
+              GetParam().file, GetParam().what, q["hausdorff_rel"].get<double>(),
+              q["ray_hit_fraction"].get<double>(), m["preprocess"]["attempts"].size());
+}
+
+INSTANTIATE_TEST_SUITE_P(Meshes, CorpusSample, ::testing::ValuesIn(kSample), caseName);
+
+}  // namespace
+}  // namespace windworn
