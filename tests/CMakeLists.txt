@@ -14,16 +14,18 @@ add_library(windworn_test_support INTERFACE)
 add_library(windworn::test_support ALIAS windworn_test_support)
 target_include_directories(windworn_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/support)
 
-# windworn_add_test(NAME LABEL unit|opencl|gl|sample|corpus SOURCES... LIBS ... [TIMEOUT s])
+# windworn_add_test(NAME LABEL unit|opencl|gl|sample|corpus|corpus_full SOURCES... LIBS ...
+#                   [TIMEOUT s])
 # Labels: `unit` needs no device and runs in seconds (`ctest -L unit` is the fast loop);
 # `opencl` runs kernels on PoCL; `gl` renders through OSMesa/llvmpipe; `sample` runs the mesh
-# pipeline on a fast sample of the libcgal-demo corpus (about a minute); `corpus` on the whole
-# corpus (minutes).
+# pipeline on a fast sample of the libcgal-demo corpus (about a minute); `corpus` on six meshes
+# of it in depth (minutes); `corpus_full` sweeps all of it (hours: the release test preset
+# leaves it out, the `corpus` test preset runs it).
 function(windworn_add_test name)
   cmake_parse_arguments(ARG "" "LABEL;TIMEOUT" "SOURCES;LIBS;DEFINITIONS" ${ARGN})
-  if(NOT ARG_LABEL MATCHES "^(unit|opencl|gl|sample|corpus)$")
-    message(FATAL_ERROR
-      "windworn_add_test(${name}): LABEL must be unit, opencl, gl, sample or corpus")
+  if(NOT ARG_LABEL MATCHES "^(unit|opencl|gl|sample|corpus|corpus_full)$")
+    message(FATAL_ERROR "windworn_add_test(${name}): LABEL must be unit, opencl, gl, sample, "
+      "corpus or corpus_full")
   endif()
   if(NOT ARG_TIMEOUT)
     set(ARG_TIMEOUT 600)

@@ -124,16 +124,39 @@ bool missed(const std::vector<QualityMiss>& misses, const char* bar) {
                      [&](const QualityMiss& m) { return m.bar == bar; });
 }
 
+/// The atlas's texel spacing over the bbox diagonal: the texel quads of the displaced surface cut
+/// sharp corners by up to about that much.
+double texelSpacingRel(const Attempt& a) {
+  const double density = a.model.manifest["quality"].value("texel_density", 0.0);
+  return density > 0 ? 1.0 / (density * a.report.diagonal) : 0.0;
+}
+
+/// True when a finer wrap did not lower a missed Hausdorff distance: the last finer wrap lowered
+/// it by less than 10% (it is to parts no ray from outside sees, inner surfaces of
+/// self-intersecting input and cavities, or the atlas's texels cut sharp corners by it).
+bool finerWrapUseless(const nlohmann::json& history) {
+  const nlohmann::json* prev = nullptr;
+  const nlohmann::json* cur = nullptr;
+  for (const nlohmann::json& h : history)
+    if (h.contains("hausdorff_rel")) {
+      prev = cur;
+      cur = &h;
+    }
+  return prev && (*cur)["alpha_rel"].get<double>() < (*prev)["alpha_rel"].get<double>() &&
+         (*cur)["hausdorff_rel"].get<double>() >= 0.9 * (*prev)["hausdorff_rel"].get<double>();
+}
+
 /// The settings of the next attempt from what the missed bars point at: hausdorff (parts the
-/// wrap bridged or the base does not follow) and no base at all -> a finer wrap (half alpha
-/// and offset); height-field violations -> twice the base faces and a 15 degrees tighter
-/// height-field angle, and from the second such retry on (or when the shell itself has
+/// wrap bridged) and no base at all -> a finer wrap (half alpha and offset; not when it cannot
+/// help, finerWrapUseless); height-field violations -> twice the base faces and a 15 degrees
+/// tighter height-field angle, and from the second such retry on (or when the shell itself has
 /// violations) a finer wrap too; hit fraction -> larger hole fills while holes are left open,
 /// else a finer wrap. False when nothing is left to change.
 bool retrySettings(const std::vector<QualityMiss>& misses, const Attempt* last,
-                   MeshPreprocessOptions& o, const MeshPreprocessOptions& given,
-                   std::string& change) {
-  bool finer = missed(misses, "hausdorff_rel") || missed(misses, "base");
+                   const nlohmann::json& history, MeshPreprocessOptions& o,
+                   const MeshPreprocessOptions& given, std::string& change) {
+  bool finer =
+      missed(misses, "base") || (missed(misses, "hausdorff_rel") && !finerWrapUseless(history));
   bool faces = false, fill = false;
   if (missed(misses, "heightfield_violations")) {
     faces = o.base_faces < 500000;
@@ -168,15 +191,20 @@ bool retrySettings(const std::vector<QualityMiss>& misses, const Attempt* last,
 }
 
 /// What the user can try for the bars an attempt missed, with the settings last tried.
-std::string suggestion(const std::vector<QualityMiss>& misses, const MeshPreprocessOptions& o) {
+std::string suggestion(const std::vector<QualityMiss>& misses, const Attempt& last,
+                       const MeshPreprocessOptions& o) {
   std::vector<std::string> s;
-  if (missed(misses, "hausdorff_rel") || missed(misses, "base"))
+  const double texel = texelSpacingRel(last);
+  if (missed(misses, "hausdorff_rel") && last.report.hausdorff_rel <= texel)
+    s.push_back(fmt::format("a larger --resolution (a texel spans {:.2g} of the diagonal)", texel));
+  else if (missed(misses, "hausdorff_rel") || missed(misses, "base"))
     s.push_back(fmt::format("a smaller --alpha (tried down to {:.4g})", o.alpha_rel));
   if (missed(misses, "heightfield_violations"))
     s.push_back(fmt::format("more --base-faces (tried up to {})", o.base_faces));
   if (missed(misses, "ray_hit_fraction"))
     s.push_back(fmt::format("a larger --fill-holes (tried up to {:.4g})", o.fill_holes_rel));
-  s.push_back("a larger --resolution");
+  if (s.empty() || !missed(misses, "hausdorff_rel") || last.report.hausdorff_rel > texel)
+    s.push_back("a larger --resolution");
   std::string out;
   for (const std::string& w : s) out += (out.empty() ? "" : ", ") + w;
   return out;
@@ -282,7 +310,7 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
   // Attempts: the options as given, then retries with what the missed bars point at, while
   // the budget allows. The best attempt (all bars met, else the smallest miss) is kept.
   MeshPreprocessOptions tried = options;
-  std::optional<Attempt> best;
+  std::optional<Attempt> best, latest;  // latest: the last attempt run, when not the best
   std::optional<InputError> first_error;
   nlohmann::json history = nlohmann::json::array();
   double budget = options.quality_budget;
@@ -312,8 +340,13 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
       h["error"] = first_error ? first_error->what() : "";
     }
     history.push_back(h);
-    const bool better = a && (!best || missScore(a->misses) < missScore(best->misses));
-    if (better) best = std::move(a);
+    const bool ran = a.has_value();
+    if (a && (!best || missScore(a->misses) < missScore(best->misses))) {
+      best = std::move(a);
+      latest.reset();
+    } else if (a) {
+      latest = std::move(a);
+    }
     if (best && best->misses.empty()) break;
     if (attempt == options.quality_retries) break;
     if (secondsSince(t_begin) + attempt_seconds > budget) {
@@ -321,10 +354,12 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
         std::fprintf(stderr, "windworn: quality budget of %.0f s spent: no more retries\n", budget);
       break;
     }
+    // What the attempt just run points at (no base at all when it threw).
+    const Attempt* last_ok = latest ? &*latest : best ? &*best : nullptr;
     const std::vector<QualityMiss> misses =
-        best ? best->misses : std::vector<QualityMiss>{{"base", 1, 0}};
+        ran ? last_ok->misses : std::vector<QualityMiss>{{"base", 1, 0}};
     std::string change;
-    if (!retrySettings(misses, best ? &*best : nullptr, tried, options, change)) break;
+    if (!retrySettings(misses, last_ok, history, tried, options, change)) break;
     if (options.progress)
       std::fprintf(stderr, "windworn: retry %d (%s): %s\n", attempt + 1,
                    describeMisses(misses).c_str(), change.c_str());
@@ -337,7 +372,7 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
         src, fmt::format("quality bars missed after {} attempt{} ({:.0f} s): {}; try {}, a larger "
                          "--quality-budget, or --accept-quality to write the bundle anyway",
                          history.size(), history.size() == 1 ? "" : "s", secondsSince(t_begin),
-                         describeMisses(a.misses), suggestion(a.misses, tried)));
+                         describeMisses(a.misses), suggestion(a.misses, a, tried)));
   if (!met && options.progress)
     std::fprintf(stderr, "windworn: quality bars missed (%s): written anyway (--accept-quality)\n",
                  describeMisses(a.misses).c_str());

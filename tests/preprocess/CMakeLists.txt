@@ -55,3 +55,10 @@ windworn_add_test(test_corpus_sample LABEL sample TIMEOUT 300
   LIBS windworn::preprocess
   DEFINITIONS WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}")
 target_include_directories(test_corpus_sample PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)
+
+# The whole corpus through `windworn bench --corpus` at 512^2: hours on 2 cores, so under its own
+# label, which the release test preset leaves out (`ctest --preset corpus` runs it).
+windworn_add_test(test_corpus_sweep LABEL corpus_full TIMEOUT 36000
+  SOURCES driver/test_corpus_sweep.cpp
+  LIBS windworn::preprocess
+  DEFINITIONS WINDWORN_CORPUS_DIR="${WINDWORN_CORPUS_DIR}")

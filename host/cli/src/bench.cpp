@@ -236,7 +236,7 @@ int corpusSweep(const BenchOptions& options) {
     const ChildRun run =
         runPreprocessChild(file.string(), out, log, options.resolution, options.timeout);
     nlohmann::json line = {{"bench", "corpus"},
-                           {"file", fs::relative(file, dir).string()},
+                           {"file", file.lexically_relative(dir).string()},
                            {"resolution", options.resolution},
                            {"seconds", run.seconds},
                            {"peak_rss_mb", run.peak_rss_mb},
@@ -282,7 +282,7 @@ int corpusSweep(const BenchOptions& options) {
     ++counts[outcome];
     std::cout << line.dump() << std::endl;
     std::cerr << fmt::format("windworn: {:<44} {:<11} {:7.1f} s {:7.0f} MB  {}\n",
-                             fs::relative(file, dir).string(), outcome, run.seconds,
+                             file.lexically_relative(dir).string(), outcome, run.seconds,
                              run.peak_rss_mb, line.value("error", ""));
   }
   fs::remove_all(work);
