@@ -2,7 +2,10 @@
 // and clean, fill the holes up to --fill-holes, outer shell (re-wrapped finer when the bake would
 // see bridged gaps), outward orientation of the input, constrained simplification to the base and
 // its validation (with stricter retries), then the atlas and bake stage (atlas.h), and the
-// manifest: input statistics, bbox and scale, every option, per-stage seconds, quality.
+// manifest: input statistics, bbox and scale, every option, per-stage seconds, quality. Then the
+// quality bars (docs/design.md §2): a missed bar reruns everything after loading with what it
+// points at, within the time budget; the best attempt is kept, and an InputError names what it
+// still misses unless accept_quality. Before any of it, the coordinates must fit float32.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -127,7 +130,8 @@ bool missed(const std::vector<QualityMiss>& misses, const char* bar) {
 /// The atlas's texel spacing over the bbox diagonal: the texel quads of the displaced surface cut
 /// sharp corners by up to about that much.
 double texelSpacingRel(const Attempt& a) {
-  const double density = a.model.manifest["quality"].value("texel_density", 0.0);
+  const double density =
+      a.model.manifest.value("quality", nlohmann::json::object()).value("texel_density", 0.0);
   return density > 0 ? 1.0 / (density * a.report.diagonal) : 0.0;
 }
 

@@ -5,14 +5,13 @@
 //   threshold flags reach the check (and the manifest); retries are recorded per attempt and
 //   stop at --quality-retries and the --quality-budget;
 //   checks before work: an output whose parent is missing or a file, an output that is a file
-//   or a non-empty directory that is not a model bundle, all fail in well under a second,
-//   before the mesh is even read (the mesh given is large garbage that would take longer);
+//   or a non-empty directory that is not a model bundle, all fail before the mesh is even read
+//   (the mesh given is garbage, whose error would come first otherwise);
 //   coordinates float32 cannot hold the shape in (near 1e38, or far from the origin for their
 //   extent): a clear error;
 //   qualityMisses and checkFloatRange as functions.
 #include <gtest/gtest.h>
 
-#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -134,14 +133,9 @@ TEST_F(QualityGate, RetriesStopAtTheBudget) {
 }
 
 TEST_F(QualityGate, OutputIsCheckedBeforeTheWork) {
-  // A big file that is not a mesh: reading it would fail only after seconds of parsing, so a
-  // fast error about the output shows the output came first.
-  const fs::path big = dir / "big.off";
-  {
-    std::ofstream out(big);
-    out << "OFF\n1000000 1 0\n";
-    for (int i = 0; i < 1000000; ++i) out << i << " 0.5 0.25\n";
-  }
+  // A file that is not a mesh: were the output checked after reading it (or after the work),
+  // the error would be about the mesh.
+  const fs::path garbage = test::writeText(dir / "garbage.off", "OFF\n4000 1 0\n0 0 0\n");
   const fs::path file = test::writeText(dir / "a-file", "not a bundle\n");
   const fs::path full = dir / "full";
   fs::create_directories(full);
@@ -157,12 +151,9 @@ TEST_F(QualityGate, OutputIsCheckedBeforeTheWork) {
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.out.string());
-    const auto t0 = std::chrono::steady_clock::now();
     const test::CliResult r =
-        run(fmt::format("preprocess {} -o {} -q", big.string(), c.out.string()));
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        run(fmt::format("preprocess {} -o {} -q", garbage.string(), c.out.string()));
     test::expectInputError(r, c.out.string() + ": " + c.problem);
-    EXPECT_LT(s, 1.0);
   }
   EXPECT_TRUE(fs::exists(full / "notes.txt"));
   EXPECT_EQ(test::readText(file), "not a bundle\n");
@@ -171,7 +162,7 @@ TEST_F(QualityGate, OutputIsCheckedBeforeTheWork) {
     fs::create_directories(locked);
     fs::permissions(locked, fs::perms::owner_read | fs::perms::owner_exec);
     test::expectInputError(
-        run(fmt::format("preprocess {} -o {} -q", big.string(), (locked / "m").string())),
+        run(fmt::format("preprocess {} -o {} -q", garbage.string(), (locked / "m").string())),
         "is not writable");
     fs::permissions(locked, fs::perms::owner_all);
   }
