@@ -154,8 +154,8 @@ bool finerWrapUseless(const nlohmann::json& history) {
 /// wrap bridged) and no base at all -> a finer wrap (half alpha and offset; not when it cannot
 /// help, finerWrapUseless); height-field violations -> twice the base faces and a 15 degrees
 /// tighter height-field angle, and from the second such retry on (or when the shell itself has
-/// violations) a finer wrap too; hit fraction -> larger hole fills while holes are left open,
-/// else a finer wrap. False when nothing is left to change.
+/// violations) a finer wrap too; hit fraction -> a finer wrap, and larger hole fills while holes
+/// are left open. False when nothing is left to change.
 bool retrySettings(const std::vector<QualityMiss>& misses, const Attempt* last,
                    const nlohmann::json& history, MeshPreprocessOptions& o,
                    const MeshPreprocessOptions& given, std::string& change) {
@@ -169,10 +169,10 @@ bool retrySettings(const std::vector<QualityMiss>& misses, const Attempt* last,
       finer = true;
   }
   if (missed(misses, "ray_hit_fraction")) {
-    if (last && last->report.holes.open > 0 && o.fill_holes_rel < 2.0)
-      fill = true;
-    else
-      finer = true;
+    // Rays miss through holes left open and through gaps the wrap bridged (between parts
+    // that nearly touch): both at once, as a retry costs as much as the first attempt or more.
+    fill = last && last->report.holes.open > 0 && o.fill_holes_rel < 2.0;
+    finer = true;
   }
   std::vector<std::string> what;
   if (finer && o.alpha_rel > 0.002) {

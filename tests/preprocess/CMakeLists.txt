@@ -26,8 +26,9 @@ windworn_add_test(test_export LABEL unit
 
 # The checks of `windworn preprocess` around the pipeline (quality bars and their flags and
 # retries, --accept-quality, the output path before the work, float32 range) on small meshes.
+# The corpus sweep (`windworn bench --corpus`) on a folder of small meshes.
 windworn_add_test(test_quality_gate LABEL unit
-  SOURCES driver/test_quality_gate.cpp
+  SOURCES driver/test_quality_gate.cpp driver/test_corpus_bench.cpp
   LIBS windworn::preprocess)
 target_include_directories(test_quality_gate PRIVATE ${PROJECT_SOURCE_DIR}/tests/host)
 
