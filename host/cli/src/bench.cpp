@@ -146,12 +146,13 @@ void preprocessBench(const BenchOptions& options) {
 
 /// One mesh of a corpus sweep: `windworn preprocess FILE -o TMP --resolution R --quiet` in a child
 /// process (its own process group, so a timeout kills all of it), its exit status, wall seconds,
-/// peak resident memory (wait4's ru_maxrss) and the last line of its stderr.
+/// CPU seconds and peak resident memory (wait4's rusage: on a shared machine the CPU seconds
+/// say more than the wall seconds) and the last line of its stderr.
 struct ChildRun {
   int exit_code = -1;  // -1: killed by a signal
   int signal = 0;
   bool timed_out = false;
-  double seconds = 0, peak_rss_mb = 0;
+  double seconds = 0, cpu_seconds = 0, peak_rss_mb = 0;
   std::string last_line;
 };
 
@@ -195,6 +196,8 @@ ChildRun runPreprocessChild(const std::string& mesh, const std::filesystem::path
   }
   run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   run.peak_rss_mb = double(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
+  run.cpu_seconds = double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
+                    1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
   if (WIFEXITED(status)) run.exit_code = WEXITSTATUS(status);
   if (WIFSIGNALED(status)) run.signal = WTERMSIG(status);
   std::ifstream in(log);
@@ -239,6 +242,7 @@ int corpusSweep(const BenchOptions& options) {
                            {"file", file.lexically_relative(dir).string()},
                            {"resolution", options.resolution},
                            {"seconds", run.seconds},
+                           {"cpu_seconds", run.cpu_seconds},
                            {"peak_rss_mb", run.peak_rss_mb},
                            {"exit", run.exit_code}};
     std::string outcome = "other";

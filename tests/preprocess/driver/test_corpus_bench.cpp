@@ -60,6 +60,7 @@ TEST(CorpusBench, OneLinePerMeshFileAndASummary) {
   EXPECT_EQ(sphere["exit"], 0);
   EXPECT_GT(sphere["seconds"].get<double>(), 0.0);
   EXPECT_GT(sphere["peak_rss_mb"].get<double>(), 10.0);  // a real child's ru_maxrss
+  EXPECT_GT(sphere["cpu_seconds"].get<double>(), 0.0);
   EXPECT_LE(sphere["metrics"]["hausdorff_rel"].get<double>(), 0.005);
   EXPECT_EQ(sphere["metrics"]["attempts"], 1);
   const nlohmann::json& tri = by_file["triangle.off"];
