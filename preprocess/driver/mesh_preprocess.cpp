@@ -404,6 +404,7 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
                 {"flipped_faces", r.flipped_faces},
                 {"boundary_edges", r.boundary_edges},
                 {"non_manifold_edges", r.non_manifold_edges},
+                {"notes", r.input_notes},
                 {"holes",
                  {{"loops", fill.holes},
                   {"filled", fill.filled},

@@ -510,46 +510,67 @@ Soup readPly(const std::string& text, const std::string& src) {
 // ---------------------------------------------------------------------------------------------
 // OFF (with COFF colours) and STL.
 
-/// The OFF text without '#' comments (OpenMesh's OFF reader takes them for numbers), after
-/// checking its header counts (ascii headers) against the file size; `counts` receives them.
+/// The OFF text as OpenMesh's OFF reader reads it correctly, after checking its header counts
+/// (ascii headers) against the file size; `counts` receives them. OpenMesh takes '#' comments for
+/// numbers, fails on blank lines before the keyword and misreads faces that carry a colour after
+/// their indices; so the text is rebuilt without comments and blank lines, and each face line
+/// keeps its count and indices only (OFF face colours are dropped; vertex colours stay).
 std::string offWithoutComments(const std::string& text, const std::string& src,
                                std::array<long long, 2>& counts) {
   counts = {-1, -1};
-  std::string out;
-  out.reserve(text.size());
-  size_t pos = 0;
-  while (pos < text.size()) {
+  std::vector<std::string_view> lines;  // non-blank, comments cut
+  for (size_t pos = 0; pos < text.size();) {
     size_t end = text.find('\n', pos);
     if (end == std::string::npos) end = text.size();
     const size_t hash = text.find('#', pos);
-    out.append(text, pos, (hash < end ? hash : end) - pos);
-    out.push_back('\n');
+    std::string_view line(text.data() + pos, (hash < end ? hash : end) - pos);
+    if (line.find_first_not_of(" \t\r\f\v") != std::string_view::npos) lines.push_back(line);
     pos = end + 1;
   }
-  std::vector<std::string_view> tok, all;
-  std::string_view rest(out);
-  while (!rest.empty() && all.size() < 3) {
-    const size_t end = std::min(rest.find('\n'), rest.size());
-    tokenize(rest.substr(0, end), tok);
-    all.insert(all.end(), tok.begin(), tok.end());
-    rest.remove_prefix(std::min(end + 1, rest.size()));
+  if (lines.empty()) throw InputError(src, "empty OFF file");
+  // The keyword and the counts on one line, or the keyword alone with the counts on the next.
+  std::vector<std::string_view> tok, header;
+  size_t body = 0;  // the first line after the counts
+  tokenize(lines[body++], header);
+  const auto isKeyword = [](std::string_view w) {
+    return w.size() >= 3 && w.substr(w.size() - 3) == "OFF";
+  };
+  if (header.size() == 1 && isKeyword(header[0]) && body < lines.size()) {
+    tokenize(lines[body++], tok);
+    header.insert(header.end(), tok.begin(), tok.end());
   }
-  if (all.empty()) throw InputError(src, "empty OFF file");
-  const std::string_view kw = all[0];
+  const std::string_view kw = header[0];
   size_t first = 0;
-  if (kw.size() >= 3 && kw.substr(kw.size() - 3) == "OFF")
+  if (isKeyword(kw))
     first = 1;
   else if (!(kw[0] >= '0' && kw[0] <= '9'))
     throw InputError(src, "not an OFF file (no OFF header)");
   long long nv = 0, nf = 0;
-  if (all.size() < first + 2 || !parseInt(all[first], nv) || !parseInt(all[first + 1], nf) ||
-      nv < 0 || nf < 0)
+  if (header.size() < first + 2 || !parseInt(header[first], nv) ||
+      !parseInt(header[first + 1], nf) || nv < 0 || nf < 0)
     throw InputError(src, "bad OFF header (vertex and face counts)");
   if (6.0 * double(nv) + 8.0 * double(nf) > double(text.size()))
     throw InputError(src, fmt::format("OFF header claims {} vertices and {} faces but the file is "
                                       "too short (truncated file?)",
                                       nv, nf));
   counts = {nv, nf};
+  // The header as the keyword and the counts on lines of their own.
+  std::string out = first ? std::string(kw) + "\n" : std::string();
+  for (size_t k = first; k < header.size(); ++k)
+    out += std::string(header[k]) + (k + 1 < header.size() ? " " : "\n");
+  for (size_t i = body; i < lines.size(); ++i) {
+    if (i >= body + size_t(nv)) {  // a face line: its count and that many indices
+      tokenize(lines[i], tok);
+      long long n = 0;
+      if (!tok.empty() && parseInt(tok[0], n) && n >= 0 && size_t(n) + 1 < tok.size()) {
+        for (size_t k = 0; k <= size_t(n); ++k)
+          out += std::string(tok[k]) + (k < size_t(n) ? " " : "\n");
+        continue;
+      }
+    }
+    out.append(lines[i]);
+    out.push_back('\n');
+  }
   return out;
 }
 

@@ -451,6 +451,8 @@ ModelBundle cube(int resolution) {
   MeshPreprocessOptions o;
   o.resolution = resolution;
   o.progress = false;
+  o.accept_quality = true;  // at 128^2 a texel spans more than the Hausdorff bar: the curvature
+                            // tests do not need the bar
   return preprocessMesh(dir / "cube.off", o);
 }
 
