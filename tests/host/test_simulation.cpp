@@ -251,8 +251,12 @@ TEST(Equations, ErosionAndDepositionMeetContinuouslyAtZeroCurvature) {
   sim.step();
   const PlanarImage height = sim.readMap("height");
   const double h_flat = sim.params().basic_wind * sim.params().materials[0].r[3];
+  // H's slope in kappa on the blend: (basicW + strength) / basicW times the flat value per
+  // `transition` of kappa (h0 and the most h1 can add).
+  const double slope = h_flat * (sim.params().basic_wind + scene.wind.strength) /
+                       sim.params().basic_wind / scene.simulation.transition;
   size_t crossings = 0;
-  double worst = 0;
+  double worst = 0, worst_excess = 0;
   for (int y = 0; y + 1 < m.height; ++y)
     for (int x = 0; x + 1 < m.width; ++x) {
       const size_t i = size_t(y) * m.width + x;
@@ -260,15 +264,20 @@ TEST(Equations, ErosionAndDepositionMeetContinuouslyAtZeroCurvature) {
         if (!m.valid[i] || !m.valid[j]) continue;
         if ((kappa.data[i] < 0) == (kappa.data[j] < 0)) continue;
         ++crossings;
-        worst = std::max(worst, double(std::abs(height.data[i] - height.data[j])));
+        const double jump = std::abs(double(height.data[i]) - double(height.data[j]));
+        worst = std::max(worst, jump);
+        worst_excess = std::max(
+            worst_excess, jump - slope * std::abs(double(kappa.data[i]) - double(kappa.data[j])));
       }
     }
   ASSERT_GT(crossings, 100u);
-  std::printf("largest jump of H across kappa = 0: %.3f of the flat value\n", worst / h_flat);
-  // The blend's slope (1 / transition per unit of kappa) times kappa's change between two
-  // texels at 256^2 with the feature size's kernel; the seed's switch jumps by the whole flat
-  // value, however small the change of kappa.
-  EXPECT_LT(worst, 0.25 * h_flat);
+  std::printf(
+      "largest jump of H across kappa = 0: %.3f of the flat value, %.3f beyond what the "
+      "blend's slope gives for kappa's change\n",
+      worst / h_flat, worst_excess / h_flat);
+  // A continuous blend changes H by no more than its slope times kappa's change between the two
+  // texels; the seed's switch jumps by the whole flat value, however small that change.
+  EXPECT_LT(worst_excess, 0.1 * h_flat);
 }
 
 TEST(Sheltering, SurfacesBehindOthersAreShelteredAndTheFrontIsExposed) {
