@@ -522,8 +522,8 @@ std::string offWithoutComments(const std::string& text, const std::string& src,
   for (size_t pos = 0; pos < text.size();) {
     size_t end = text.find('\n', pos);
     if (end == std::string::npos) end = text.size();
-    const size_t hash = text.find('#', pos);
-    std::string_view line(text.data() + pos, (hash < end ? hash : end) - pos);
+    std::string_view line(text.data() + pos, end - pos);
+    line = line.substr(0, line.find('#'));  // within the line: a search to the file's end is O(n²)
     if (line.find_first_not_of(" \t\r\f\v") != std::string_view::npos) lines.push_back(line);
     pos = end + 1;
   }

@@ -39,14 +39,16 @@ void writeExr(const fs::path& file, const PlanarImage& image,
   spec.attribute("DateTime", "");
   if (!out->open(file.string(), spec))
     throw Error(file.string() + ": cannot open for writing: " + out->geterror());
-  // Planar -> interleaved, one scanline at a time.
-  std::vector<float> row(size_t(image.width) * image.channels);
-  for (int y = 0; y < image.height; ++y) {
+  // Planar -> interleaved, then the whole image in one call: OpenEXR compresses its scanline
+  // blocks on its thread pool only when it is given more than one (one write_scanline per row
+  // kept the compression on one core: 2.5 s of a 1024^2 bundle's 3.2 s write).
+  std::vector<float> pixels(size_t(image.width) * image.height * image.channels);
+  for (int y = 0; y < image.height; ++y)
     for (int c = 0; c < image.channels; ++c)
-      for (int x = 0; x < image.width; ++x) row[size_t(x) * image.channels + c] = image.at(c, x, y);
-    if (!out->write_scanline(y, 0, OIIO::TypeDesc::FLOAT, row.data()))
-      throw Error(file.string() + ": write failed: " + out->geterror());
-  }
+      for (int x = 0; x < image.width; ++x)
+        pixels[(size_t(y) * image.width + x) * image.channels + c] = image.at(c, x, y);
+  if (!out->write_image(OIIO::TypeDesc::FLOAT, pixels.data()))
+    throw Error(file.string() + ": write failed: " + out->geterror());
   if (!out->close()) throw Error(file.string() + ": close failed: " + out->geterror());
 }
 
