@@ -54,7 +54,7 @@ windworn_preprocess_stage(shell
   shell/build_base.cpp
 )
 target_link_libraries(windworn_shell
-  PUBLIC windworn::mesh PRIVATE CGAL::CGAL CGAL::TBB_support Eigen3::Eigen)
+  PUBLIC windworn::mesh PRIVATE CGAL::CGAL CGAL::TBB_support Eigen3::Eigen OpenMeshTools)
 
 windworn_preprocess_stage(atlas
   atlas/charts.cpp

@@ -273,6 +273,8 @@ void validateOptions(const MeshPreprocessOptions& o, const std::string& src) {
   range(o.offset_rel, 0.0002, 0.05, "offset");
   range(o.outer_rel, o.offset_rel, 0.2, "outer_bound");
   range(o.heightfield_angle, 30, 88, "heightfield_angle");
+  if (o.simplifier != "cgal" && o.simplifier != "decimater")
+    throw InputError(src, fmt::format("simplifier '{}' is not cgal or decimater", o.simplifier));
   range(o.retries, 0, 5, "retries");
   range(o.shell_retries, 0, 3, "shell_retries");
   range(o.fill_holes_rel, 0, 2, "fill_holes");
@@ -429,6 +431,7 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
                {"fill_holes_rel", options.fill_holes_rel},
                {"gutter", options.gutter},
                {"threads", options.threads},
+               {"simplifier", options.simplifier},
                {"max_hausdorff", options.max_hausdorff},
                {"min_hit_fraction", options.min_hit_fraction},
                {"max_violations", options.max_violations},

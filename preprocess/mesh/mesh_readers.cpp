@@ -260,6 +260,200 @@ std::string parseFailure(std::string_view text, const char* format) {
 }
 
 // ---------------------------------------------------------------------------------------------
+// Coordinates in double precision. OpenMesh 9's OBJ, OFF and PLY readers parse coordinates as
+// float (24-bit mantissa: a model 1000 units from the origin keeps ~6e-5 units); the shim parses
+// them again as the file spells them and puts them back, when it finds as many as OpenMesh read
+// and each within one float step of OpenMesh's value (else OpenMesh's stay, with a note).
+// Binary STL and binary OFF store float32: nothing to restore.
+
+using Positions = std::vector<std::array<double, 3>>;
+
+/// True when `exact` replaced the importer's float-parsed points.
+bool restoreDoublePositions(SoupImporter& in, const Positions& exact) {
+  if (exact.empty() || exact.size() != in.points.size()) return false;
+  for (size_t i = 0; i < exact.size(); ++i)
+    for (int k = 0; k < 3; ++k) {
+      const double d = exact[i][size_t(k)], f = in.points[i][size_t(k)];
+      const float ff = float(f);
+      const double step = std::abs(double(std::nextafter(ff, ff < 0 ? -INFINITY : INFINITY)) - f);
+      if (!(std::abs(d - f) <= step)) return false;
+    }
+  in.points = exact;
+  return true;
+}
+
+void restoreOrNote(SoupImporter& in, const Positions& exact, std::vector<std::string>& notes) {
+  if (!exact.empty() && !restoreDoublePositions(in, exact))
+    notes.push_back(
+        "coordinates kept at float precision (the double parse disagreed with "
+        "OpenMesh's)");
+}
+
+/// The first three numbers of each of `lines` (OFF vertex lines); empty if one is not a number.
+Positions positionsOfLines(const std::vector<std::string_view>& lines, size_t first, size_t n) {
+  Positions out;
+  out.reserve(n);
+  std::vector<std::string_view> tok;
+  for (size_t i = first; i < first + n && i < lines.size(); ++i) {
+    tokenize(lines[i], tok);
+    std::array<double, 3> p{};
+    if (tok.size() < 3) return {};
+    for (size_t k = 0; k < 3; ++k)
+      if (!parseDouble(tok[k], p[k])) return {};
+    out.push_back(p);
+  }
+  return out.size() == n ? out : Positions{};
+}
+
+/// A PLY header's elements and their properties, in file order.
+struct PlyProperty {
+  std::string type, name;
+  std::string count_type;  // list properties: the type of the count (empty: scalar)
+};
+struct PlyElement {
+  std::string name;
+  size_t count = 0;
+  std::vector<PlyProperty> properties;
+};
+
+size_t plyTypeSize(const std::string& t) {
+  if (t == "char" || t == "uchar" || t == "int8" || t == "uint8") return 1;
+  if (t == "short" || t == "ushort" || t == "int16" || t == "uint16") return 2;
+  if (t == "int" || t == "uint" || t == "int32" || t == "uint32" || t == "float" || t == "float32")
+    return 4;
+  if (t == "double" || t == "float64") return 8;
+  return 0;
+}
+
+/// A binary PLY value of type `t` at `p` (little or big endian), as double.
+double plyBinaryValue(const char* p, const std::string& t, bool big_endian) {
+  const size_t n = plyTypeSize(t);
+  unsigned char b[8] = {};
+  std::memcpy(b, p, n);
+  if (big_endian) std::reverse(b, b + n);
+  auto as = [&](auto v) {
+    std::memcpy(&v, b, sizeof v);
+    return double(v);
+  };
+  if (t == "char" || t == "int8") return as(int8_t{});
+  if (t == "uchar" || t == "uint8") return as(uint8_t{});
+  if (t == "short" || t == "int16") return as(int16_t{});
+  if (t == "ushort" || t == "uint16") return as(uint16_t{});
+  if (t == "int" || t == "int32") return as(int32_t{});
+  if (t == "uint" || t == "uint32") return as(uint32_t{});
+  if (t == "float" || t == "float32") return as(float{});
+  return as(double{});
+}
+
+/// The vertex positions of a PLY file in double: ascii files always, binary files when x, y and
+/// z are stored as double. Empty when the layout is one the shim does not follow (then
+/// OpenMesh's values stay).
+Positions plyDoublePositions(std::string_view text) {
+  const size_t header_end = text.find("end_header");
+  if (header_end == std::string_view::npos) return {};
+  std::vector<PlyElement> elements;
+  bool binary = false, big_endian = false;
+  std::vector<std::string_view> tok;
+  for (size_t pos = 0; pos < header_end;) {
+    size_t end = text.find('\n', pos);
+    if (end == std::string_view::npos || end > header_end) end = header_end;
+    tokenize(text.substr(pos, end - pos), tok);
+    pos = end + 1;
+    long long n = 0;
+    if (tok.size() >= 2 && tok[0] == "format") {
+      binary = tok[1] != "ascii";
+      big_endian = tok[1] == "binary_big_endian";
+    } else if (tok.size() >= 3 && tok[0] == "element" && parseInt(tok[2], n) && n >= 0) {
+      elements.push_back({std::string(tok[1]), size_t(n), {}});
+    } else if (tok.size() >= 3 && tok[0] == "property" && !elements.empty()) {
+      if (tok[1] == "list" && tok.size() >= 5)
+        elements.back().properties.push_back(
+            {std::string(tok[3]), std::string(tok[4]), std::string(tok[2])});
+      else
+        elements.back().properties.push_back({std::string(tok[1]), std::string(tok[2]), ""});
+    }
+  }
+  size_t body = text.find('\n', header_end);
+  if (body == std::string_view::npos) return {};
+  ++body;
+  const auto vertex = std::find_if(elements.begin(), elements.end(),
+                                   [](const PlyElement& e) { return e.name == "vertex"; });
+  if (vertex == elements.end()) return {};
+  int axis[3] = {-1, -1, -1};
+  for (size_t k = 0; k < vertex->properties.size(); ++k) {
+    const PlyProperty& pr = vertex->properties[k];
+    if (!pr.count_type.empty()) return {};  // a list in the vertex element
+    for (int a = 0; a < 3; ++a)
+      if (pr.name == std::string(1, char('x' + a))) axis[a] = int(k);
+  }
+  if (axis[0] < 0 || axis[1] < 0 || axis[2] < 0) return {};
+  Positions out(vertex->count);
+  if (!binary) {
+    // Tokens in order: the elements before the vertex element are skipped token by token.
+    size_t at = body;
+    auto next = [&](std::string_view& t) {
+      while (at < text.size() && isSpace(text[at])) ++at;
+      const size_t from = at;
+      while (at < text.size() && !isSpace(text[at])) ++at;
+      t = text.substr(from, at - from);
+      return !t.empty();
+    };
+    std::string_view t;
+    for (auto e = elements.begin(); e != vertex; ++e)
+      for (size_t i = 0; i < e->count; ++i)
+        for (const PlyProperty& pr : e->properties) {
+          long long n = 1;
+          if (!pr.count_type.empty() && !(next(t) && parseInt(t, n) && n >= 0)) return {};
+          for (long long k = 0; k < n; ++k)
+            if (!next(t)) return {};
+        }
+    for (size_t i = 0; i < vertex->count; ++i)
+      for (size_t k = 0; k < vertex->properties.size(); ++k) {
+        double v = 0;
+        if (!next(t) || !parseDouble(t, v)) return {};
+        for (int a = 0; a < 3; ++a)
+          if (axis[a] == int(k)) out[i][size_t(a)] = v;
+      }
+    return out;
+  }
+  for (const int a : axis)
+    if (vertex->properties[size_t(a)].type != "double" &&
+        vertex->properties[size_t(a)].type != "float64")
+      return {};  // float32 on disk: OpenMesh's values are the file's
+  size_t at = body;
+  for (auto e = elements.begin(); e != vertex; ++e)
+    for (size_t i = 0; i < e->count; ++i)
+      for (const PlyProperty& pr : e->properties) {
+        const size_t size = plyTypeSize(pr.type);
+        if (size == 0) return {};
+        size_t n = 1;
+        if (!pr.count_type.empty()) {
+          const size_t cs = plyTypeSize(pr.count_type);
+          if (cs == 0 || at + cs > text.size()) return {};
+          const double c = plyBinaryValue(text.data() + at, pr.count_type, big_endian);
+          if (!(c >= 0 && c < 1e9)) return {};
+          at += cs;
+          n = size_t(c);
+        }
+        at += n * size;
+        if (at > text.size()) return {};
+      }
+  std::vector<size_t> offset(vertex->properties.size() + 1, 0);
+  for (size_t k = 0; k < vertex->properties.size(); ++k) {
+    const size_t size = plyTypeSize(vertex->properties[k].type);
+    if (size == 0) return {};
+    offset[k + 1] = offset[k] + size;
+  }
+  const size_t stride = offset.back();
+  if (at + stride * vertex->count > text.size()) return {};
+  for (size_t i = 0; i < vertex->count; ++i)
+    for (int a = 0; a < 3; ++a)
+      out[i][size_t(a)] = plyBinaryValue(text.data() + at + i * stride + offset[size_t(axis[a])],
+                                         vertex->properties[size_t(axis[a])].type, big_endian);
+  return out;
+}
+
+// ---------------------------------------------------------------------------------------------
 // Materials from labels and colours.
 
 /// Material ids from a face property of integers (`values`, one per polygon): kept when every
@@ -398,7 +592,10 @@ Soup readObj(const std::string& text, const std::string& src) {
   const ObjFile obj = parseObj(text, src);
   SoupImporter in;
   if (!readWithOpenMesh(text, "obj", false, in)) throw InputError(src, parseFailure(text, "OBJ"));
+  std::vector<std::string> notes;
+  restoreOrNote(in, obj.positions, notes);
   Soup s = toSoup(in, src, "OBJ");
+  s.notes = std::move(notes);
   if (obj.groups.empty()) return s;
   if (obj.groups.size() > 256) throw InputError(src, "more than 256 materials");
   if (obj.face_group.size() != s.polygons.size()) {
@@ -501,7 +698,10 @@ Soup readPly(const std::string& text, const std::string& src) {
                          "(truncated file?)",
                          in.points.size(), counts.vertices, in.polygons.size(), counts.faces));
   }
+  std::vector<std::string> notes;
+  restoreOrNote(in, plyDoublePositions(text), notes);
   Soup s = toSoup(in, src, "PLY");
+  s.notes = std::move(notes);
   faceLabels(in, s);
   if (s.material.empty()) coloursAsMaterials(in, s);
   return s;
@@ -516,7 +716,7 @@ Soup readPly(const std::string& text, const std::string& src) {
 /// their indices; so the text is rebuilt without comments and blank lines, and each face line
 /// keeps its count and indices only (OFF face colours are dropped; vertex colours stay).
 std::string offWithoutComments(const std::string& text, const std::string& src,
-                               std::array<long long, 2>& counts) {
+                               std::array<long long, 2>& counts, Positions& positions) {
   counts = {-1, -1};
   std::vector<std::string_view> lines;  // non-blank, comments cut
   for (size_t pos = 0; pos < text.size();) {
@@ -554,6 +754,7 @@ std::string offWithoutComments(const std::string& text, const std::string& src,
                                       "too short (truncated file?)",
                                       nv, nf));
   counts = {nv, nf};
+  positions = positionsOfLines(lines, body, size_t(nv));
   // The header as the keyword and the counts on lines of their own.
   std::string out = first ? std::string(kw) + "\n" : std::string();
   for (size_t k = first; k < header.size(); ++k)
@@ -595,14 +796,18 @@ Soup readOff(const std::string& text, const std::string& src) {
       text.substr(0, std::min(text.find('\n'), size_t(64))).find("BINARY") != std::string::npos;
   if (!binary && looksBinary(text)) throw InputError(src, "binary data, not an OFF file");
   std::array<long long, 2> counts{-1, -1};
-  const std::string clean = binary ? text : offWithoutComments(text, src, counts);
+  Positions exact;
+  const std::string clean = binary ? text : offWithoutComments(text, src, counts, exact);
   if (!binary && hasNonFiniteToken(clean)) throw InputError(src, "non-finite coordinate (NaN/Inf)");
   SoupImporter in;
   const bool ok = readWithOpenMesh(clean, "off", binary, in);
   if (!ok || (!binary && (in.points.size() != size_t(counts[0]) ||
                           in.polygons.size() != size_t(counts[1]) || !offTokensSuffice(clean, in))))
     throw InputError(src, parseFailure(text, "OFF"));
+  std::vector<std::string> notes;
+  restoreOrNote(in, exact, notes);
   Soup s = toSoup(in, src, "OFF");
+  s.notes = std::move(notes);
   coloursAsMaterials(in, s);
   return s;
 }

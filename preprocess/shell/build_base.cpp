@@ -124,6 +124,7 @@ BaseResult buildBase(TriMesh& original, const MeshPreprocessOptions& options,
   so.target_faces = size_t(options.base_faces);
   so.outer_bound = outer;
   so.max_normal_angle = options.heightfield_angle;
+  so.method = options.simplifier == "decimater" ? Simplifier::Decimater : Simplifier::Cgal;
   so.threads = options.threads;
   double simplify_seconds = 0, validate_seconds = 0;
   bool have = false;

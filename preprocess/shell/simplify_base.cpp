@@ -43,6 +43,8 @@
 #include <CGAL/Surface_mesh_simplification/Policies/Edge_collapse/GarlandHeckbert_plane_policies.h>
 #include <CGAL/Surface_mesh_simplification/edge_collapse.h>
 #include <fmt/format.h>
+#include <OpenMesh/Tools/Decimater/McDecimaterT.hh>
+#include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 
 #include "mesh/cgal_mesh.h"
 #include "mesh/mesh_topology.h"
@@ -235,6 +237,211 @@ struct Context {
   bool progress = false;
 };
 
+/// Whether collapsing the edge v0-v1 with its vertex placed at `q` keeps the base's constraints
+/// (the veto filter of the file's comment); when it does, the re-assignment of the star's samples
+/// is left pending in `c` for commitCollapse. The same check runs under CGAL's edge collapse and
+/// OpenMesh's Decimater.
+bool acceptCollapse(Context& c, const Mesh& m, Traits::vertex_descriptor v0,
+                    Traits::vertex_descriptor v1, const glm::dvec3& q) {
+  c.pending_valid = false;
+  c.star.clear();
+  c.removed.clear();
+  c.pending_normals.clear();
+  glm::dvec3 moved_sum{0, 0, 0};
+  auto delta = [&](uint32_t w) -> glm::dvec3& {
+    for (auto& [id, d] : c.pending_normals)
+      if (id == w) return d;
+    c.pending_normals.emplace_back(w, glm::dvec3{0, 0, 0});
+    return c.pending_normals.back().second;
+  };
+  double old_quality = 1.0;
+  for (const auto v : {v0, v1}) {
+    for (const auto h : CGAL::halfedges_around_target(halfedge(v, m), m)) {
+      const auto f = face(h, m);
+      if (f == Traits::null_face()) continue;
+      std::array<Traits::vertex_descriptor, 3> tv;
+      int k = 0;
+      for (const auto w : CGAL::vertices_around_face(halfedge(f, m), m)) tv[size_t(k++)] = w;
+      const bool has0 = tv[0] == v0 || tv[1] == v0 || tv[2] == v0;
+      const bool has1 = tv[0] == v1 || tv[1] == v1 || tv[2] == v1;
+      glm::dvec3 p[3], np[3];
+      for (int i = 0; i < 3; ++i) {
+        p[i] = toDvec3(m.point(tv[size_t(i)]));
+        np[i] = (tv[size_t(i)] == v0 || tv[size_t(i)] == v1) ? q : p[i];
+      }
+      old_quality = std::min(old_quality, triangleQuality(p[0], p[1], p[2]));
+      const bool removed_twice = has0 && has1 && v == v1;  // removed faces: seen from both
+      for (int i = 0; i < 3 && !removed_twice; ++i) {
+        const auto w = tv[size_t(i)];
+        if (w == v0 || w == v1) {
+          if (!(has0 && has1)) moved_sum = moved_sum + cornerNormal(np, i);
+          continue;
+        }
+        auto& d = delta(uint32_t(w.idx()));
+        d = d - cornerNormal(p, i);
+        if (!(has0 && has1)) d = d + cornerNormal(np, i);
+      }
+      if (has0 && has1) {
+        if (v == v0) c.removed.push_back(f);
+        continue;
+      }
+      const glm::dvec3 old_n = normalizeOrZero(glm::cross(p[1] - p[0], p[2] - p[0]));
+      const glm::dvec3 new_n = normalizeOrZero(glm::cross(np[1] - np[0], np[2] - np[0]));
+      if (glm::dot(old_n, new_n) < c.cos_flip) {
+        ++c.stats.vetoed_shape;
+        return false;
+      }
+      c.star.push_back({f, np[0], np[1], np[2], new_n});
+    }
+  }
+  const double q_limit = std::min(c.options->min_triangle_quality, old_quality);
+  for (const auto& s : c.star)
+    if (triangleQuality(s.a, s.b, s.c) < q_limit) {
+      ++c.stats.vetoed_shape;
+      return false;
+    }
+  if (c.star.empty()) return false;
+
+  // Samples of the star (kept and removed faces) onto the new faces.
+  c.pending.clear();
+  auto check_face = [&](Traits::face_descriptor f) -> int {
+    for (const uint32_t si : c.face_samples[f.idx()]) {
+      const Sample& s = c.samples[si];
+      double best = std::numeric_limits<double>::max();
+      uint32_t best_k = 0;
+      glm::dvec3 best_q{};
+      for (uint32_t k = 0; k < c.star.size(); ++k) {
+        const auto& t = c.star[k];
+        const glm::dvec3 x = closestOnTriangle(s.p, t.a, t.b, t.c);
+        const glm::dvec3 d = s.p - x;
+        const double dd = glm::dot(d, d);
+        if (dd < best) {
+          best = dd;
+          best_k = k;
+          best_q = x;
+        }
+      }
+      const auto& t = c.star[best_k];
+      const double h = std::sqrt(best);
+      const double side = glm::dot(s.p - best_q, t.normal);
+      const bool below = side < 0 && h > c.touch;
+      double cs = glm::dot(s.n, t.normal);
+      if (s.two_sided) cs = std::abs(cs);
+      if (!below && c.sample_below[si]) return 1;
+      if (cs < std::min(c.cos_min, double(c.sample_cos[si])) - 1e-6) return 1;
+      if (c.options->outer_bound > 0 &&
+          h > std::max(c.options->outer_bound, double(c.sample_height[si])) * (1 + 1e-6))
+        return 2;
+      c.pending.push_back({si, best_k, float(cs), float(h), uint8_t(below)});
+    }
+    return 0;
+  };
+  for (const auto& s : c.star) {
+    const int r = check_face(s.face);
+    if (r == 1) ++c.stats.vetoed_heightfield;
+    if (r == 2) ++c.stats.vetoed_outer;
+    if (r) return false;
+  }
+  for (const auto f : c.removed) {
+    const int r = check_face(f);
+    if (r == 1) ++c.stats.vetoed_heightfield;
+    if (r == 2) ++c.stats.vetoed_outer;
+    if (r) return false;
+  }
+
+  // No new face may cut the input.
+  for (const auto& s : c.star) {
+    const Triangle t(toPoint(s.a), toPoint(s.b), toPoint(s.c));
+    if (c.original_tree.do_intersect(t)) {
+      ++c.stats.vetoed_intersection;
+      return false;
+    }
+  }
+
+  // Bake rays (along minus the interpolated normal, as the bake casts them) from the moved
+  // vertex, the ring vertices and the new edges' midpoints: none may graze an input face
+  // (convex sharp edges), and on closed inputs none may miss or hit a back face.
+  for (auto& [w, d] : c.pending_normals) d = c.vnsum[w] + d;
+  const glm::dvec3 nq = normalizeOrZero(moved_sum);
+  auto bad_ray = [&](const glm::dvec3& from, const glm::dvec3& n) {
+    const Kernel::Ray_3 ray(toPoint(from), Kernel::Vector_3(-n[0], -n[1], -n[2]));
+    const auto hit = c.original_tree.first_intersection(ray);
+    if (!hit) return c.closed_input;
+    if (!boost::get<Point>(&hit->first)) return true;  // along a face's plane
+    const Triangle& t = *hit->second;
+    const glm::dvec3 fn =
+        normalizeOrZero(glm::cross(toDvec3(t[1]) - toDvec3(t[0]), toDvec3(t[2]) - toDvec3(t[0])));
+    const double cs = glm::dot(fn, n);
+    return std::abs(cs) < c.sin_graze || (c.closed_input && cs < 0);
+  };
+  if (bad_ray(q, nq)) {
+    ++c.stats.vetoed_rays;
+    return false;
+  }
+  auto normal_of = [&](Traits::vertex_descriptor w) {
+    for (const auto& [id, sum] : c.pending_normals)
+      if (id == uint32_t(w.idx())) return normalizeOrZero(sum);
+    return normalizeOrZero(c.vnsum[w.idx()]);
+  };
+  auto bad_edge = [&](const glm::dvec3& pa, const glm::dvec3& na, const glm::dvec3& pb,
+                      const glm::dvec3& nb) {
+    for (const double t : {0.25, 0.5, 0.75}) {
+      const glm::dvec3 p = ((1 - t) * pa) + (t * pb);
+      const glm::dvec3 n = normalizeOrZero(((1 - t) * na) + (t * nb));
+      if (bad_ray(p, n)) return true;
+    }
+    return false;
+  };
+  for (const auto& [w, sum] : c.pending_normals) {
+    const glm::dvec3 pw = toDvec3(m.point(Traits::vertex_descriptor(int(w))));
+    const glm::dvec3 nw = normalizeOrZero(sum);
+    if (bad_ray(pw, nw) || bad_edge(q, nq, pw, nw)) {
+      ++c.stats.vetoed_rays;
+      return false;
+    }
+  }
+  // Centroids of the new faces (their normals: the corners' new normals).
+  for (const auto& sf : c.star) {
+    const auto h = halfedge(sf.face, m);
+    glm::dvec3 n{0, 0, 0};
+    for (const auto w : CGAL::vertices_around_face(h, m))
+      n = n + ((w == v0 || w == v1) ? nq : normal_of(w));
+    const glm::dvec3 centre = (1.0 / 3.0) * ((sf.a + sf.b) + sf.c);
+    if (bad_ray(centre, normalizeOrZero(n))) {
+      ++c.stats.vetoed_rays;
+      return false;
+    }
+  }
+  c.pending_normals.emplace_back(UINT32_MAX, moved_sum);  // the kept vertex, in OnCollapsed
+  c.pending_normals.emplace_back(UINT32_MAX, moved_sum);  // the kept vertex, in commitCollapse
+  c.pending_valid = true;
+  return true;
+}
+
+/// Applies the re-assignment acceptCollapse left pending, once the collapse is done (`kept`: the
+/// vertex that remains).
+void commitCollapse(Context& c, Traits::vertex_descriptor kept) {
+  ++c.stats.collapses;
+  if (!c.pending_valid) return;  // zero-length edge collapses: assignments stay
+  for (const auto& [w, sum] : c.pending_normals) c.vnsum[w == UINT32_MAX ? kept.idx() : w] = sum;
+  for (const auto& s : c.star) c.face_samples[s.face.idx()].clear();
+  for (const auto f : c.removed) c.face_samples[f.idx()].clear();
+  for (const auto& p : c.pending) {
+    const auto f = c.star[p.star].face;
+    c.face_samples[f.idx()].push_back(p.sample);
+    c.sample_face[p.sample] = uint32_t(f.idx());
+    c.sample_cos[p.sample] = p.cos;
+    c.sample_height[p.sample] = p.height;
+    c.sample_below[p.sample] = p.below;
+  }
+  c.pending_valid = false;
+  if (c.progress && c.stats.collapses - c.last_progress >= c.progress_every) {
+    c.last_progress = c.stats.collapses;
+    std::fprintf(stderr, "  simplify: %zu collapses\n", c.stats.collapses);
+  }
+}
+
+/// CGAL's filter: the veto on the placement CGAL computed.
 class VetoFilter {
  public:
   explicit VetoFilter(Context* c) : c_(c) {}
@@ -242,182 +449,10 @@ class VetoFilter {
   template <class Profile>
   boost::optional<typename Profile::Point> operator()(
       const Profile& profile, boost::optional<typename Profile::Point> op) const {
-    Context& c = *c_;
-    c.pending_valid = false;
+    c_->pending_valid = false;
     if (!op) return op;
-    const Mesh& m = profile.surface_mesh();
-    const auto v0 = profile.v0(), v1 = profile.v1();
-    const glm::dvec3 q = toDvec3(*op);
-    c.star.clear();
-    c.removed.clear();
-    c.pending_normals.clear();
-    glm::dvec3 moved_sum{0, 0, 0};
-    auto delta = [&](uint32_t w) -> glm::dvec3& {
-      for (auto& [id, d] : c.pending_normals)
-        if (id == w) return d;
-      c.pending_normals.emplace_back(w, glm::dvec3{0, 0, 0});
-      return c.pending_normals.back().second;
-    };
-    double old_quality = 1.0;
-    for (const auto v : {v0, v1}) {
-      for (const auto h : CGAL::halfedges_around_target(halfedge(v, m), m)) {
-        const auto f = face(h, m);
-        if (f == Traits::null_face()) continue;
-        std::array<Traits::vertex_descriptor, 3> tv;
-        int k = 0;
-        for (const auto w : CGAL::vertices_around_face(halfedge(f, m), m)) tv[size_t(k++)] = w;
-        const bool has0 = tv[0] == v0 || tv[1] == v0 || tv[2] == v0;
-        const bool has1 = tv[0] == v1 || tv[1] == v1 || tv[2] == v1;
-        glm::dvec3 p[3], np[3];
-        for (int i = 0; i < 3; ++i) {
-          p[i] = toDvec3(m.point(tv[size_t(i)]));
-          np[i] = (tv[size_t(i)] == v0 || tv[size_t(i)] == v1) ? q : p[i];
-        }
-        old_quality = std::min(old_quality, triangleQuality(p[0], p[1], p[2]));
-        const bool removed_twice = has0 && has1 && v == v1;  // removed faces: seen from both
-        for (int i = 0; i < 3 && !removed_twice; ++i) {
-          const auto w = tv[size_t(i)];
-          if (w == v0 || w == v1) {
-            if (!(has0 && has1)) moved_sum = moved_sum + cornerNormal(np, i);
-            continue;
-          }
-          auto& d = delta(uint32_t(w.idx()));
-          d = d - cornerNormal(p, i);
-          if (!(has0 && has1)) d = d + cornerNormal(np, i);
-        }
-        if (has0 && has1) {
-          if (v == v0) c.removed.push_back(f);
-          continue;
-        }
-        const glm::dvec3 old_n = normalizeOrZero(glm::cross(p[1] - p[0], p[2] - p[0]));
-        const glm::dvec3 new_n = normalizeOrZero(glm::cross(np[1] - np[0], np[2] - np[0]));
-        if (glm::dot(old_n, new_n) < c.cos_flip) {
-          ++c.stats.vetoed_shape;
-          return boost::none;
-        }
-        c.star.push_back({f, np[0], np[1], np[2], new_n});
-      }
-    }
-    const double q_limit = std::min(c.options->min_triangle_quality, old_quality);
-    for (const auto& s : c.star)
-      if (triangleQuality(s.a, s.b, s.c) < q_limit) {
-        ++c.stats.vetoed_shape;
-        return boost::none;
-      }
-    if (c.star.empty()) return boost::none;
-
-    // Samples of the star (kept and removed faces) onto the new faces.
-    c.pending.clear();
-    auto check_face = [&](Traits::face_descriptor f) -> int {
-      for (const uint32_t si : c.face_samples[f.idx()]) {
-        const Sample& s = c.samples[si];
-        double best = std::numeric_limits<double>::max();
-        uint32_t best_k = 0;
-        glm::dvec3 best_q{};
-        for (uint32_t k = 0; k < c.star.size(); ++k) {
-          const auto& t = c.star[k];
-          const glm::dvec3 x = closestOnTriangle(s.p, t.a, t.b, t.c);
-          const glm::dvec3 d = s.p - x;
-          const double dd = glm::dot(d, d);
-          if (dd < best) {
-            best = dd;
-            best_k = k;
-            best_q = x;
-          }
-        }
-        const auto& t = c.star[best_k];
-        const double h = std::sqrt(best);
-        const double side = glm::dot(s.p - best_q, t.normal);
-        const bool below = side < 0 && h > c.touch;
-        double cs = glm::dot(s.n, t.normal);
-        if (s.two_sided) cs = std::abs(cs);
-        if (!below && c.sample_below[si]) return 1;
-        if (cs < std::min(c.cos_min, double(c.sample_cos[si])) - 1e-6) return 1;
-        if (c.options->outer_bound > 0 &&
-            h > std::max(c.options->outer_bound, double(c.sample_height[si])) * (1 + 1e-6))
-          return 2;
-        c.pending.push_back({si, best_k, float(cs), float(h), uint8_t(below)});
-      }
-      return 0;
-    };
-    for (const auto& s : c.star) {
-      const int r = check_face(s.face);
-      if (r == 1) ++c.stats.vetoed_heightfield;
-      if (r == 2) ++c.stats.vetoed_outer;
-      if (r) return boost::none;
-    }
-    for (const auto f : c.removed) {
-      const int r = check_face(f);
-      if (r == 1) ++c.stats.vetoed_heightfield;
-      if (r == 2) ++c.stats.vetoed_outer;
-      if (r) return boost::none;
-    }
-
-    // No new face may cut the input.
-    for (const auto& s : c.star) {
-      const Triangle t(toPoint(s.a), toPoint(s.b), toPoint(s.c));
-      if (c.original_tree.do_intersect(t)) {
-        ++c.stats.vetoed_intersection;
-        return boost::none;
-      }
-    }
-
-    // Bake rays (along minus the interpolated normal, as the bake casts them) from the moved
-    // vertex, the ring vertices and the new edges' midpoints: none may graze an input face
-    // (convex sharp edges), and on closed inputs none may miss or hit a back face.
-    for (auto& [w, d] : c.pending_normals) d = c.vnsum[w] + d;
-    const glm::dvec3 nq = normalizeOrZero(moved_sum);
-    auto bad_ray = [&](const glm::dvec3& from, const glm::dvec3& n) {
-      const Kernel::Ray_3 ray(toPoint(from), Kernel::Vector_3(-n[0], -n[1], -n[2]));
-      const auto hit = c.original_tree.first_intersection(ray);
-      if (!hit) return c.closed_input;
-      if (!boost::get<Point>(&hit->first)) return true;  // along a face's plane
-      const Triangle& t = *hit->second;
-      const glm::dvec3 fn =
-          normalizeOrZero(glm::cross(toDvec3(t[1]) - toDvec3(t[0]), toDvec3(t[2]) - toDvec3(t[0])));
-      const double cs = glm::dot(fn, n);
-      return std::abs(cs) < c.sin_graze || (c.closed_input && cs < 0);
-    };
-    if (bad_ray(q, nq)) {
-      ++c.stats.vetoed_rays;
+    if (!acceptCollapse(*c_, profile.surface_mesh(), profile.v0(), profile.v1(), toDvec3(*op)))
       return boost::none;
-    }
-    auto normal_of = [&](Traits::vertex_descriptor w) {
-      for (const auto& [id, sum] : c.pending_normals)
-        if (id == uint32_t(w.idx())) return normalizeOrZero(sum);
-      return normalizeOrZero(c.vnsum[w.idx()]);
-    };
-    auto bad_edge = [&](const glm::dvec3& pa, const glm::dvec3& na, const glm::dvec3& pb,
-                        const glm::dvec3& nb) {
-      for (const double t : {0.25, 0.5, 0.75}) {
-        const glm::dvec3 p = ((1 - t) * pa) + (t * pb);
-        const glm::dvec3 n = normalizeOrZero(((1 - t) * na) + (t * nb));
-        if (bad_ray(p, n)) return true;
-      }
-      return false;
-    };
-    for (const auto& [w, sum] : c.pending_normals) {
-      const glm::dvec3 pw = toDvec3(m.point(Traits::vertex_descriptor(int(w))));
-      const glm::dvec3 nw = normalizeOrZero(sum);
-      if (bad_ray(pw, nw) || bad_edge(q, nq, pw, nw)) {
-        ++c.stats.vetoed_rays;
-        return boost::none;
-      }
-    }
-    // Centroids of the new faces (their normals: the corners' new normals).
-    for (const auto& sf : c.star) {
-      const auto h = halfedge(sf.face, m);
-      glm::dvec3 n{0, 0, 0};
-      for (const auto w : CGAL::vertices_around_face(h, m))
-        n = n + ((w == v0 || w == v1) ? nq : normal_of(w));
-      const glm::dvec3 centre = (1.0 / 3.0) * ((sf.a + sf.b) + sf.c);
-      if (bad_ray(centre, normalizeOrZero(n))) {
-        ++c.stats.vetoed_rays;
-        return boost::none;
-      }
-    }
-    c.pending_normals.emplace_back(UINT32_MAX, moved_sum);  // the kept vertex, in OnCollapsed
-    c.pending_valid = true;
     return op;
   }
 
@@ -438,31 +473,60 @@ struct ProtectedEdges {
 class Visitor : public SMS::Edge_collapse_visitor_base<Mesh> {
  public:
   explicit Visitor(Context* c) : c_(c) {}
-  void OnCollapsed(const Profile&, const vertex_descriptor& kept) {
-    Context& c = *c_;
-    ++c.stats.collapses;
-    if (!c.pending_valid) return;  // zero-length edge collapses: assignments stay
-    for (const auto& [w, sum] : c.pending_normals) c.vnsum[w == UINT32_MAX ? kept.idx() : w] = sum;
-    for (const auto& s : c.star) c.face_samples[s.face.idx()].clear();
-    for (const auto f : c.removed) c.face_samples[f.idx()].clear();
-    for (const auto& p : c.pending) {
-      const auto f = c.star[p.star].face;
-      c.face_samples[f.idx()].push_back(p.sample);
-      c.sample_face[p.sample] = uint32_t(f.idx());
-      c.sample_cos[p.sample] = p.cos;
-      c.sample_height[p.sample] = p.height;
-      c.sample_below[p.sample] = p.below;
-    }
-    c.pending_valid = false;
-    if (c.progress && c.stats.collapses - c.last_progress >= c.progress_every) {
-      c.last_progress = c.stats.collapses;
-      std::fprintf(stderr, "  simplify: %zu collapses\n", c.stats.collapses);
-    }
-  }
+  void OnCollapsed(const Profile&, const vertex_descriptor& kept) { commitCollapse(*c_, kept); }
 
  private:
   Context* c_;
 };
+
+/// The veto as an OpenMesh Decimater module (binary: legal or illegal). OpenMesh collapses
+/// halfedges (v0 into v1, which keeps its position), so the placement is v1's point.
+template <class MeshT>
+class VetoModule : public OpenMesh::Decimater::ModBaseT<MeshT> {
+ public:
+  DECIMATING_MODULE(VetoModule, MeshT, WindwornVeto);
+  explicit VetoModule(MeshT& mesh) : Base(mesh, true) {}
+  void bind(Context* c, const std::vector<uint8_t>* protected_flags) {
+    c_ = c;
+    protected_ = protected_flags;
+  }
+  float collapse_priority(const CollapseInfo& ci) override {
+    for (const auto e : Base::mesh().ve_range(ci.v0))  // v0 goes: its edges move
+      if ((*protected_)[size_t(e.idx())]) return Base::ILLEGAL_COLLAPSE;
+    return acceptCollapse(*c_, Base::mesh(), ci.v0, ci.v1, toDvec3(ci.p1)) ? Base::LEGAL_COLLAPSE
+                                                                           : Base::ILLEGAL_COLLAPSE;
+  }
+  // The multiple-choice decimater evaluates several candidates before it collapses the best:
+  // the chosen one is evaluated again so that the pending re-assignment is its own.
+  void preprocess_collapse(const CollapseInfo& ci) override {
+    if (!acceptCollapse(*c_, Base::mesh(), ci.v0, ci.v1, toDvec3(ci.p1))) c_->pending_valid = false;
+  }
+  void postprocess_collapse(const CollapseInfo& ci) override { commitCollapse(*c_, ci.v1); }
+
+ private:
+  Context* c_ = nullptr;
+  const std::vector<uint8_t>* protected_ = nullptr;
+};
+
+/// OpenMesh's multiple-choice Decimater (quadric cost, the veto module): each collapse is the
+/// cheapest legal one of `kSamples` random halfedges, checked at the time it is made (the
+/// heap-based DecimaterT caches priorities that the veto, whose answer depends on the samples'
+/// current faces two rings away, would leave stale). rand() is seeded for reproducible bases.
+void decimate(Mesh& m, Context& c, const std::vector<uint8_t>& protected_flags,
+              size_t target_faces) {
+  constexpr size_t kSamples = 16;
+  OpenMesh::Decimater::McDecimaterT<Mesh> decimater(m);
+  typename OpenMesh::Decimater::ModQuadricT<Mesh>::Handle quadric;
+  typename VetoModule<Mesh>::Handle veto;
+  decimater.add(quadric);
+  decimater.add(veto);
+  decimater.module(quadric).unset_max_err();
+  decimater.module(veto).bind(&c, &protected_flags);
+  decimater.set_samples(kSamples);
+  if (!decimater.initialize()) throw Error("OpenMesh Decimater: modules not initialized");
+  std::srand(1);
+  decimater.decimate_to_faces(0, target_faces);
+}
 
 std::vector<glm::dvec3> smoothNormals(const TriMesh& mesh) {
   std::vector<glm::dvec3> n(mesh.positions.size(), glm::dvec3{0, 0, 0});
@@ -580,7 +644,9 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
   const size_t target_edges = options.target_faces * 3 / 2;
   c.progress = false;
   c.progress_every = std::max<size_t>(1, edges_now / 10);
-  if (target_edges < edges_now) {
+  if (target_edges < edges_now && options.method == Simplifier::Decimater) {
+    decimate(m, c, protected_flags, options.target_faces);
+  } else if (target_edges < edges_now) {
     SMS::GarlandHeckbert_plane_policies<Mesh, Kernel> gh(m);
     SMS::Count_stop_predicate<Mesh> stop(target_edges);
     SMS::edge_collapse(m, stop,

@@ -30,7 +30,7 @@ const std::vector<std::string> kMeshFlags = {
     "--base-faces",        "--alpha",           "--offset",           "--outer-bound",
     "--heightfield-angle", "--retries",         "--shell-retries",    "--fill-holes",
     "--threads",           "--max-hausdorff",   "--min-hit-fraction", "--max-violations",
-    "--quality-budget",    "--quality-retries", "--accept-quality"};
+    "--quality-budget",    "--quality-retries", "--accept-quality",   "--simplifier"};
 
 /// The output checks before any work (so a bad path fails in milliseconds, not after the whole
 /// pipeline): the parent is a writable directory, and the output is not the input, not a file
@@ -102,6 +102,10 @@ Subcommand addPreprocessCommand(CLI::App& app) {
                   "Mesh: fill holes up to this size / bbox diagonal (0: none)")
       ->capture_default_str();
   cmd->add_option("--threads", m.threads, "Mesh: worker threads (0: all cores)");
+  cmd->add_option("--simplifier", m.simplifier,
+                  "Mesh: base edge collapses, cgal (Garland-Heckbert) or decimater (OpenMesh)")
+      ->check(CLI::IsMember({"cgal", "decimater"}))
+      ->capture_default_str();
   cmd->add_option("--max-hausdorff", m.max_hausdorff, "Mesh: quality bar, max hausdorff_rel")
       ->capture_default_str();
   cmd->add_option("--min-hit-fraction", m.min_hit_fraction,

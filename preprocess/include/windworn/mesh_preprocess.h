@@ -42,6 +42,9 @@ struct MeshPreprocessOptions {
                                     //   of the diagonal are filled (fillHoles); 0 = none; [0, 2]
   int gutter = 4;                   // --gutter: gutter width, texels; [2, 64]
   int threads = 0;                  // --threads: worker threads, 0 = all cores; [0, 256]
+  std::string simplifier = "cgal";  // --simplifier: the base's edge collapses, "cgal" (CGAL's
+                                    //   Garland–Heckbert collapse) or "decimater" (OpenMesh's
+                                    //   multiple-choice Decimater); docs/preprocess.md
   bool progress = true;             // --quiet clears it: one line per stage on stderr
 
   // The quality bars the bundle is checked against after the bake (docs/design.md §2), and the
@@ -118,8 +121,15 @@ struct ClosedMeshCheck {
 /// `inside` may be empty (then only the first checks run).
 ClosedMeshCheck checkClosedMesh(const TriMesh& mesh, const TriMesh& inside);
 
+/// The edge-collapse engine of the base simplification (the same veto under both).
+enum class Simplifier {
+  Cgal,  // CGAL Surface_mesh_simplification, Garland–Heckbert plane quadrics, optimal placement
+  Decimater,  // OpenMesh's multiple-choice Decimater, quadrics, halfedge collapses
+};
+
 /// Options of the constrained simplification (absolute lengths).
 struct SimplifyOptions {
+  Simplifier method = Simplifier::Cgal;
   size_t target_faces = 6000;      // stop when the base has at most this many faces
   double outer_bound = 0;          // max height of the base above the input (0 = unbounded)
   double max_normal_angle = 75.0;  // height-field constraint, degrees (see MeshPreprocessOptions)

@@ -94,14 +94,15 @@ std::string caseName(const ::testing::TestParamInfo<CorpusMesh>& info) {
   return n;
 }
 
-TEST_P(Corpus, ShellAndBaseAreValid) {
-  const fs::path file = corpusFile(GetParam().file);
+/// Builds the shell and base of corpus mesh `c` with `o` and checks them (the same checks for
+/// every simplifier); prints the figures.
+void checkShellAndBase(const CorpusMesh& c, MeshPreprocessOptions o) {
+  const fs::path file = corpusFile(c.file);
   auto t = std::chrono::steady_clock::now();
   PreprocessReport r;
   TriMesh original = loadMesh(file, &r);
   const double load_s = since(t);
   const double diag = boundingBox(original).diagonal();
-  MeshPreprocessOptions o;
   o.progress = false;
   const HoleFillStats fill = fillHoles(original, o.fill_holes_rel * diag);
   EXPECT_EQ(fill.failed, 0u);
@@ -141,14 +142,29 @@ TEST_P(Corpus, ShellAndBaseAreValid) {
   std::string seconds;
   for (const auto& [name, s] : b.seconds) seconds += " " + name + " " + fmt(s);
   std::printf(
-      "%-24s %-20s input %zu faces | shell %zu faces (alpha %.4f) | base %zu faces, %d "
+      "%-24s %-9s input %zu faces | shell %zu faces (alpha %.4f) | base %zu faces, %d "
       "attempt(s)%s | %s | hf %zu (shell %zu) | rays %zu: %zu miss %zu back %zu grazing %zu "
       "deep, %zu violating beyond the shell's | load %.2f s%s | total %.2f s\n",
-      GetParam().file, GetParam().what, original.faces.size(), b.shell.faces.size(), b.alpha / diag,
+      c.file, o.simplifier.c_str(), original.faces.size(), b.shell.faces.size(), b.alpha / diag,
       b.base.faces.size(), b.attempts, b.used_shell ? " (shell)" : "",
       base.ok() ? "watertight, no self-intersection, encloses" : base.problem().c_str(), hf,
       b.shell_heightfield_violations, rays.rays, rays.misses, rays.back_faces, rays.grazing,
       rays.deep, b.ray_violations, load_s, seconds.c_str(), load_s + base_s);
+}
+
+TEST_P(Corpus, ShellAndBaseAreValid) {
+  checkShellAndBase(GetParam(), MeshPreprocessOptions{});
+}
+
+// The base from OpenMesh's Decimater (the same veto as a Decimater module) meets the same checks.
+TEST(CorpusDecimater, ShellAndBaseAreValid) {
+  for (const CorpusMesh& c : {kCorpus[2], kCorpus[4]}) {  // knot1, fandisk
+    SCOPED_TRACE(c.file);
+    if (!fs::exists(corpusFile(c.file))) GTEST_SKIP() << "corpus mesh " << c.file << " not found";
+    MeshPreprocessOptions o;
+    o.simplifier = "decimater";
+    checkShellAndBase(c, o);
+  }
 }
 
 TEST_P(Corpus, EndToEndAt1024) {

@@ -6,8 +6,10 @@
 // whose one-line message names the file and the problem.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -350,6 +352,81 @@ TEST_F(MeshIo, PlyVertexColoursShadingIsIgnored) {
   for (int v = 0; v < 4; ++v) halves[size_t(v)] = {200, 10, 10};
   EXPECT_TRUE(
       loadMesh(write("halves.ply", cubePly("ascii", "", {}, halves, true))).face_material.empty());
+}
+
+// Coordinates that float32 cannot hold (1000 + a millionth: float spacing there is 6e-5) come
+// back exactly as the file spells them, in every format that stores text or doubles.
+TEST_F(MeshIo, CoordinatesAreReadInDoublePrecision) {
+  std::array<std::array<double, 3>, 8> corner{};
+  for (size_t v = 0; v < 8; ++v)
+    for (size_t k = 0; k < 3; ++k)
+      corner[v][k] = 1000.0 + kCube[v][k] + 1e-6 * double(v * 3 + k + 1);
+  ASSERT_NE(double(float(corner[0][0])), corner[0][0]);
+  auto text = [](double x) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.17g", x);
+    return std::string(buf);
+  };
+  std::string off = "OFF\n# a comment\n8 6 0\n", obj;
+  for (const auto& c : corner) {
+    off += text(c[0]) + " " + text(c[1]) + " " + text(c[2]) + "\n";
+    obj += "v " + text(c[0]) + " " + text(c[1]) + " " + text(c[2]) + "\n";
+  }
+  for (const auto& q : kQuads) {
+    off += "4 " + std::to_string(q[0]) + " " + std::to_string(q[1]) + " " + std::to_string(q[2]) +
+           " " + std::to_string(q[3]) + "\n";
+    obj += "f " + std::to_string(q[0] + 1) + " " + std::to_string(q[1] + 1) + " " +
+           std::to_string(q[2] + 1) + " " + std::to_string(q[3] + 1) + "\n";
+  }
+  // PLY: a float property before x, y, z (doubles), faces after the vertices.
+  auto ply = [&](const std::string& format) {
+    std::string s = "ply\nformat " + format +
+                    " 1.0\nelement vertex 8\nproperty float quality\nproperty double x\n"
+                    "property double y\nproperty double z\nelement face 6\n"
+                    "property list uchar int vertex_indices\nend_header\n";
+    const bool big = format == "binary_big_endian";
+    auto put = [&](auto value) {
+      char b[sizeof value];
+      std::memcpy(b, &value, sizeof value);
+      if (big) std::reverse(b, b + sizeof value);
+      s.append(b, sizeof value);
+    };
+    for (const auto& c : corner) {
+      if (format == "ascii") {
+        s += "0.5 " + text(c[0]) + " " + text(c[1]) + " " + text(c[2]) + "\n";
+      } else {
+        put(0.5f);
+        for (double x : c) put(x);
+      }
+    }
+    for (const auto& q : kQuads) {
+      if (format == "ascii") {
+        s.push_back('4');
+        for (int v : q) s += " " + std::to_string(v);
+        s += "\n";
+      } else {
+        put(uint8_t(4));
+        for (int v : q) put(int32_t(v));
+      }
+    }
+    return s;
+  };
+  const std::pair<std::string, std::string> files[] = {
+      {"exact.off", off},
+      {"exact.obj", obj},
+      {"exact_ascii.ply", ply("ascii")},
+      {"exact_le.ply", ply("binary_little_endian")},
+      {"exact_be.ply", ply("binary_big_endian")}};
+  for (const auto& [name, bytes] : files) {
+    SCOPED_TRACE(name);
+    PreprocessReport r;
+    const TriMesh m = loadMesh(write(name, bytes), &r);
+    ASSERT_EQ(m.positions.size(), 8u);
+    for (const auto& c : corner)
+      EXPECT_NE(std::find(m.positions.begin(), m.positions.end(), c), m.positions.end())
+          << text(c[0]) << " " << text(c[1]) << " " << text(c[2]) << " not read exactly";
+    EXPECT_TRUE(r.input_notes.empty()) << r.input_notes.front();
+  }
 }
 
 TEST_F(MeshIo, OffWithDuplicatesDegenerateAndDuplicateFaces) {
