@@ -222,6 +222,41 @@ fill_holes = 0
   EXPECT_EQ(error("[mesh]\nalpha = \"big\"\n"), file + ": mesh.alpha: must be a number");
 }
 
+TEST_F(SceneFile, MeshTableSetsTheQualityBarsAndTheSimplifier) {
+  const Scene s = readScene(write(R"(
+model = "bunny.off"
+[mesh]
+simplifier = "decimater"
+max_hausdorff = 0.002
+min_hit_fraction = 0.99
+max_violations = 3
+quality_budget = 120
+quality_retries = 2
+accept_quality = true
+)"));
+  MeshPreprocessOptions o;
+  applyMeshSpec(s.mesh, o);
+  EXPECT_EQ(o.simplifier, "decimater");
+  EXPECT_EQ(o.max_hausdorff, 0.002);
+  EXPECT_EQ(o.min_hit_fraction, 0.99);
+  EXPECT_EQ(o.max_violations, 3);
+  EXPECT_EQ(o.quality_budget, 120.0);
+  EXPECT_EQ(o.quality_retries, 2);
+  EXPECT_TRUE(o.accept_quality);
+  const Scene back = sceneFromJson(sceneToJson(s), "x");
+  EXPECT_EQ(sceneToJson(back), sceneToJson(s));
+  EXPECT_EQ(*back.mesh.simplifier, "decimater");
+  EXPECT_TRUE(*back.mesh.accept_quality);
+
+  const std::string file = (dir / "scene.toml").string();
+  EXPECT_EQ(error("[mesh]\nsimplifier = \"fast\"\n"),
+            file + ": mesh: simplifier 'fast' is not cgal or decimater");
+  EXPECT_EQ(error("[mesh]\nmax_hausdorff = 2\n"),
+            file + ": mesh: max_hausdorff = 2 outside [1e-06, 1]");
+  EXPECT_EQ(error("[mesh]\naccept_quality = 1\n"),
+            file + ": mesh.accept_quality: must be true or false");
+}
+
 TEST(Models, AutoPicksTheSeedForBuiltInShapesAndAeolianOtherwise) {
   Scene s;
   EXPECT_EQ(resolvedModel(s, true), ErosionModel::Seed);

@@ -28,6 +28,7 @@
 #include <fmt/format.h>
 
 #include "subcommands.h"
+#include "windworn/bundle.h"
 #include "windworn/error.h"
 #include "windworn/mesh_preprocess.h"
 #include "windworn/opencl_context.h"
@@ -40,8 +41,9 @@ namespace windworn {
 namespace {
 
 struct BenchOptions {
-  bool quick = false;  // fewer steps and repetitions
-  bool json = true;    // output is JSON lines either way
+  bool quick = false;            // fewer steps and repetitions
+  bool json = true;              // output is JSON lines either way
+  bool preprocess_only = false;  // --preprocess-only: the mesh pipeline's lines alone
   // Meshes for the preprocess benchmark (--mesh); empty: the bunny of the libcgal-demo corpus
   // when it is installed.
   std::vector<std::string> meshes;
@@ -86,7 +88,8 @@ constexpr const char* kCorpusArchive = "/usr/share/doc/libcgal-dev/data.tar.gz";
 constexpr const char* kCorpusBunny = "data/meshes/bunny00.off";
 
 /// One line per mesh: preprocess at 1024^2, seconds per stage and the quality metrics against
-/// the preprocess targets (<= 30 s in all, hausdorff_rel <= 0.005, hits >= 0.995, 0 violations).
+/// the preprocess targets (<= 15 s in all for the bunny on 2 cores, the bundle's write included;
+/// hausdorff_rel <= 0.005, hits >= 0.995, 0 violations).
 void preprocessBench(const BenchOptions& options) {
   namespace fs = std::filesystem;
   std::vector<std::string> meshes = options.meshes;
@@ -119,8 +122,15 @@ void preprocessBench(const BenchOptions& options) {
     PreprocessReport r;
     const auto t0 = std::chrono::steady_clock::now();
     const ModelBundle model = preprocessMesh(mesh, mo, &r);
-    const double total =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // The bundle written too, as `windworn preprocess` writes it: the user's wall time.
+    const auto t1 = std::chrono::steady_clock::now();
+    const fs::path out =
+        fs::temp_directory_path() / fmt::format("windworn-bench-{}.model", ::getpid());
+    writeModelBundle(out, model);
+    fs::remove_all(out);
+    const auto t2 = std::chrono::steady_clock::now();
+    const double write = std::chrono::duration<double>(t2 - t1).count();
+    const double total = std::chrono::duration<double>(t2 - t0).count();
     nlohmann::json stages = nlohmann::json::object();
     for (const auto& [name, sec] : r.seconds) stages[name] = sec;
     const bool quality = model.manifest.value("quality_targets_met", false);
@@ -129,6 +139,7 @@ void preprocessBench(const BenchOptions& options) {
                            {"input_faces", r.input_faces},
                            {"resolution", mo.resolution},
                            {"seconds", stages},
+                           {"write_s", write},
                            {"total_s", total},
                            {"hausdorff_rel", r.hausdorff_rel},
                            {"ray_hit_fraction", r.ray_hit_fraction},
@@ -138,7 +149,7 @@ void preprocessBench(const BenchOptions& options) {
                            {"charts", r.charts},
                            {"holes_filled", r.holes.filled},
                            {"quality_targets_met", quality},
-                           {"target_total_s", 30.0}};
+                           {"target_total_s", 15.0}};
     std::cout << line.dump() << std::endl;
   }
   if (!extracted.empty()) fs::remove_all(extracted);
@@ -303,6 +314,10 @@ int corpusSweep(const BenchOptions& options) {
 
 int runBench(const BenchOptions& options) {
   if (!options.corpus.empty()) return corpusSweep(options);
+  if (options.preprocess_only) {
+    preprocessBench(options);
+    return 0;
+  }
   OpenClContext cl;
   const DeviceInfo info = cl.info();
   const std::vector<int> sizes = {512, 1024, 2048};
@@ -391,6 +406,8 @@ Subcommand addBenchCommand(CLI::App& app) {
   cmd->add_flag("--json", options->json, "JSON lines only (the default output is JSON too)");
   cmd->add_option("--mesh", options->meshes,
                   "Mesh to preprocess at 1024^2 (repeatable; default: the libcgal-demo bunny)");
+  cmd->add_flag("--preprocess-only", options->preprocess_only,
+                "Only the mesh pipeline's benchmark (the bunny, or --mesh FILE) at 1024^2");
   cmd->add_option("--corpus", options->corpus,
                   "Sweep: preprocess every mesh file under DIR (recursively) in a child process "
                   "each, one JSON line per mesh and a summary (instead of the benchmarks)");

@@ -94,6 +94,13 @@ void applyMeshSpec(const MeshSpec& mesh, MeshPreprocessOptions& o) {
   if (mesh.outer_bound) o.outer_rel = *mesh.outer_bound;
   if (mesh.heightfield_angle) o.heightfield_angle = *mesh.heightfield_angle;
   if (mesh.fill_holes) o.fill_holes_rel = *mesh.fill_holes;
+  if (mesh.simplifier) o.simplifier = *mesh.simplifier;
+  if (mesh.max_hausdorff) o.max_hausdorff = *mesh.max_hausdorff;
+  if (mesh.min_hit_fraction) o.min_hit_fraction = *mesh.min_hit_fraction;
+  if (mesh.max_violations) o.max_violations = *mesh.max_violations;
+  if (mesh.quality_budget) o.quality_budget = *mesh.quality_budget;
+  if (mesh.quality_retries) o.quality_retries = *mesh.quality_retries;
+  if (mesh.accept_quality) o.accept_quality = *mesh.accept_quality;
 }
 
 void validateScene(const Scene& scene) {
@@ -134,6 +141,13 @@ std::string sceneToJson(const Scene& s) {
   put("outer_bound", mesh.outer_bound);
   put("heightfield_angle", mesh.heightfield_angle);
   put("fill_holes", mesh.fill_holes);
+  put("simplifier", mesh.simplifier);
+  put("max_hausdorff", mesh.max_hausdorff);
+  put("min_hit_fraction", mesh.min_hit_fraction);
+  put("max_violations", mesh.max_violations);
+  put("quality_budget", mesh.quality_budget);
+  put("quality_retries", mesh.quality_retries);
+  put("accept_quality", mesh.accept_quality);
   for (const MaterialSpec& m : s.materials)
     j["material"].push_back({{"id", m.id},
                              {"name", m.name},
@@ -199,6 +213,14 @@ Scene sceneFromJson(const std::string& text, const fs::path& origin) {
       get("outer_bound", s.mesh.outer_bound);
       get("heightfield_angle", s.mesh.heightfield_angle);
       get("fill_holes", s.mesh.fill_holes);
+      get("max_hausdorff", s.mesh.max_hausdorff);
+      get("min_hit_fraction", s.mesh.min_hit_fraction);
+      get("quality_budget", s.mesh.quality_budget);
+      if (m.contains("simplifier")) s.mesh.simplifier = m.at("simplifier").get<std::string>();
+      if (m.contains("max_violations")) s.mesh.max_violations = m.at("max_violations").get<int>();
+      if (m.contains("quality_retries"))
+        s.mesh.quality_retries = m.at("quality_retries").get<int>();
+      if (m.contains("accept_quality")) s.mesh.accept_quality = m.at("accept_quality").get<bool>();
     }
     s.materials.clear();
     for (const nlohmann::json& m : j.at("material")) {

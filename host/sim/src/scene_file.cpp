@@ -138,7 +138,9 @@ Scene parseScene(const std::string& text, const fs::path& origin, const fs::path
     const toml::table* t = n->as_table();
     if (!t) r.fail("mesh", "must be a table");
     checkKeys(*t,
-              {"base_faces", "alpha", "offset", "outer_bound", "heightfield_angle", "fill_holes"},
+              {"base_faces", "alpha", "offset", "outer_bound", "heightfield_angle", "fill_holes",
+               "simplifier", "max_hausdorff", "min_hit_fraction", "max_violations",
+               "quality_budget", "quality_retries", "accept_quality"},
               "mesh.", r);
     MeshSpec& m = s.mesh;
     if (auto v = t->get("base_faces")) m.base_faces = integer(*v, "mesh.base_faces", r);
@@ -148,6 +150,21 @@ Scene parseScene(const std::string& text, const fs::path& origin, const fs::path
     if (auto v = t->get("heightfield_angle"))
       m.heightfield_angle = number(*v, "mesh.heightfield_angle", r);
     if (auto v = t->get("fill_holes")) m.fill_holes = number(*v, "mesh.fill_holes", r);
+    if (auto v = t->get("simplifier")) {
+      if (!v->is_string()) r.fail("mesh.simplifier", "must be \"cgal\" or \"decimater\"");
+      m.simplifier = *v->value<std::string>();
+    }
+    if (auto v = t->get("max_hausdorff")) m.max_hausdorff = number(*v, "mesh.max_hausdorff", r);
+    if (auto v = t->get("min_hit_fraction"))
+      m.min_hit_fraction = number(*v, "mesh.min_hit_fraction", r);
+    if (auto v = t->get("max_violations")) m.max_violations = integer(*v, "mesh.max_violations", r);
+    if (auto v = t->get("quality_budget")) m.quality_budget = number(*v, "mesh.quality_budget", r);
+    if (auto v = t->get("quality_retries"))
+      m.quality_retries = integer(*v, "mesh.quality_retries", r);
+    if (auto v = t->get("accept_quality")) {
+      if (!v->is_boolean()) r.fail("mesh.accept_quality", "must be true or false");
+      m.accept_quality = *v->value<bool>();
+    }
   }
   if (auto n = root.get("material")) {
     const toml::array* a = n->as_array();

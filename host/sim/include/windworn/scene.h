@@ -75,8 +75,17 @@ struct MeshSpec {
   std::optional<double> outer_bound;        // --outer-bound, of the bbox diagonal
   std::optional<double> heightfield_angle;  // --heightfield-angle, degrees
   std::optional<double> fill_holes;         // --fill-holes, of the bbox diagonal (0: none)
+  std::optional<std::string> simplifier;    // --simplifier, "cgal" or "decimater"
+  std::optional<double> max_hausdorff;      // --max-hausdorff (quality bar)
+  std::optional<double> min_hit_fraction;   // --min-hit-fraction (quality bar)
+  std::optional<int> max_violations;        // --max-violations (quality bar)
+  std::optional<double> quality_budget;     // --quality-budget, seconds (0: automatic)
+  std::optional<int> quality_retries;       // --quality-retries
+  std::optional<bool> accept_quality;       // --accept-quality
   bool any() const {
-    return base_faces || alpha || offset || outer_bound || heightfield_angle || fill_holes;
+    return base_faces || alpha || offset || outer_bound || heightfield_angle || fill_holes ||
+           simplifier || max_hausdorff || min_hit_fraction || max_violations || quality_budget ||
+           quality_retries || accept_quality;
   }
 };
 
