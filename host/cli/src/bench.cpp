@@ -23,6 +23,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <fmt/format.h>
@@ -52,6 +53,8 @@ struct BenchOptions {
   std::string corpus;
   int resolution = 512;  // --resolution of the sweep
   double timeout = 600;  // --timeout: seconds per mesh before the child is killed
+  int jobs = 1;          // --jobs: meshes preprocessed at once
+  std::string resume;    // --resume: an earlier sweep's JSON lines; their meshes are not rerun
 };
 
 /// Best-of-N triad bandwidth in GB/s (12 bytes per element: two reads and a write).
@@ -167,18 +170,32 @@ struct ChildRun {
   std::string last_line;
 };
 
-ChildRun runPreprocessChild(const std::string& mesh, const std::filesystem::path& out,
-                            const std::filesystem::path& log, int resolution, double timeout) {
+/// A running child of the sweep.
+struct Child {
+  size_t index = 0;  // into the sweep's file list
+  pid_t pid = -1;
+  std::filesystem::path out, log;
+  std::chrono::steady_clock::time_point start;
+  ChildRun run;
+};
+
+void startPreprocessChild(Child& c, const std::string& mesh, int resolution, int threads) {
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
-  const std::string res = std::to_string(resolution);
-  std::vector<std::string> args = {self,         "preprocess",   mesh, "-o",
-                                   out.string(), "--resolution", res,  "--quiet"};
-  const auto t0 = std::chrono::steady_clock::now();
+  std::vector<std::string> args = {self,
+                                   "preprocess",
+                                   mesh,
+                                   "-o",
+                                   c.out.string(),
+                                   "--resolution",
+                                   std::to_string(resolution),
+                                   "--quiet"};
+  if (threads > 0) args.insert(args.end(), {"--threads", std::to_string(threads)});
+  c.start = std::chrono::steady_clock::now();
   const pid_t pid = ::fork();
   if (pid < 0) throw Error(std::string("fork: ") + std::strerror(errno));
   if (pid == 0) {
     ::setpgid(0, 0);
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    const int fd = ::open(c.log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     if (fd >= 0) {
       ::dup2(fd, 1);
       ::dup2(fd, 2);
@@ -191,30 +208,35 @@ ChildRun runPreprocessChild(const std::string& mesh, const std::filesystem::path
     ::_exit(127);
   }
   ::setpgid(pid, pid);
-  ChildRun run;
+  c.pid = pid;
+}
+
+/// True when the child has ended (its run filled in); kills it past `timeout` seconds.
+bool pollPreprocessChild(Child& c, double timeout) {
   int status = 0;
   struct rusage usage {};
-  for (;;) {
-    const pid_t done = ::wait4(pid, &status, WNOHANG, &usage);
-    if (done == pid) break;
-    if (done < 0 && errno != EINTR) throw Error(std::string("wait4: ") + std::strerror(errno));
-    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    if (!run.timed_out && s > timeout) {
-      run.timed_out = true;
-      ::kill(-pid, SIGKILL);
+  const pid_t done = ::wait4(c.pid, &status, WNOHANG, &usage);
+  if (done < 0 && errno != EINTR) throw Error(std::string("wait4: ") + std::strerror(errno));
+  const double s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - c.start).count();
+  if (done != c.pid) {
+    if (!c.run.timed_out && s > timeout) {
+      c.run.timed_out = true;
+      ::kill(-c.pid, SIGKILL);
     }
-    ::usleep(20000);
+    return false;
   }
-  run.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ChildRun& run = c.run;
+  run.seconds = s;
   run.peak_rss_mb = double(usage.ru_maxrss) / 1024.0;  // kilobytes on Linux
   run.cpu_seconds = double(usage.ru_utime.tv_sec + usage.ru_stime.tv_sec) +
                     1e-6 * double(usage.ru_utime.tv_usec + usage.ru_stime.tv_usec);
   if (WIFEXITED(status)) run.exit_code = WEXITSTATUS(status);
   if (WIFSIGNALED(status)) run.signal = WTERMSIG(status);
-  std::ifstream in(log);
+  std::ifstream in(c.log);
   for (std::string line; std::getline(in, line);)
     if (!line.empty()) run.last_line = line;
-  return run;
+  return true;
 }
 
 /// True for the mesh files the pipeline reads (by extension, case-insensitive).
@@ -239,16 +261,38 @@ int corpusSweep(const BenchOptions& options) {
   for (const auto& e : fs::recursive_directory_iterator(dir))
     if (e.is_regular_file() && isMeshFile(e.path())) files.push_back(e.path());
   std::sort(files.begin(), files.end());
+  // --resume: the lines of an earlier sweep (same resolution) stand for their meshes.
+  std::map<std::string, nlohmann::json> earlier;
+  if (!options.resume.empty()) {
+    std::ifstream in(options.resume);
+    if (!in) throw InputError(options.resume, "cannot open the earlier sweep's output");
+    for (std::string text; std::getline(in, text);) {
+      nlohmann::json j = nlohmann::json::parse(text, nullptr, false);
+      if (j.is_object() && j.value("bench", "") == "corpus" &&
+          j.value("resolution", 0) == options.resolution && j.contains("file"))
+        earlier[j["file"].get<std::string>()] = j;
+    }
+  }
   const fs::path work = fs::temp_directory_path() / fmt::format("windworn-corpus-{}", ::getpid());
   fs::create_directories(work);
   const MeshPreprocessOptions bars;  // the default quality bars
   std::map<std::string, int> counts = {{"meets_bars", 0}, {"clear_error", 0}, {"other", 0}};
   const auto t0 = std::chrono::steady_clock::now();
-  for (const fs::path& file : files) {
-    const fs::path out = work / "model", log = work / "log.txt";
-    fs::remove_all(out);
-    const ChildRun run =
-        runPreprocessChild(file.string(), out, log, options.resolution, options.timeout);
+  const int jobs = std::max(1, options.jobs);
+  // Each child's threads: the cores shared out (the wrap is serial, so jobs > 1 fills the cores
+  // a single run leaves idle).
+  const int threads = jobs > 1 ? std::max(1, int(std::thread::hardware_concurrency()) / jobs) : 0;
+  auto report = [&](const nlohmann::json& line) {
+    ++counts[line.value("outcome", "other")];
+    std::cout << line.dump() << std::endl;
+    std::cerr << fmt::format("windworn: {:<44} {:<11} {:7.1f} s {:7.0f} MB  {}\n",
+                             line.value("file", ""), line.value("outcome", "other"),
+                             line.value("seconds", 0.0), line.value("peak_rss_mb", 0.0),
+                             line.value("error", ""));
+  };
+  auto finish = [&](const Child& c) {
+    const fs::path& file = files[c.index];
+    const ChildRun& run = c.run;
     nlohmann::json line = {{"bench", "corpus"},
                            {"file", file.lexically_relative(dir).string()},
                            {"resolution", options.resolution},
@@ -266,7 +310,7 @@ int corpusSweep(const BenchOptions& options) {
       line["error"] = run.last_line;
     } else if (run.exit_code == 0) {
       nlohmann::json manifest;
-      std::ifstream in(out / "manifest.json");
+      std::ifstream in(c.out / "manifest.json");
       try {
         in >> manifest;
       } catch (const std::exception&) {
@@ -294,11 +338,39 @@ int corpusSweep(const BenchOptions& options) {
       line["error"] = fmt::format("exit {}: {}", run.exit_code, run.last_line);
     }
     line["outcome"] = outcome;
-    ++counts[outcome];
-    std::cout << line.dump() << std::endl;
-    std::cerr << fmt::format("windworn: {:<44} {:<11} {:7.1f} s {:7.0f} MB  {}\n",
-                             file.lexically_relative(dir).string(), outcome, run.seconds,
-                             run.peak_rss_mb, line.value("error", ""));
+    report(line);
+    fs::remove_all(c.out.parent_path());
+  };
+  std::vector<Child> running;
+  size_t next = 0;
+  while (next < files.size() || !running.empty()) {
+    while (next < files.size() && int(running.size()) < jobs) {
+      const size_t i = next++;
+      const auto it = earlier.find(files[i].lexically_relative(dir).string());
+      if (it != earlier.end()) {
+        report(it->second);
+        continue;
+      }
+      Child c;
+      c.index = i;
+      const fs::path slot = work / std::to_string(i);
+      fs::create_directories(slot);
+      c.out = slot / "model";
+      c.log = slot / "log.txt";
+      startPreprocessChild(c, files[i].string(), options.resolution, threads);
+      running.push_back(std::move(c));
+    }
+    bool ended = false;
+    for (size_t k = 0; k < running.size();) {
+      if (pollPreprocessChild(running[k], options.timeout)) {
+        finish(running[k]);
+        running.erase(running.begin() + long(k));
+        ended = true;
+      } else {
+        ++k;
+      }
+    }
+    if (!ended) ::usleep(20000);
   }
   fs::remove_all(work);
   nlohmann::json summary = {
@@ -415,8 +487,15 @@ Subcommand addBenchCommand(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--timeout", options->timeout, "Sweep: seconds per mesh before it is killed")
       ->capture_default_str();
+  cmd->add_option("--jobs", options->jobs,
+                  "Sweep: meshes preprocessed at once (each with its share of the cores)")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  cmd->add_option("--resume", options->resume,
+                  "Sweep: an earlier sweep's output (JSON lines); its meshes at the same "
+                  "resolution are reported from it, not rerun");
   return {cmd, [options, cmd] {
-            for (const char* flag : {"--resolution", "--timeout"})
+            for (const char* flag : {"--resolution", "--timeout", "--jobs", "--resume"})
               if (cmd->count(flag) && options->corpus.empty())
                 throw InputError(flag, "applies to --corpus only");
             return runBench(*options);

@@ -91,6 +91,52 @@ TEST(CorpusBench, AMeshPastTheTimeoutIsKilledAndCountedAsOther) {
   EXPECT_EQ(lines[1]["other"], 1);
 }
 
+// --jobs runs meshes side by side (every mesh still gets its line); --resume reports the meshes
+// an earlier sweep's output names from it (the edited line comes back as written) and runs the
+// rest.
+TEST(CorpusBench, JobsRunSideBySideAndResumeSkipsWhatWasSwept) {
+  const test::TempDir dir("corpus-jobs");
+  const fs::path meshes = dir / "meshes";
+  fs::create_directories(meshes);
+  writeSphere(meshes / "a.off");
+  writeSphere(meshes / "b.off");
+  test::writeText(meshes / "c.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n");
+  const test::CliResult r = test::runCommand(
+      dir, "bench --corpus " + meshes.string() + " --resolution 128 --timeout 300 --jobs 2");
+  ASSERT_EQ(r.code, 0) << r.log;
+  const std::vector<nlohmann::json> lines = jsonLines(r.log);
+  ASSERT_EQ(lines.size(), 4u) << r.log;
+  std::map<std::string, std::string> outcome;
+  for (size_t i = 0; i + 1 < lines.size(); ++i) outcome[lines[i]["file"]] = lines[i]["outcome"];
+  EXPECT_EQ(outcome,
+            (std::map<std::string, std::string>{
+                {"a.off", "meets_bars"}, {"b.off", "meets_bars"}, {"c.off", "clear_error"}}));
+  EXPECT_EQ(lines.back()["meets_bars"], 2);
+
+  // An earlier sweep that covered a.off (its line edited to say so) and c.off.
+  std::string earlier;
+  for (size_t i = 0; i + 1 < lines.size(); ++i) {
+    nlohmann::json l = lines[i];
+    if (l["file"] == "b.off") continue;
+    if (l["file"] == "a.off") l["outcome"] = "other";
+    earlier += l.dump() + "\n";
+  }
+  test::writeText(dir / "earlier.jsonl", earlier);
+  const test::CliResult again = test::runCommand(
+      dir, "bench --corpus " + meshes.string() + " --resolution 128 --timeout 300 --resume " +
+               (dir / "earlier.jsonl").string());
+  ASSERT_EQ(again.code, 0) << again.log;
+  const std::vector<nlohmann::json> resumed = jsonLines(again.log);
+  ASSERT_EQ(resumed.size(), 4u) << again.log;
+  const nlohmann::json& summary = resumed.back();
+  EXPECT_EQ(summary["other"], 1);       // a.off, from the earlier output
+  EXPECT_EQ(summary["meets_bars"], 1);  // b.off, run now
+  EXPECT_EQ(summary["clear_error"], 1);
+  test::expectInputError(test::runCommand(dir, "bench --corpus " + meshes.string() + " --resume " +
+                                                   (dir / "none.jsonl").string()),
+                         "none.jsonl: cannot open the earlier sweep's output");
+}
+
 TEST(CorpusBench, SweepFlagsNeedACorpus) {
   const test::TempDir dir("corpus-flags");
   test::expectInputError(test::runCommand(dir, "bench --resolution 256"),
