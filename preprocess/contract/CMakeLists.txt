@@ -16,4 +16,4 @@ add_library(windworn::contract ALIAS windworn_contract)
 target_include_directories(windworn_contract PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(windworn_contract
   PUBLIC nlohmann_json::nlohmann_json glm::glm
-  PRIVATE OpenImageIO::OpenImageIO fmt::fmt windworn::warnings)
+  PRIVATE OpenImageIO::OpenImageIO fmt::fmt Threads::Threads windworn::warnings)

@@ -6,8 +6,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <exception>
 #include <fstream>
+#include <future>
 #include <system_error>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -118,18 +121,34 @@ void writeModelFiles(const fs::path& dir, const ModelBundle& model, nlohmann::js
     if (image.width != model.width || image.height != model.height ||
         image.channels != kModelMaps[i].channels)
       throw Error(fmt::format("model map {} has the wrong size", kModelMaps[i].file));
-    writeExr(dir / kModelMaps[i].file, image, channelNames(image.channels));
   }
-  if (!model.thickness.data.empty()) {
-    if (model.thickness.width != model.width || model.thickness.height != model.height ||
-        model.thickness.channels != 1)
-      throw Error("model map thickness.exr has the wrong size");
-    writeExr(dir / kThicknessFile, model.thickness, {"Y"});
+  const bool thickness = !model.thickness.data.empty();
+  if (thickness && (model.thickness.width != model.width ||
+                    model.thickness.height != model.height || model.thickness.channels != 1))
+    throw Error("model map thickness.exr has the wrong size");
+  // The files are independent: written side by side (the EXR compression dominates; a 1024^2
+  // bundle's 76 MB took 2.2 s one after the other). Every task is waited for before an error
+  // is rethrown, so none writes into a directory that is being removed.
+  std::vector<std::future<void>> tasks;
+  auto run = [&](auto&& write) { tasks.push_back(std::async(std::launch::async, write)); };
+  for (size_t i = 0; i < std::size(kModelMaps); ++i)
+    run([&, i] { writeExr(dir / kModelMaps[i].file, *maps[i], channelNames(maps[i]->channels)); });
+  if (thickness) run([&] { writeExr(dir / kThicknessFile, model.thickness, {"Y"}); });
+  run([&] {
+    writeMask(dir / "material.png", model.material, model.width, model.height, false);
+    writeMask(dir / "valid.png", model.valid, model.width, model.height, true);
+    detail::writeSeams(dir / "seams.bin", model.seams);
+    detail::writeObj(dir / "base.obj", model.base_mesh);
+  });
+  std::exception_ptr failure;
+  for (auto& t : tasks) {
+    try {
+      t.get();
+    } catch (...) {
+      if (!failure) failure = std::current_exception();
+    }
   }
-  writeMask(dir / "material.png", model.material, model.width, model.height, false);
-  writeMask(dir / "valid.png", model.valid, model.width, model.height, true);
-  detail::writeSeams(dir / "seams.bin", model.seams);
-  detail::writeObj(dir / "base.obj", model.base_mesh);
+  if (failure) std::rethrow_exception(failure);
   nlohmann::json checksums = nlohmann::json::object();
   for (const auto& entry : fs::directory_iterator(dir))
     if (entry.is_regular_file())
