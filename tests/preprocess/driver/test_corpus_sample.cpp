@@ -1,7 +1,7 @@
 // A fast sample of the libcgal-demo corpus (WINDWORN_CORPUS_DIR, extracted at configure time)
-// through `windworn preprocess` at 256^2, one input of each kind the corpus holds: several
-// components, open sheets and open boxes, holes, self-intersections, colours, and the inputs
-// with no surface to wrap. Each either meets the quality bars (exit 0, manifest
+// through `windworn preprocess` at 256^2 (512^2 where noted), one input of each kind the corpus
+// holds: several components, open sheets and open boxes, holes, self-intersections, colours, and
+// the inputs with no surface to wrap. Each either meets the quality bars (exit 0, manifest
 // quality_targets_met and its metrics within the bars) or gives its clear error (exit 2, one
 // line naming the file and the problem, no output written).
 #include <gtest/gtest.h>
@@ -26,7 +26,8 @@ namespace fs = std::filesystem;
 struct SampleMesh {
   const char* file;
   const char* what;
-  const char* error;  // nullptr: meets the bars; else a part of its one-line error
+  const char* error;     // nullptr: meets the bars; else a part of its one-line error
+  int resolution = 256;  // atlas size
 };
 
 void PrintTo(const SampleMesh& m, std::ostream* os) {
@@ -36,7 +37,10 @@ void PrintTo(const SampleMesh& m, std::ostream* os) {
 const SampleMesh kSample[] = {
     {"ALSTOM_TEST4.off", "six components", nullptr},
     {"cube4-shuffled.off", "a cube with shuffled face orientations", nullptr},
-    {"hole.off", "a hole", nullptr},
+    // The hole's rim is a sharp open edge: at 256^2 a texel spans 0.01 of the diagonal, twice the
+    // Hausdorff bar, and the bar is met or missed by 10 % depending on where the texels fall
+    // (a finer wrap does not help); at 512^2 it is met with room (2.4e-3, one attempt).
+    {"hole.off", "a hole", nullptr, 512},
     {"cactus.off", "per-vertex colours (COFF)", nullptr},
     // The inner part of the triangle lies inside the tetrahedron: no ray from outside sees it,
     // so the Hausdorff bar cannot be met (a finer wrap does not change it: one retry).
@@ -69,8 +73,9 @@ TEST_P(CorpusSample, MeetsTheBarsOrGivesItsClearError) {
   if (!fs::exists(file)) GTEST_SKIP() << file << " not found (libcgal-demo not installed?)";
   const test::TempDir dir("corpus-sample");
   const fs::path out = dir / "model";
-  const test::CliResult r = test::runCommand(
-      dir, "preprocess " + file.string() + " -o " + out.string() + " --resolution 256 -q");
+  const test::CliResult r =
+      test::runCommand(dir, "preprocess " + file.string() + " -o " + out.string() +
+                                " --resolution " + std::to_string(GetParam().resolution) + " -q");
   if (GetParam().error) {
     test::expectInputError(r, file.string() + ": ");
     EXPECT_NE(r.log.find(GetParam().error), std::string::npos) << r.log;
