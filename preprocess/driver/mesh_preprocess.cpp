@@ -194,23 +194,47 @@ bool retrySettings(const std::vector<QualityMiss>& misses, const Attempt* last,
   return !what.empty();
 }
 
-/// What the user can try for the bars an attempt missed, with the settings last tried.
+/// True when the missed Hausdorff distance of `last` is to parts of the input the displaced
+/// surface cannot reach: above the texel spacing, and a finer wrap did not lower it.
+bool hiddenParts(const std::vector<QualityMiss>& misses, const Attempt& last,
+                 const nlohmann::json& history) {
+  return missed(misses, "hausdorff_rel") && last.report.hausdorff_rel > texelSpacingRel(last) &&
+         finerWrapUseless(history);
+}
+
+/// Why a finer wrap cannot meet the Hausdorff bar (hiddenParts), with the distances it gave.
+std::string hiddenPartsReason(const nlohmann::json& history) {
+  std::string trail;
+  for (const nlohmann::json& h : history)
+    if (h.contains("hausdorff_rel"))
+      trail += fmt::format("{}{:.3g} at alpha {:.4g}", trail.empty() ? "" : ", ",
+                           h["hausdorff_rel"].get<double>(), h["alpha_rel"].get<double>());
+  return fmt::format(
+      "; a finer wrap did not lower hausdorff_rel ({}): the distance is to parts of the input no "
+      "ray from outside reaches (cavities, pits, inner surfaces), which a displacement map over "
+      "the base cannot hold",
+      trail);
+}
+
+/// What the user can try for the bars an attempt missed, with the settings last tried (nothing
+/// for a Hausdorff distance to hidden parts).
 std::string suggestion(const std::vector<QualityMiss>& misses, const Attempt& last,
-                       const MeshPreprocessOptions& o) {
+                       const MeshPreprocessOptions& o, bool hidden) {
   std::vector<std::string> s;
   const double texel = texelSpacingRel(last);
   if (missed(misses, "hausdorff_rel") && last.report.hausdorff_rel <= texel)
     s.push_back(fmt::format("a larger --resolution (a texel spans {:.2g} of the diagonal)", texel));
-  else if (missed(misses, "hausdorff_rel") || missed(misses, "base"))
+  else if ((missed(misses, "hausdorff_rel") && !hidden) || missed(misses, "base"))
     s.push_back(fmt::format("a smaller --alpha (tried down to {:.4g})", o.alpha_rel));
   if (missed(misses, "heightfield_violations"))
     s.push_back(fmt::format("more --base-faces (tried up to {})", o.base_faces));
   if (missed(misses, "ray_hit_fraction"))
     s.push_back(fmt::format("a larger --fill-holes (tried up to {:.4g})", o.fill_holes_rel));
-  if (s.empty() || !missed(misses, "hausdorff_rel") || last.report.hausdorff_rel > texel)
+  if (!hidden &&
+      (s.empty() || !missed(misses, "hausdorff_rel") || last.report.hausdorff_rel > texel))
     s.push_back("a larger --resolution");
   std::string out;
-  for (const std::string& w : s) out += (out.empty() ? "" : ", ") + w;
+  for (const std::string& w : s) out += w + ", ";
   return out;
 }
 
@@ -373,12 +397,16 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
   if (!best) throw *first_error;
   Attempt& a = *best;
   const bool met = a.misses.empty();
-  if (!met && !options.accept_quality)
+  if (!met && !options.accept_quality) {
+    const bool hidden = hiddenParts(a.misses, a, history);
+    const std::string tries = suggestion(a.misses, a, tried, hidden);
     throw InputError(
-        src, fmt::format("quality bars missed after {} attempt{} ({:.0f} s): {}; try {}, a larger "
-                         "--quality-budget, or --accept-quality to write the bundle anyway",
+        src, fmt::format("quality bars missed after {} attempt{} ({:.0f} s): {}{}; try {}{}"
+                         "--accept-quality to write the bundle anyway",
                          history.size(), history.size() == 1 ? "" : "s", secondsSince(t_begin),
-                         describeMisses(a.misses), suggestion(a.misses, a, tried)));
+                         describeMisses(a.misses), hidden ? hiddenPartsReason(history) : "", tries,
+                         tries.empty() ? "" : "a larger --quality-budget, or "));
+  }
   if (!met && options.progress)
     std::fprintf(stderr, "windworn: quality bars missed (%s): written anyway (--accept-quality)\n",
                  describeMisses(a.misses).c_str());

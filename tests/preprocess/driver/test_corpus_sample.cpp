@@ -43,9 +43,10 @@ const SampleMesh kSample[] = {
     {"hole.off", "a hole", nullptr, 512},
     {"cactus.off", "per-vertex colours (COFF)", nullptr},
     // The inner part of the triangle lies inside the tetrahedron: no ray from outside sees it,
-    // so the Hausdorff bar cannot be met (a finer wrap does not change it: one retry).
+    // so the Hausdorff bar cannot be met (a finer wrap does not change it: one retry), and the
+    // error says so instead of sending the user to a smaller alpha.
     {"tetra_intersected_by_triangle.off", "self-intersecting: a tetrahedron crossed by a triangle",
-     "hausdorff_rel"},
+     "a finer wrap did not lower hausdorff_rel"},
     // Sharp corners: at 256^2 a texel spans more than the Hausdorff bar, and a finer wrap does
     // not help (one retry).
     {"cube-ouvert.off", "an open box", "a larger --resolution (a texel spans"},
