@@ -263,8 +263,9 @@ std::string parseFailure(std::string_view text, const char* format) {
 // Coordinates in double precision. OpenMesh 9's OBJ, OFF and PLY readers parse coordinates as
 // float (24-bit mantissa: a model 1000 units from the origin keeps ~6e-5 units); the shim parses
 // them again as the file spells them and puts them back, when it finds as many as OpenMesh read
-// and each within one float step of OpenMesh's value (else OpenMesh's stay, with a note).
-// Binary STL and binary OFF store float32: nothing to restore.
+// and each within one float step of OpenMesh's value. Otherwise OpenMesh's stay: with a note when
+// the two parses disagree, silently where the shim does not follow the layout (a list property in
+// a PLY vertex element). Binary STL and binary OFF store float32: nothing to restore.
 
 using Positions = std::vector<std::array<double, 3>>;
 
