@@ -130,8 +130,8 @@ void preprocessBench(const BenchOptions& options) {
     const fs::path out =
         fs::temp_directory_path() / fmt::format("windworn-bench-{}.model", ::getpid());
     writeModelBundle(out, model);
-    fs::remove_all(out);
     const auto t2 = std::chrono::steady_clock::now();
+    fs::remove_all(out);
     const double write = std::chrono::duration<double>(t2 - t1).count();
     const double total = std::chrono::duration<double>(t2 - t0).count();
     nlohmann::json stages = nlohmann::json::object();
