@@ -8,6 +8,7 @@
 #include <limits>
 #include <utility>
 
+#include "parallel_rows.h"
 #include "windworn/uv_raster.h"
 
 namespace windworn::render_detail {
@@ -66,6 +67,34 @@ HeightField buildHeightField(const BaseMesh& mesh, const AtlasMaps& atlas,
     f.sag[i] = float(glm::dot(b - relief.p0[size_t(owner[i])], relief.normal[size_t(owner[i])]));
     f.cosb[i] = float(glm::dot(nb, relief.normal[size_t(owner[i])]));
   }
+  // The uv map of each triangle, inverted: texel coordinates of a point of its plane.
+  f.to_texel_x.assign(nt, glm::dvec3(0.0));
+  f.to_texel_y.assign(nt, glm::dvec3(0.0));
+  f.texel_p0.assign(nt, glm::dvec2(0.0));
+  f.face_p0 = relief.p0;
+  f.face_n = relief.normal;
+  for (size_t t = 0; t < nt; ++t) {
+    glm::dvec3 p[3];
+    glm::dvec2 q[3];
+    for (int k = 0; k < 3; ++k) {
+      const auto& v = mesh.positions[mesh.position_indices[t][size_t(k)]];
+      const auto& uv = mesh.uvs[mesh.uv_indices[t][size_t(k)]];
+      p[k] = {v[0], v[1], v[2]};
+      q[k] = {uvToTexel(uv[0], W), uvToTexel(uv[1], H)};
+    }
+    // J (3x2) maps texel steps to the plane: J = E T^-1 with E = [p1 - p0, p2 - p0] and
+    // T = [q1 - q0, q2 - q0]; its pseudo-inverse is T (E^T E)^-1 E^T.
+    const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
+    const double a = glm::dot(e1, e1), b = glm::dot(e1, e2), c = glm::dot(e2, e2);
+    const double det = a * c - b * b;
+    f.texel_p0[t] = q[0];
+    if (!(det > 1e-30 * a * c) || !std::isfinite(det)) continue;  // degenerate: no correction
+    // (E^T E)^-1 E^T rows: barycentric coordinates of a plane vector.
+    const glm::dvec3 r1 = (c * e1 - b * e2) / det, r2 = (a * e2 - b * e1) / det;
+    const glm::dvec2 t1 = q[1] - q[0], t2 = q[2] - q[0];
+    f.to_texel_x[t] = t1.x * r1 + t2.x * r2;
+    f.to_texel_y[t] = t1.y * r1 + t2.y * r2;
+  }
   // Vertex rings and the lateral margin: a ray entering the face can travel at least the
   // smallest altitude of the ring's triangles before it leaves the ring.
   std::vector<std::vector<uint32_t>> by_vertex(mesh.positions.size());
@@ -103,6 +132,103 @@ HeightField buildHeightField(const BaseMesh& mesh, const AtlasMaps& atlas,
   return f;
 }
 
+namespace {
+
+/// Iterations of the lateral correction, and the most texels it may move a lookup.
+constexpr int kLateralIterations = 8;
+constexpr double kMaxLateralShift = 16.0;
+
+/// The lateral correction of the heights (height_field.h): texel y of triangle t takes the
+/// height of the surface point P(x) whose projection onto t's plane lands on y, x found by the
+/// fixed-point iteration x <- x - (T_t(P(x)) - y) with T_t the plane's texel coordinates and P
+/// interpolated bilinearly over linked texels with surface. Where the iteration leaves the
+/// surface or does not settle within half a texel, the texel keeps its own height.
+void correctLaterally(const HeightField& field, const AtlasMaps& atlas, const std::vector<float>& d,
+                      const std::vector<uint8_t>* hole, std::vector<float>& height,
+                      std::vector<glm::vec2>& source) {
+  const int W = atlas.width, H = atlas.height;
+  const size_t n = atlas.texels();
+  source.assign(n, glm::vec2(-1.0f));
+  std::vector<glm::vec3> P(n, glm::vec3(0.0f));
+  for (size_t i = 0; i < n; ++i)
+    if (height[i] != kNoSurface) P[i] = atlas.base_position[i] - d[i] * atlas.base_normal[i];
+  const std::vector<float> raw = height;
+  // P at texel coordinates (sx, sy) when the four texels around it hold surface and are linked.
+  auto sample = [&](double sx, double sy, glm::dvec3& p) {
+    const double fx0 = std::floor(sx), fy0 = std::floor(sy);
+    if (!(fx0 >= 0 && fy0 >= 0 && fx0 + 1 < W && fy0 + 1 < H)) return false;
+    const size_t i00 = size_t(fy0) * size_t(W) + size_t(fx0), i10 = i00 + 1;
+    const size_t i01 = i00 + size_t(W), i11 = i01 + 1;
+    if (raw[i00] == kNoSurface || raw[i10] == kNoSurface || raw[i01] == kNoSurface ||
+        raw[i11] == kNoSurface)
+      return false;
+    const uint8_t* l = atlas.links.data();
+    if (!(l[i00] & kLinkRight) || !(l[i00] & kLinkDown) || !(l[i10] & kLinkDown) ||
+        !(l[i01] & kLinkRight))
+      return false;
+    const double fx = sx - fx0, fy = sy - fy0;
+    const glm::dvec3 top = glm::mix(glm::dvec3(P[i00]), glm::dvec3(P[i10]), fx);
+    const glm::dvec3 bottom = glm::mix(glm::dvec3(P[i01]), glm::dvec3(P[i11]), fx);
+    p = glm::mix(top, bottom, fy);
+    return true;
+  };
+  parallelRows(H, [&](int y0, int y1) {
+    for (int y = y0; y < y1; ++y)
+      for (int x = 0; x < W; ++x) {
+        const size_t i = size_t(y) * size_t(W) + size_t(x);
+        const int32_t t = field.owner[i];
+        if (t < 0 || raw[i] == kNoSurface) continue;
+        const glm::dvec3 tx = field.to_texel_x[size_t(t)], ty = field.to_texel_y[size_t(t)];
+        if (tx == glm::dvec3(0.0) && ty == glm::dvec3(0.0)) continue;
+        const glm::dvec3 p0 = field.face_p0[size_t(t)];
+        const glm::dvec2 q0 = field.texel_p0[size_t(t)];
+        double sx = x, sy = y;
+        glm::dvec3 p;
+        bool settled = false;
+        for (int it = 0; it < kLateralIterations; ++it) {
+          if (!sample(sx, sy, p)) break;
+          const glm::dvec3 r = p - p0;
+          const double ex = q0.x + glm::dot(tx, r) - x, ey = q0.y + glm::dot(ty, r) - y;
+          settled = ex * ex + ey * ey < 0.25;
+          if (ex * ex + ey * ey < 1e-8) break;
+          sx -= ex;
+          sy -= ey;
+          if (std::abs(sx - x) > kMaxLateralShift || std::abs(sy - y) > kMaxLateralShift) {
+            settled = false;
+            break;
+          }
+        }
+        if (!settled || !sample(sx, sy, p)) continue;
+        if (hole && (*hole)[size_t(std::lround(sy)) * size_t(W) + size_t(std::lround(sx))])
+          continue;
+        height[i] = float(glm::dot(p - p0, field.face_n[size_t(t)]));
+        source[i] = glm::vec2(float(sx), float(sy));
+      }
+  });
+}
+
+}  // namespace
+
+void resampleAtSource(const AtlasMaps& atlas, const Heights& heights,
+                      std::vector<glm::vec4>& map) {
+  const int W = atlas.width, H = atlas.height;
+  if (heights.source.size() != map.size()) return;
+  const std::vector<glm::vec4> in = map;
+  parallelRows(H, [&](int y0, int y1) {
+    for (size_t i = size_t(y0) * size_t(W); i < size_t(y1) * size_t(W); ++i) {
+      const glm::vec2 s = heights.source[i];
+      if (s.x < 0.0f) continue;
+      const int x0 = int(std::floor(s.x)), yy0 = int(std::floor(s.y));
+      const float fx = s.x - float(x0), fy = s.y - float(yy0);
+      const size_t j = size_t(yy0) * size_t(W) + size_t(x0);
+      // The source's four texels hold surface (correctLaterally checked them).
+      const glm::vec4 top = glm::mix(in[j], in[j + 1], fx);
+      const glm::vec4 bottom = glm::mix(in[j + size_t(W)], in[j + size_t(W) + 1], fx);
+      map[i] = glm::mix(top, bottom, fy);
+    }
+  });
+}
+
 void updateHeights(const HeightField& field, const AtlasMaps& atlas, const std::vector<float>& d,
                    double diagonal, Heights& out, const std::vector<uint8_t>* hole) {
   const int W = atlas.width, H = atlas.height;
@@ -119,10 +245,14 @@ void updateHeights(const HeightField& field, const AtlasMaps& atlas, const std::
       height[i] = kNoSurface;
       continue;
     }
-    const float h = field.sag[i] - d[i] * field.cosb[i];
-    height[i] = h;
-    lo[size_t(t)] = std::min(lo[size_t(t)], -h);
-    hi[size_t(t)] = std::max(hi[size_t(t)], -h);
+    height[i] = field.sag[i] - d[i] * field.cosb[i];
+  }
+  correctLaterally(field, atlas, d, hole, height, out.source);
+  for (size_t i = 0; i < n; ++i) {
+    const int32_t t = owner[i];
+    if (t < 0 || height[i] == kNoSurface) continue;
+    lo[size_t(t)] = std::min(lo[size_t(t)], -height[i]);
+    hi[size_t(t)] = std::max(hi[size_t(t)], -height[i]);
   }
   out.max_face_depth = 0;
   for (size_t t = 0; t < nt; ++t) out.max_face_depth = std::max(out.max_face_depth, hi[t]);

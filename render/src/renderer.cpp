@@ -106,6 +106,7 @@ void Renderer::Impl::setDisplacement(const PlanarImage& d, const PlanarImage* er
   computeSurface(atlas, maps.d, surface);
   phase(gl, "P");
   computeNormals(atlas, surface, normals);
+  resampleAtSource(atlas, heights, normals);  // the normal of the point each texel shows
   phase(gl, "N");
   uploadNormals(gl, *gpu, normals);
   phase(gl, "N upload");

@@ -93,6 +93,49 @@ TEST(ReliefGeometry, FlatPatchHeightsAndRanges) {
   }
 }
 
+// The surface point a texel's height comes from is the one that projects onto the texel, not
+// the one below it along N_B: a flat patch with N_B tilted by 30 degrees and d growing along x
+// has P(x) = B(x) - d(x) N_B, which projects onto the plane at x h - d(x) sin; texel y must
+// hold the height -d(x) cos of the x that projects onto it (the uncorrected field is off by
+// about 3 texels' worth of slope here).
+TEST(ReliefGeometry, HeightsComeFromThePointThatProjectsOntoTheTexel) {
+  const double h = 0.01, d0 = 0.02, slope = 0.3, s = 0.5, c = std::sqrt(0.75);
+  ModelBundle model = testing::flatPatch(32, h, d0);
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) {
+      model.base_normal.at(0, x, y) = float(s);
+      model.base_normal.at(2, x, y) = float(c);
+    }
+  const AtlasMaps atlas = analyseAtlas(model);
+  const ModelBox bounds = modelBounds(model);
+  const ReliefMesh relief = analyseBaseMesh(model.base_mesh, atlas, model.gutter, bounds.diagonal);
+  const HeightField field = buildHeightField(model.base_mesh, atlas, relief);
+  std::vector<float> d(atlas.texels());
+  for (int y = 0; y < 32; ++y)
+    for (int x = 0; x < 32; ++x) d[size_t(y) * 32 + size_t(x)] = float(d0 + slope * x * h);
+  Heights heights;
+  updateHeights(field, atlas, d, bounds.diagonal, heights);
+  ASSERT_EQ(heights.source.size(), atlas.texels());
+  int checked = 0;
+  for (int y = 4; y < 28; ++y)
+    for (int x = 2; x < 20; ++x) {
+      // x' h - d(x') s = x h  ->  x' = (x + d0 s / h) / (1 - slope s)
+      const double xs = (x + d0 * s / h) / (1.0 - slope * s);
+      const size_t i = size_t(y) * 32 + size_t(x);
+      EXPECT_NEAR(heights.height[i], -c * (d0 + slope * xs * h), 2e-6) << x << "," << y;
+      EXPECT_NEAR(heights.source[i].x, xs, 1e-3) << x << "," << y;
+      EXPECT_NEAR(heights.source[i].y, y, 1e-3) << x << "," << y;
+      ++checked;
+    }
+  EXPECT_EQ(checked, 24 * 18);
+  // The normals the shading reads follow the same points.
+  std::vector<glm::vec4> map(atlas.texels());
+  for (size_t i = 0; i < map.size(); ++i) map[i] = glm::vec4(float(i % 32), 0, 0, 1);
+  resampleAtSource(atlas, heights, map);
+  const size_t i = size_t(10) * 32 + 6;
+  EXPECT_NEAR(map[i].x, heights.source[i].x, 1e-4);
+}
+
 // The torus: a closed mesh, so every edge has a neighbour that points back; seam edges are
 // marked on both sides; the packed uv edges decode to the mesh's; every texel with data has an
 // owner and every triangle is listed in the grid cell of its centroid.
