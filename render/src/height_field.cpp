@@ -209,8 +209,7 @@ void correctLaterally(const HeightField& field, const AtlasMaps& atlas, const st
 
 }  // namespace
 
-void resampleAtSource(const AtlasMaps& atlas, const Heights& heights,
-                      std::vector<glm::vec4>& map) {
+void resampleAtSource(const AtlasMaps& atlas, const Heights& heights, std::vector<glm::vec4>& map) {
   const int W = atlas.width, H = atlas.height;
   if (heights.source.size() != map.size()) return;
   const std::vector<glm::vec4> in = map;
