@@ -142,34 +142,37 @@ constexpr double kMaxLateralShift = 16.0;
 /// height of the surface point P(x) whose projection onto t's plane lands on y, x found by the
 /// fixed-point iteration x <- x - (T_t(P(x)) - y) with T_t the plane's texel coordinates and P
 /// interpolated bilinearly over linked texels with surface. Where the iteration leaves the
-/// surface or does not settle within half a texel, the texel keeps its own height.
+/// surface or does not settle within half a texel, the texel keeps its own height. P(x) is taken
+/// relative to B(y) in double (differences of nearby base positions and d N_B), so the heights
+/// keep the precision of sag - d cosb on models far from the origin.
 void correctLaterally(const HeightField& field, const AtlasMaps& atlas, const std::vector<float>& d,
                       const std::vector<uint8_t>* hole, std::vector<float>& height,
                       std::vector<glm::vec2>& source) {
   const int W = atlas.width, H = atlas.height;
   const size_t n = atlas.texels();
   source.assign(n, glm::vec2(-1.0f));
-  std::vector<glm::vec3> P(n, glm::vec3(0.0f));
-  for (size_t i = 0; i < n; ++i)
-    if (height[i] != kNoSurface) P[i] = atlas.base_position[i] - d[i] * atlas.base_normal[i];
   const std::vector<float> raw = height;
-  // P at texel coordinates (sx, sy) when the four texels around it hold surface and are linked.
-  auto sample = [&](double sx, double sy, glm::dvec3& p) {
+  // P at texel coordinates (sx, sy) minus B(y), when the four texels around it hold surface and
+  // are linked.
+  auto sample = [&](double sx, double sy, const glm::dvec3& b_y, glm::dvec3& rel) {
     const double fx0 = std::floor(sx), fy0 = std::floor(sy);
     if (!(fx0 >= 0 && fy0 >= 0 && fx0 + 1 < W && fy0 + 1 < H)) return false;
-    const size_t i00 = size_t(fy0) * size_t(W) + size_t(fx0), i10 = i00 + 1;
-    const size_t i01 = i00 + size_t(W), i11 = i01 + 1;
-    if (raw[i00] == kNoSurface || raw[i10] == kNoSurface || raw[i01] == kNoSurface ||
-        raw[i11] == kNoSurface)
-      return false;
+    const size_t i00 = size_t(fy0) * size_t(W) + size_t(fx0);
+    const size_t taps[4] = {i00, i00 + 1, i00 + size_t(W), i00 + size_t(W) + 1};
+    for (const size_t k : taps)
+      if (raw[k] == kNoSurface) return false;
     const uint8_t* l = atlas.links.data();
-    if (!(l[i00] & kLinkRight) || !(l[i00] & kLinkDown) || !(l[i10] & kLinkDown) ||
-        !(l[i01] & kLinkRight))
+    if (!(l[taps[0]] & kLinkRight) || !(l[taps[0]] & kLinkDown) || !(l[taps[1]] & kLinkDown) ||
+        !(l[taps[2]] & kLinkRight))
       return false;
     const double fx = sx - fx0, fy = sy - fy0;
-    const glm::dvec3 top = glm::mix(glm::dvec3(P[i00]), glm::dvec3(P[i10]), fx);
-    const glm::dvec3 bottom = glm::mix(glm::dvec3(P[i01]), glm::dvec3(P[i11]), fx);
-    p = glm::mix(top, bottom, fy);
+    const double w[4] = {(1 - fx) * (1 - fy), fx * (1 - fy), (1 - fx) * fy, fx * fy};
+    rel = glm::dvec3(0.0);
+    for (int k = 0; k < 4; ++k) {
+      const size_t j = taps[k];
+      rel += w[k] * (glm::dvec3(atlas.base_position[j]) - b_y -
+                     double(d[j]) * glm::dvec3(atlas.base_normal[j]));
+    }
     return true;
   };
   parallelRows(H, [&](int y0, int y1) {
@@ -180,15 +183,17 @@ void correctLaterally(const HeightField& field, const AtlasMaps& atlas, const st
         if (t < 0 || raw[i] == kNoSurface) continue;
         const glm::dvec3 tx = field.to_texel_x[size_t(t)], ty = field.to_texel_y[size_t(t)];
         if (tx == glm::dvec3(0.0) && ty == glm::dvec3(0.0)) continue;
-        const glm::dvec3 p0 = field.face_p0[size_t(t)];
+        const glm::dvec3 b_y(atlas.base_position[i]);
+        // T_t(B(y)) - y: zero inside the face, not in its overhang.
+        const glm::dvec3 r0 = b_y - field.face_p0[size_t(t)];
         const glm::dvec2 q0 = field.texel_p0[size_t(t)];
+        const double bx = q0.x + glm::dot(tx, r0) - x, by = q0.y + glm::dot(ty, r0) - y;
         double sx = x, sy = y;
-        glm::dvec3 p;
+        glm::dvec3 rel;
         bool settled = false;
         for (int it = 0; it < kLateralIterations; ++it) {
-          if (!sample(sx, sy, p)) break;
-          const glm::dvec3 r = p - p0;
-          const double ex = q0.x + glm::dot(tx, r) - x, ey = q0.y + glm::dot(ty, r) - y;
+          if (!sample(sx, sy, b_y, rel)) break;
+          const double ex = bx + glm::dot(tx, rel), ey = by + glm::dot(ty, rel);
           settled = ex * ex + ey * ey < 0.25;
           if (ex * ex + ey * ey < 1e-8) break;
           sx -= ex;
@@ -198,10 +203,10 @@ void correctLaterally(const HeightField& field, const AtlasMaps& atlas, const st
             break;
           }
         }
-        if (!settled || !sample(sx, sy, p)) continue;
+        if (!settled || !sample(sx, sy, b_y, rel)) continue;
         if (hole && (*hole)[size_t(std::lround(sy)) * size_t(W) + size_t(std::lround(sx))])
           continue;
-        height[i] = float(glm::dot(p - p0, field.face_n[size_t(t)]));
+        height[i] = field.sag[i] + float(glm::dot(rel, field.face_n[size_t(t)]));
         source[i] = glm::vec2(float(sx), float(sy));
       }
   });

@@ -97,15 +97,22 @@ TEST(ReliefGeometry, FlatPatchHeightsAndRanges) {
 // the one below it along N_B: a flat patch with N_B tilted by 30 degrees and d growing along x
 // has P(x) = B(x) - d(x) N_B, which projects onto the plane at x h - d(x) sin; texel y must
 // hold the height -d(x) cos of the x that projects onto it (the uncorrected field is off by
-// about 3 texels' worth of slope here).
-TEST(ReliefGeometry, HeightsComeFromThePointThatProjectsOntoTheTexel) {
+// about 3 texels' worth of slope here). The same with the patch 1000 units from the origin,
+// where float32 positions carry 6e-5 of rounding: the heights keep their precision.
+class LateralHeights : public ::testing::TestWithParam<double> {};
+
+TEST_P(LateralHeights, ComeFromThePointThatProjectsOntoTheTexel) {
   const double h = 0.01, d0 = 0.02, slope = 0.3, s = 0.5, c = std::sqrt(0.75);
+  const double z = GetParam();  // the plane's distance from the origin
   ModelBundle model = testing::flatPatch(32, h, d0);
   for (int y = 0; y < 32; ++y)
     for (int x = 0; x < 32; ++x) {
       model.base_normal.at(0, x, y) = float(s);
       model.base_normal.at(2, x, y) = float(c);
+      model.base_position.at(2, x, y) = float(z + d0);
     }
+  for (auto& p : model.base_mesh.positions) p[2] = float(z + d0);
+  model.bbox.min[2] = model.bbox.max[2] = z;
   const AtlasMaps atlas = analyseAtlas(model);
   const ModelBox bounds = modelBounds(model);
   const ReliefMesh relief = analyseBaseMesh(model.base_mesh, atlas, model.gutter, bounds.diagonal);
@@ -135,6 +142,8 @@ TEST(ReliefGeometry, HeightsComeFromThePointThatProjectsOntoTheTexel) {
   const size_t i = size_t(10) * 32 + 6;
   EXPECT_NEAR(map[i].x, heights.source[i].x, 1e-4);
 }
+
+INSTANTIATE_TEST_SUITE_P(ReliefGeometry, LateralHeights, ::testing::Values(0.0, 1000.0));
 
 // The torus: a closed mesh, so every edge has a neighbour that points back; seam edges are
 // marked on both sides; the packed uv edges decode to the mesh's; every texel with data has an
