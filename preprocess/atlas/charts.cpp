@@ -24,11 +24,13 @@
 #include <fmt/format.h>
 
 #include "atlas/internal.h"
+#include "common/bake_directions.h"
 #include "windworn/error.h"
 
 namespace windworn::atlas {
 
-BaseTopology buildBaseTopology(const TriMesh& base) {
+BaseTopology buildBaseTopology(const TriMesh& base,
+                               const std::vector<std::array<double, 3>>& directions) {
   BaseTopology t;
   const size_t nv = base.positions.size(), nf = base.faces.size();
   if (nv < 4 || nf < 4)
@@ -83,19 +85,16 @@ BaseTopology buildBaseTopology(const TriMesh& base) {
       t.adjacent_edge[f][size_t(k)] = int8_t(it->second % 3);
     }
   }
-  // N_B: angle-weighted vertex normals.
-  std::vector<glm::dvec3> sum(nv);
-  for (size_t f = 0; f < nf; ++f) {
-    const auto& F = t.face[f];
-    for (int k = 0; k < 3; ++k) {
-      const glm::dvec3 a = t.position[F[size_t(k)]], b = t.position[F[size_t((k + 1) % 3)]],
-                       c = t.position[F[size_t((k + 2) % 3)]];
-      sum[F[size_t(k)]] = sum[F[size_t(k)]] + cornerAngle(a, b, c) * t.face_normal[f];
-    }
+  // N_B: the bake direction field (angle-weighted vertex normals, smoothed over the base).
+  if (directions.empty()) {
+    t.vertex_normal = detail::bakeDirections(base, 0);
+  } else {
+    if (directions.size() != nv)
+      throw Error(fmt::format("{} base directions for {} base vertices", directions.size(), nv));
+    t.vertex_normal.resize(nv);
+    for (size_t v = 0; v < nv; ++v) t.vertex_normal[v] = normalizeOrZero(toDvec3(directions[v]));
   }
-  t.vertex_normal.resize(nv);
   for (size_t v = 0; v < nv; ++v) {
-    t.vertex_normal[v] = normalizeOrZero(sum[v]);
     if (glm::length(t.vertex_normal[v]) == 0)
       throw Error(fmt::format("base vertex {} has no normal (unused or folded)", v));
   }

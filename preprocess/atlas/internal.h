@@ -59,14 +59,16 @@ struct BaseTopology {
   std::vector<std::array<int8_t, 3>> adjacent_edge;
   std::vector<glm::dvec3> face_normal;    // unit
   std::vector<double> face_area;          // model units^2
-  std::vector<glm::dvec3> vertex_normal;  // N_B: angle-weighted mean of the face normals, unit
+  std::vector<glm::dvec3> vertex_normal;  // N_B: the bake direction field (bake_directions.h)
   size_t boundary_edges = 0;
   double total_area = 0;
 };
 
 /// Builds the topology of `base`. Throws Error on non-manifold or inconsistently oriented
 /// edges, out-of-range indices, non-finite positions and degenerate triangles.
-BaseTopology buildBaseTopology(const TriMesh& base);
+/// `directions`: N_B per base vertex (unit), or empty for the angle-weighted vertex normals.
+BaseTopology buildBaseTopology(const TriMesh& base,
+                               const std::vector<std::array<double, 3>>& directions = {});
 
 // ---------------------------------------------------------------------------------------------
 // Charts.

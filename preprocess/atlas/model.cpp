@@ -69,6 +69,7 @@ void validateOptions(const AtlasOptions& o) {
   range(o.grazing_angle, 0, 45, "grazing_angle");
   range(o.crease_angle, 0, 180, "crease_angle");
   range(o.displacement_margin, 0, 10, "displacement_margin");
+
   if (o.threads < 0 || o.threads > 256)
     throw InputError(s, fmt::format("threads {} outside [0, 256]", o.threads));
 }
@@ -251,7 +252,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   if (!(diagonal > 0)) throw InputError(options.source, "the mesh has zero extent");
 
   // Charts.
-  const BaseTopology topo = buildBaseTopology(base);
+  const BaseTopology topo = buildBaseTopology(base, options.base_directions);
   std::vector<Chart> charts;
   for (auto& faces : segmentCharts(topo, options)) {
     Chart c;

@@ -94,6 +94,8 @@ Attempt runAttempt(const TriMesh& loaded, const PreprocessReport& loaded_report,
   ao.gutter = options.gutter;
   ao.threads = options.threads;
   ao.progress = options.progress;
+  ao.base_directions = vertexNormals(
+      original, b.base, options.direction_smoothing_rel * boundingBox(original).diagonal());
   a.model = buildDisplacedModel(original, b.base, ao, &r);
   a.misses = qualityMisses(r, options);
   return a;
@@ -297,6 +299,7 @@ void validateOptions(const MeshPreprocessOptions& o, const std::string& src) {
   range(o.offset_rel, 0.0002, 0.05, "offset");
   range(o.outer_rel, o.offset_rel, 0.2, "outer_bound");
   range(o.heightfield_angle, 30, 88, "heightfield_angle");
+  range(o.direction_smoothing_rel, 0, 0.5, "direction_smoothing");
   if (o.simplifier != "cgal" && o.simplifier != "decimater")
     throw InputError(src, fmt::format("simplifier '{}' is not cgal or decimater", o.simplifier));
   range(o.retries, 0, 5, "retries");
@@ -454,6 +457,7 @@ ModelBundle preprocessMesh(const std::filesystem::path& file, const MeshPreproce
                {"offset_rel", options.offset_rel},
                {"outer_rel", options.outer_rel},
                {"heightfield_angle", options.heightfield_angle},
+               {"direction_smoothing_rel", options.direction_smoothing_rel},
                {"retries", options.retries},
                {"shell_retries", options.shell_retries},
                {"fill_holes_rel", options.fill_holes_rel},

@@ -76,6 +76,7 @@ BaseResult buildBase(TriMesh& original, const MeshPreprocessOptions& options,
   BaseResult res;
   const double diag = boundingBox(original).diagonal();
   const double outer = options.outer_rel * diag;
+  const double dir_length = options.direction_smoothing_rel * diag;
 
   // Outer shell; finer when the bake rays of the shell cross bridged gaps. Only for closed
   // inputs: on open ones most such rays pass a rim (the shell wraps both sides of the sheet),
@@ -87,8 +88,8 @@ BaseResult buildBase(TriMesh& original, const MeshPreprocessOptions& options,
   double best_gap = 2;
   for (int wrap = 0; wrap <= options.shell_retries; ++wrap) {
     TriMesh shell = outerShell(original, alpha, offset);
-    RayCheck rays =
-        castBaseRays(original, shell, outer, 2.0, raySteps(shell.faces.size(), 300000), true);
+    RayCheck rays = castBaseRays(original, shell, outer, 2.0, raySteps(shell.faces.size(), 300000),
+                                 true, dir_length);
     const double gap = gapFraction(rays);
     if (options.progress)
       std::fprintf(stderr,
@@ -107,7 +108,8 @@ BaseResult buildBase(TriMesh& original, const MeshPreprocessOptions& options,
     offset = std::max(0.5 * offset, 0.0002 * diag);
   }
   const size_t flipped = orientTowardShell(original, res.shell);
-  res.shell_heightfield_violations = countHeightfieldViolations(original, res.shell, 88.0);
+  res.shell_heightfield_violations =
+      countHeightfieldViolations(original, res.shell, 88.0, dir_length);
   res.seconds.emplace_back("shell", secondsSince(t0));
   if (report) {
     report->shell_faces = res.shell.faces.size();
@@ -141,8 +143,9 @@ BaseResult buildBase(TriMesh& original, const MeshPreprocessOptions& options,
     RayCheck rays;
     std::vector<std::array<double, 3>> new_bad;
     if (check.ok()) {
-      hf = countHeightfieldViolations(original, base, 88.0);
-      rays = castBaseRays(original, base, outer, 2.0, raySteps(base.faces.size(), 400000), true);
+      hf = countHeightfieldViolations(original, base, 88.0, dir_length);
+      rays = castBaseRays(original, base, outer, 2.0, raySteps(base.faces.size(), 400000), true,
+                          dir_length);
       for (const auto& p : rays.violating_origins)
         if (!intrinsic.near(p)) new_bad.push_back(p);
       ray_bad = new_bad.size();

@@ -46,6 +46,7 @@
 #include <OpenMesh/Tools/Decimater/McDecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
 
+#include "common/bake_directions.h"
 #include "mesh/cgal_mesh.h"
 #include "mesh/mesh_topology.h"
 #include "windworn/error.h"
@@ -528,25 +529,7 @@ void decimate(Mesh& m, Context& c, const std::vector<uint8_t>& protected_flags,
   decimater.decimate_to_faces(0, target_faces);
 }
 
-std::vector<glm::dvec3> smoothNormals(const TriMesh& mesh) {
-  std::vector<glm::dvec3> n(mesh.positions.size(), glm::dvec3{0, 0, 0});
-  for (const auto& f : mesh.faces) {
-    const glm::dvec3 p[3] = {toDvec3(mesh.positions[f[0]]), toDvec3(mesh.positions[f[1]]),
-                             toDvec3(mesh.positions[f[2]])};
-    for (int k = 0; k < 3; ++k) n[f[size_t(k)]] = n[f[size_t(k)]] + cornerNormal(p, k);
-  }
-  for (auto& x : n) x = normalizeOrZero(x);
-  return n;
-}
-
 }  // namespace
-
-std::vector<std::array<double, 3>> vertexNormals(const TriMesh& mesh) {
-  std::vector<std::array<double, 3>> out;
-  out.reserve(mesh.positions.size());
-  for (const glm::dvec3& n : smoothNormals(mesh)) out.push_back(toArray(n));
-  return out;
-}
 
 TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const SimplifyOptions& options,
                       SimplifyStats* stats) {
@@ -662,10 +645,72 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
   return base;
 }
 
+namespace {
+
+/// Half the thickness of `original` under each vertex of `base`: half the distance from the
+/// first crossing of the ray p - t n (n the angle-weighted normal) with the original to the
+/// next one, where the ray leaves the solid. 0 where there is no second crossing (an open sheet,
+/// a ray that misses): no smoothing there.
+std::vector<double> vertexReach(const TriangleTree& original_tree, const TriMesh& base,
+                                const std::vector<glm::dvec3>& normals) {
+  std::vector<double> reach(base.positions.size(), 0.0);
+  using Hit = std::optional<TriangleTree::Intersection_and_primitive_id<Kernel::Ray_3>::Type>;
+  parallelFor(base.positions.size(), [&](size_t v) {
+    const glm::dvec3 p = toDvec3(base.positions[v]), n = normals[v];
+    if (glm::length(n) == 0) return;
+    const Kernel::Ray_3 ray(toPoint(p), Kernel::Vector_3(-n[0], -n[1], -n[2]));
+    std::vector<Hit> hits;
+    original_tree.all_intersections(ray, std::back_inserter(hits));
+    std::vector<double> t;
+    t.reserve(hits.size());
+    for (const Hit& h : hits)
+      if (h)
+        if (const Point* q = boost::get<Point>(&h->first))
+          t.push_back(glm::dot(toDvec3(*q) - p, -n));
+    std::sort(t.begin(), t.end());
+    // Crossings closer together than a millionth of the first distance are one (a shared edge).
+    const double eps = 1e-6 * std::max(std::abs(t.empty() ? 0.0 : t.front()), 1e-12);
+    for (size_t i = 1; i < t.size(); ++i)
+      if (t[i] - t[0] > eps) {
+        reach[v] = 0.5 * (t[i] - t[0]);
+        break;
+      }
+  });
+  return reach;
+}
+
+std::vector<glm::dvec3> directionsOver(const TriangleTree& original_tree, const TriMesh& base,
+                                       double direction_length) {
+  if (!(direction_length > 0)) return detail::bakeDirections(base, 0);
+  const std::vector<double> reach =
+      vertexReach(original_tree, base, detail::bakeDirections(base, 0));
+  return detail::bakeDirections(base, direction_length, &reach);
+}
+
+}  // namespace
+
+std::vector<std::array<double, 3>> vertexNormals(const TriMesh& original, const TriMesh& base,
+                                                 double direction_length) {
+  const TriangleVector tris = trianglesOf(original);
+  TriangleTree tree(tris.begin(), tris.end());
+  tree.build();
+  std::vector<std::array<double, 3>> out;
+  out.reserve(base.positions.size());
+  for (const glm::dvec3& n : directionsOver(tree, base, direction_length))
+    out.push_back(toArray(n));
+  return out;
+}
+
 size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base, double max_angle,
-                                  int /*threads*/) {
+                                  double direction_length) {
   const std::vector<Sample> samples = inputSamples(original);
-  const std::vector<glm::dvec3> normals = smoothNormals(base);
+  std::vector<glm::dvec3> normals;
+  {
+    const TriangleVector original_tris = trianglesOf(original);
+    TriangleTree original_tree(original_tris.begin(), original_tris.end());
+    original_tree.build();
+    normals = directionsOver(original_tree, base, direction_length);
+  }
   const TriangleVector tris = trianglesOf(base);
   TriangleTree tree(tris.begin(), tris.end());
   tree.accelerate_distance_queries();
@@ -699,7 +744,7 @@ double maxDistanceToMesh(const std::vector<std::array<double, 3>>& points, const
 }
 
 RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_depth,
-                      double grazing_angle, int steps, bool collect) {
+                      double grazing_angle, int steps, bool collect, double direction_length) {
   const detail::OpenParts parts = detail::openParts(original);
   const bool closed = !parts.any;
   // Rim faces (with a vertex on a boundary or non-manifold edge): the shell wraps around the
@@ -710,7 +755,7 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
   const TriangleVector tris = trianglesOf(original);
   TriangleTree tree(tris.begin(), tris.end());
   tree.build();
-  const std::vector<glm::dvec3> normals = smoothNormals(base);
+  const std::vector<glm::dvec3> normals = directionsOver(tree, base, direction_length);
   const double sin_grazing = std::sin(grazing_angle * kPi / 180.0);
   // Faces with a ray this close to grazing are cast again at 4x the density: violations are
   // rare events in thin bands (convex sharp edges), easy to step over.

@@ -233,10 +233,12 @@ max_violations = 3
 quality_budget = 120
 quality_retries = 2
 accept_quality = true
+direction_smoothing = 0.1
 )"));
   MeshPreprocessOptions o;
   applyMeshSpec(s.mesh, o);
   EXPECT_EQ(o.simplifier, "decimater");
+  EXPECT_EQ(o.direction_smoothing_rel, 0.1);
   EXPECT_EQ(o.max_hausdorff, 0.002);
   EXPECT_EQ(o.min_hit_fraction, 0.99);
   EXPECT_EQ(o.max_violations, 3);
@@ -253,6 +255,8 @@ accept_quality = true
             file + ": mesh: simplifier 'fast' is not cgal or decimater");
   EXPECT_EQ(error("[mesh]\nmax_hausdorff = 2\n"),
             file + ": mesh: max_hausdorff = 2 outside [1e-06, 1]");
+  EXPECT_EQ(error("[mesh]\ndirection_smoothing = 0.6\n"),
+            file + ": mesh: direction_smoothing = 0.6 outside [0, 0.5]");
   EXPECT_EQ(error("[mesh]\naccept_quality = 1\n"),
             file + ": mesh.accept_quality: must be true or false");
 }

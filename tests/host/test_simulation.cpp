@@ -446,7 +446,7 @@ TEST(Determinism, TwoRunsGiveIdenticalMaps) {
 
 /// The mesh pipeline's model of the cube [-1, 1]^3 (12 triangles; its base is simplified to
 /// large triangles on the flat faces and small ones around the rounded edges of the shell).
-ModelBundle cube(int resolution) {
+ModelBundle cube(int resolution, double direction_smoothing = 0) {
   const test::TempDir dir("cube");
   {
     std::ofstream off(dir / "cube.off");
@@ -460,6 +460,7 @@ ModelBundle cube(int resolution) {
   MeshPreprocessOptions o;
   o.resolution = resolution;
   o.progress = false;
+  o.direction_smoothing_rel = direction_smoothing;
   o.accept_quality = true;  // at 128^2 a texel spans more than the Hausdorff bar: the curvature
                             // tests do not need the bar
   return preprocessMesh(dir / "cube.off", o);
@@ -545,11 +546,12 @@ double sphericity(const SurfaceMesh& mesh) {
 
 TEST(Curvature, ACubeErodedWithoutWindRoundsTowardsASphere) {
   // Curvature-driven erosion only (wind strength 0): edges and corners erode faster than the
-  // faces, so the cube's sphericity should rise with every stretch of steps. It does not yet:
-  // on the mesh pipeline's cube the texel-scale mean curvature drifts negative as the faces
-  // erode under the rounded base shell, and the faces crumple (docs/simulation.md, "Known
-  // limits"). The figures are printed; the assertion is reported as skipped until fixed.
-  const ModelBundle m = cube(256);
+  // faces, so the cube's sphericity rises with every stretch of steps. The bundle's bake
+  // directions are smoothed (`--direction-smoothing 0.1`): with the angle-weighted normals the
+  // base's rays cross about one base triangle under the cube's edges, and the rounded edge
+  // cannot be represented deeper than that (the sphericity then falls after ~10 steps;
+  // docs/simulation.md, "Known limits").
+  const ModelBundle m = cube(256, 0.1);
   Scene scene;
   scene.wind.strength = 0.0;
   scene.simulation.erosion_scale = 1e-4;
@@ -564,9 +566,7 @@ TEST(Curvature, ACubeErodedWithoutWindRoundsTowardsASphere) {
   for (double v : psi) std::printf(" %.4f", v);
   std::printf("\n");
   EXPECT_NEAR(psi[0], 0.806, 0.01);
-  bool rising = true;
-  for (size_t k = 1; k < psi.size(); ++k) rising = rising && psi[k] > psi[k - 1] + 1e-3;
-  if (!rising) GTEST_SKIP() << "known limit: the cube's sphericity does not rise yet";
+  for (size_t k = 1; k < psi.size(); ++k) EXPECT_GT(psi[k], psi[k - 1] + 1e-3) << k;
 }
 
 class Resume : public ::testing::TestWithParam<ErosionModel> {};

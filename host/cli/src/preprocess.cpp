@@ -26,11 +26,23 @@ namespace {
 // The flags of each kind of source (--resolution, --gutter and --quiet apply to both).
 const std::vector<std::string> kParametricFlags = {"--base-vertices", "--major-radius",
                                                    "--minor-radius", "--radius", "--height"};
-const std::vector<std::string> kMeshFlags = {
-    "--base-faces",        "--alpha",           "--offset",           "--outer-bound",
-    "--heightfield-angle", "--retries",         "--shell-retries",    "--fill-holes",
-    "--threads",           "--max-hausdorff",   "--min-hit-fraction", "--max-violations",
-    "--quality-budget",    "--quality-retries", "--accept-quality",   "--simplifier"};
+const std::vector<std::string> kMeshFlags = {"--base-faces",
+                                             "--alpha",
+                                             "--offset",
+                                             "--outer-bound",
+                                             "--heightfield-angle",
+                                             "--direction-smoothing",
+                                             "--retries",
+                                             "--shell-retries",
+                                             "--fill-holes",
+                                             "--threads",
+                                             "--max-hausdorff",
+                                             "--min-hit-fraction",
+                                             "--max-violations",
+                                             "--quality-budget",
+                                             "--quality-retries",
+                                             "--accept-quality",
+                                             "--simplifier"};
 
 /// The output checks before any work (so a bad path fails in milliseconds, not after the whole
 /// pipeline): the parent is a writable directory, and the output is not the input, not a file
@@ -90,6 +102,9 @@ Subcommand addPreprocessCommand(CLI::App& app) {
   cmd->add_option("--offset", m.offset_rel, "Mesh: shell offset / bbox diagonal")
       ->capture_default_str();
   cmd->add_option("--outer-bound", m.outer_rel, "Mesh: max base height / bbox diagonal")
+      ->capture_default_str();
+  cmd->add_option("--direction-smoothing", m.direction_smoothing_rel,
+                  "Mesh: bake direction field smoothing length / bbox diagonal (0 = none)")
       ->capture_default_str();
   cmd->add_option("--heightfield-angle", m.heightfield_angle,
                   "Mesh: max input-to-base normal angle, degrees")

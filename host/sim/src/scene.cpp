@@ -93,6 +93,7 @@ void applyMeshSpec(const MeshSpec& mesh, MeshPreprocessOptions& o) {
   if (mesh.offset) o.offset_rel = *mesh.offset;
   if (mesh.outer_bound) o.outer_rel = *mesh.outer_bound;
   if (mesh.heightfield_angle) o.heightfield_angle = *mesh.heightfield_angle;
+  if (mesh.direction_smoothing) o.direction_smoothing_rel = *mesh.direction_smoothing;
   if (mesh.fill_holes) o.fill_holes_rel = *mesh.fill_holes;
   if (mesh.simplifier) o.simplifier = *mesh.simplifier;
   if (mesh.max_hausdorff) o.max_hausdorff = *mesh.max_hausdorff;
@@ -140,6 +141,7 @@ std::string sceneToJson(const Scene& s) {
   put("offset", mesh.offset);
   put("outer_bound", mesh.outer_bound);
   put("heightfield_angle", mesh.heightfield_angle);
+  put("direction_smoothing", mesh.direction_smoothing);
   put("fill_holes", mesh.fill_holes);
   put("simplifier", mesh.simplifier);
   put("max_hausdorff", mesh.max_hausdorff);
@@ -212,6 +214,7 @@ Scene sceneFromJson(const std::string& text, const fs::path& origin) {
       get("offset", s.mesh.offset);
       get("outer_bound", s.mesh.outer_bound);
       get("heightfield_angle", s.mesh.heightfield_angle);
+      get("direction_smoothing", s.mesh.direction_smoothing);
       get("fill_holes", s.mesh.fill_holes);
       get("max_hausdorff", s.mesh.max_hausdorff);
       get("min_hit_fraction", s.mesh.min_hit_fraction);

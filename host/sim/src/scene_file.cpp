@@ -137,11 +137,12 @@ Scene parseScene(const std::string& text, const fs::path& origin, const fs::path
   if (auto n = root.get("mesh")) {
     const toml::table* t = n->as_table();
     if (!t) r.fail("mesh", "must be a table");
-    checkKeys(*t,
-              {"base_faces", "alpha", "offset", "outer_bound", "heightfield_angle", "fill_holes",
-               "simplifier", "max_hausdorff", "min_hit_fraction", "max_violations",
-               "quality_budget", "quality_retries", "accept_quality"},
-              "mesh.", r);
+    checkKeys(
+        *t,
+        {"base_faces", "alpha", "offset", "outer_bound", "heightfield_angle", "direction_smoothing",
+         "fill_holes", "simplifier", "max_hausdorff", "min_hit_fraction", "max_violations",
+         "quality_budget", "quality_retries", "accept_quality"},
+        "mesh.", r);
     MeshSpec& m = s.mesh;
     if (auto v = t->get("base_faces")) m.base_faces = integer(*v, "mesh.base_faces", r);
     if (auto v = t->get("alpha")) m.alpha = number(*v, "mesh.alpha", r);
@@ -149,6 +150,8 @@ Scene parseScene(const std::string& text, const fs::path& origin, const fs::path
     if (auto v = t->get("outer_bound")) m.outer_bound = number(*v, "mesh.outer_bound", r);
     if (auto v = t->get("heightfield_angle"))
       m.heightfield_angle = number(*v, "mesh.heightfield_angle", r);
+    if (auto v = t->get("direction_smoothing"))
+      m.direction_smoothing = number(*v, "mesh.direction_smoothing", r);
     if (auto v = t->get("fill_holes")) m.fill_holes = number(*v, "mesh.fill_holes", r);
     if (auto v = t->get("simplifier")) {
       if (!v->is_string()) r.fail("mesh.simplifier", "must be \"cgal\" or \"decimater\"");

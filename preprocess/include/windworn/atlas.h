@@ -67,6 +67,9 @@ struct AtlasOptions {
   double stretch_exponent = 1.0;  // eta in w_ij <- w_ij / sigma_j^eta; (0, 2]
 
   // Bake.
+  // The bake direction field N_B at the base's vertices (unit; vertexNormals in
+  // mesh_preprocess.h); empty = the angle-weighted vertex normals.
+  std::vector<std::array<double, 3>> base_directions;
   double grazing_angle = 2.0;  // a hit whose ray is within this angle of the original's
                                //   tangent plane is a height-field violation; [0, 45]
   double crease_angle = 45.0;  // original normals: faces meeting at a sharper angle than this

@@ -20,20 +20,24 @@ namespace windworn {
 /// Options of `windworn preprocess MESH` (one field per CLI flag, see the comments; lengths
 /// relative to the bbox diagonal of the input).
 struct MeshPreprocessOptions {
-  int resolution = 1024;            // --resolution: atlas width = height, texels; [64, 8192]
-  int base_faces = 6000;            // --base-faces: target face count of the base; [200, 500000]
-                                    //   (the constraints may stop the simplification above it)
-  double alpha_rel = 0.01;          // --alpha: alpha_wrap_3 ball radius / diagonal; [0.002, 0.2]
-                                    //   (smaller follows narrower concavities, slower: ~1/alpha^2)
-  double offset_rel = 0.002;        // --offset: shell distance from the input / diagonal;
-                                    //   [0.0002, 0.05] (room for deposition, d0 >= offset)
-  double outer_rel = 0.01;          // --outer-bound: the base stays within this distance of the
-                                    //   input, measured under it / diagonal; [offset, 0.2]
-  double heightfield_angle = 75.0;  // --heightfield-angle: max angle between an input normal
-                                    //   and the base normal above it while simplifying, degrees;
-                                    //   [30, 88] (Collins & Hilton: 90 is the overlap limit)
-  int retries = 2;                  // --retries: stricter re-simplifications when the base fails
-                                    //   validation; [0, 5]
+  int resolution = 1024;      // --resolution: atlas width = height, texels; [64, 8192]
+  int base_faces = 6000;      // --base-faces: target face count of the base; [200, 500000]
+                              //   (the constraints may stop the simplification above it)
+  double alpha_rel = 0.01;    // --alpha: alpha_wrap_3 ball radius / diagonal; [0.002, 0.2]
+                              //   (smaller follows narrower concavities, slower: ~1/alpha^2)
+  double offset_rel = 0.002;  // --offset: shell distance from the input / diagonal;
+                              //   [0.0002, 0.05] (room for deposition, d0 >= offset)
+  double outer_rel = 0.01;    // --outer-bound: the base stays within this distance of the
+                              //   input, measured under it / diagonal; [offset, 0.2]
+  double direction_smoothing_rel = 0;  // --direction-smoothing: the bake direction field
+                                       //   N_B is diffused over the base for a kernel of this
+                                       //   standard deviation x 2 / diagonal (vertexNormals);
+                                       //   [0, 0.5], 0 = the angle-weighted normals
+  double heightfield_angle = 75.0;     // --heightfield-angle: max angle between an input normal
+                                       //   and the base normal above it while simplifying, degrees;
+                                       //   [30, 88] (Collins & Hilton: 90 is the overlap limit)
+  int retries = 2;                     // --retries: stricter re-simplifications when the base fails
+                                       //   validation; [0, 5]
   int shell_retries = 1;            // --shell-retries: re-wraps at half alpha and offset when more
                                     //   than 0.1% of the shell's bake rays cross a gap the wrap
                                     //   bridged (miss, back face, deeper than the outer bound);
@@ -164,13 +168,18 @@ TriMesh simplifyShell(const TriMesh& original, const TriMesh& shell, const Simpl
 /// The height-field check of a base over the original: input samples (face centroids with the
 /// crease-aware interpolated normal, vertices with their smooth normal) whose normal makes an
 /// angle >= `max_angle` degrees with the interpolated base normal at their closest base point,
-/// or that lie outside the base. Returns the number of violating samples.
+/// or that lie outside the base. Returns the number of violating samples. `direction_length`:
+/// the smoothing length of the bake direction field (vertexNormals).
 size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base,
-                                  double max_angle = 88.0, int threads = 0);
+                                  double max_angle = 88.0, double direction_length = 0);
 
-/// Angle-weighted unit vertex normals of a triangle mesh: the base normal N_B the atlas stage
-/// interpolates (atlas/internal.h), used by the veto filter and the validation.
-std::vector<std::array<double, 3>> vertexNormals(const TriMesh& mesh);
+/// The bake direction field N_B at the vertices of `base`: angle-weighted unit vertex normals,
+/// diffused over the base for a kernel of standard deviation `direction_length` / 2 (model
+/// units; 0 = none), narrowed to half the thickness of `original` under each vertex where that
+/// is smaller, and renormalized (common/bake_directions.h). The atlas stage interpolates this
+/// field (AtlasOptions::base_directions); the validation casts along it.
+std::vector<std::array<double, 3>> vertexNormals(const TriMesh& original, const TriMesh& base,
+                                                 double direction_length);
 
 /// Largest distance from `points` to the surface of `mesh` (CGAL AABB tree, parallel): one side
 /// of a Hausdorff distance.
@@ -191,7 +200,8 @@ struct RayCheck {
   std::vector<std::array<double, 3>> violating_origins;
 };
 RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_depth,
-                      double grazing_angle = 2.0, int steps = 4, bool collect = false);
+                      double grazing_angle = 2.0, int steps = 4, bool collect = false,
+                      double direction_length = 0);
 
 /// The shell and base stages of preprocessMesh on a loaded mesh: the outer shell, the outward
 /// orientation of `original` (modified), the constrained simplification with validation and

@@ -1008,3 +1008,139 @@ TEST(Atlas, BadOptionsAndBadBases) {
 
 }  // namespace
 }  // namespace windworn
+
+namespace windworn {
+namespace {
+
+V3 asV3(const std::array<double, 3>& a) {
+  return {a[0], a[1], a[2]};
+}
+
+/// A closed box [-h, h] (per axis) with every face an n x n grid of quads split into
+/// triangles, counter-clockwise seen from outside; grid vertices shared between faces.
+TriMesh gridBox(const std::array<double, 3>& h, int n) {
+  TriMesh m;
+  std::map<std::array<int, 3>, uint32_t> index;
+  auto vertex = [&](std::array<int, 3> g) {
+    const auto it = index.find(g);
+    if (it != index.end()) return it->second;
+    const uint32_t i = uint32_t(m.positions.size());
+    m.positions.push_back(
+        {h[0] * (2.0 * g[0] / n - 1), h[1] * (2.0 * g[1] / n - 1), h[2] * (2.0 * g[2] / n - 1)});
+    index.emplace(g, i);
+    return i;
+  };
+  for (int axis = 0; axis < 3; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+      for (int i = 0; i < n; ++i)
+        for (int j = 0; j < n; ++j) {
+          auto g = [&](int di, int dj) {
+            std::array<int, 3> p{};
+            p[size_t(axis)] = side * n;
+            p[size_t(a)] = i + di;
+            p[size_t(b)] = j + dj;
+            return vertex(p);
+          };
+          const uint32_t q[4] = {g(0, 0), g(1, 0), g(1, 1), g(0, 1)};
+          // (a, b, axis) is right-handed: counter-clockwise in (a, b) faces +axis.
+          if (side == 1) {
+            m.faces.push_back({q[0], q[1], q[2]});
+            m.faces.push_back({q[0], q[2], q[3]});
+          } else {
+            m.faces.push_back({q[0], q[2], q[1]});
+            m.faces.push_back({q[0], q[3], q[2]});
+          }
+        }
+    }
+  return m;
+}
+
+/// Smallest depth at which the rays p - t n of two adjacent base vertices come closest (their
+/// crossing), over the edges of `m`: the focal depth of the direction field.
+double focalDepth(const TriMesh& m, const std::vector<std::array<double, 3>>& n) {
+  double best = 1e300;
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k) {
+      const uint32_t a = f[size_t(k)], b = f[size_t((k + 1) % 3)];
+      const V3 da = -asV3(n[a]), db = -asV3(n[b]);
+      // Closest approach of pa + s da and pb + t db.
+      const V3 w = asV3(m.positions[a]) - asV3(m.positions[b]);
+      const double A = dot(da, da), B = dot(da, db), C = dot(db, db), D = dot(da, w),
+                   E = dot(db, w), den = A * C - B * B;
+      if (den < 1e-12) continue;  // parallel rays never cross
+      const double s = (B * E - C * D) / den;
+      if (s > 0) best = std::min(best, s);
+    }
+  return best;
+}
+
+double angleDeg(const std::array<double, 3>& u, const std::array<double, 3>& v) {
+  return std::acos(std::clamp(dot(asV3(u), asV3(v)), -1.0, 1.0)) * 180.0 / kPi;
+}
+
+TEST(BakeDirections, SmoothingMovesTheFocalSurfaceOfASharpEdgeDeeper) {
+  // A box base around a slightly smaller solid box: the angle-weighted normals turn by 90
+  // degrees across one grid edge at the box's edges, so neighbouring rays cross about one grid
+  // edge deep (the box's corners, where three faces meet, first). Smoothed over a length L the
+  // turn spreads over about L and the crossing lies about L / 2 deep.
+  const TriMesh base = gridBox({1.05, 1.05, 1.05}, 20), solid = gridBox({1, 1, 1}, 4);
+  const double diag = 2 * 1.05 * std::sqrt(3.0), edge = 2 * 1.05 / 20;
+  const auto plain = vertexNormals(solid, base, 0);
+  const double f0 = focalDepth(base, plain);
+  EXPECT_LT(f0, 1.5 * edge);
+  // Face centres keep the face normal; the field is unit.
+  for (size_t v = 0; v < base.positions.size(); ++v) {
+    EXPECT_NEAR(len(asV3(plain[v])), 1.0, 1e-12);
+    const auto& p = base.positions[v];
+    if (std::abs(p[0] - 1.05) < 1e-9 && std::abs(p[1]) < 1e-9 && std::abs(p[2]) < 1e-9) {
+      EXPECT_NEAR(plain[v][0], 1.0, 1e-12);
+    }
+  }
+  double last = f0;
+  for (const double rel : {0.05, 0.1, 0.2}) {
+    const auto smooth = vertexNormals(solid, base, rel * diag);
+    const double f = focalDepth(base, smooth);
+    std::printf("direction smoothing %.2f of the diagonal: focal depth %.4f (unsmoothed %.4f)\n",
+                rel, f, f0);
+    EXPECT_GT(f, 1.2 * last) << rel;
+    EXPECT_GT(f, 0.4 * rel * diag) << rel;  // about the kernel's standard deviation, L / 2
+    for (size_t v = 0; v < base.positions.size(); ++v) {
+      EXPECT_NEAR(len(asV3(smooth[v])), 1.0, 1e-9);
+      // Still outward: within 90 degrees of the angle-weighted normal, by a margin.
+      EXPECT_LT(angleDeg(smooth[v], plain[v]), 60.0);
+    }
+    last = f;
+  }
+}
+
+TEST(BakeDirections, ThinPartsKeepTheirSidesRays) {
+  // A plate 0.1 thick: rays from its two large faces must meet at its middle, so the smoothing
+  // stays within half its thickness there and the rays of the faces stay near their normals,
+  // while those of a thick box of the same outline tilt towards its edges.
+  const TriMesh plate_base = gridBox({1.05, 1.05, 0.1}, 20), plate = gridBox({1, 1, 0.05}, 4);
+  const TriMesh box_base = gridBox({1.05, 1.05, 1.05}, 20), box = gridBox({1, 1, 1}, 4);
+  const double length = 0.3;
+  const auto np = vertexNormals(plate, plate_base, length);
+  const auto nb = vertexNormals(box, box_base, length);
+  double plate_tilt = 0, box_tilt = 0;
+  auto tiltAt = [](const TriMesh& m, const std::vector<std::array<double, 3>>& n, double top) {
+    // Largest tilt from +z over the top face's vertices 0.2 or more from its rim.
+    double t = 0;
+    for (size_t v = 0; v < m.positions.size(); ++v) {
+      const auto& p = m.positions[v];
+      if (std::abs(p[2] - top) > 1e-9 || std::abs(p[0]) > 0.85 || std::abs(p[1]) > 0.85) continue;
+      t = std::max(t, angleDeg(n[v], {0, 0, 1}));
+    }
+    return t;
+  };
+  plate_tilt = tiltAt(plate_base, np, 0.1);
+  box_tilt = tiltAt(box_base, nb, 1.05);
+  std::printf("tilt of the top face's rays 0.2 from the rim: plate %.2f deg, box %.2f deg\n",
+              plate_tilt, box_tilt);
+  EXPECT_LT(plate_tilt, 2.0);
+  EXPECT_GT(box_tilt, 5.0);
+}
+
+}  // namespace
+}  // namespace windworn

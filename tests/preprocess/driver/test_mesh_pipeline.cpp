@@ -130,14 +130,16 @@ void checkShellAndBase(const CorpusMesh& c, MeshPreprocessOptions o) {
   // shell so: slits narrower than the wrap can enter), and no bake ray (cast as the bake casts
   // them, densely) grazes an input face or, on closed inputs, misses or hits a back face where
   // the shell's rays do not.
-  const size_t hf = countHeightfieldViolations(original, b.base, 88.0);
+  const double dir_length = o.direction_smoothing_rel * diag;
+  const size_t hf = countHeightfieldViolations(original, b.base, 88.0, dir_length);
   EXPECT_LE(hf, b.shell_heightfield_violations);
   // The dense validation rays (~450k, several per bake texel) may leave a stray grazing ray
   // or so in a thin crevice the retries could not clear (the armadillo keeps one at 0.8
   // degrees); the bake itself must have none (EndToEndAt1024).
   EXPECT_LE(double(b.ray_violations), 1e-5 * double(b.rays.rays));
   EXPECT_LE(b.base.faces.size(), b.shell.faces.size());
-  const RayCheck rays = castBaseRays(original, b.base, o.outer_rel * diag, 2.0, 4);
+  const RayCheck rays =
+      castBaseRays(original, b.base, o.outer_rel * diag, 2.0, 4, false, dir_length);
 
   std::string seconds;
   for (const auto& [name, s] : b.seconds) seconds += " " + name + " " + fmt(s);

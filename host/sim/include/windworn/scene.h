@@ -69,23 +69,24 @@ inline constexpr double kAutoShelterDistance = 0.05;  // of the bbox diagonal
 /// How a mesh-file model is preprocessed: the `windworn preprocess MESH` flags of the same
 /// names (ranges there; empty = that flag's default). Ignored for built-ins and bundles.
 struct MeshSpec {
-  std::optional<int> base_faces;            // --base-faces
-  std::optional<double> alpha;              // --alpha, of the bbox diagonal
-  std::optional<double> offset;             // --offset, of the bbox diagonal
-  std::optional<double> outer_bound;        // --outer-bound, of the bbox diagonal
-  std::optional<double> heightfield_angle;  // --heightfield-angle, degrees
-  std::optional<double> fill_holes;         // --fill-holes, of the bbox diagonal (0: none)
-  std::optional<std::string> simplifier;    // --simplifier, "cgal" or "decimater"
-  std::optional<double> max_hausdorff;      // --max-hausdorff (quality bar)
-  std::optional<double> min_hit_fraction;   // --min-hit-fraction (quality bar)
-  std::optional<int> max_violations;        // --max-violations (quality bar)
-  std::optional<double> quality_budget;     // --quality-budget, seconds (0: automatic)
-  std::optional<int> quality_retries;       // --quality-retries
-  std::optional<bool> accept_quality;       // --accept-quality
+  std::optional<int> base_faces;              // --base-faces
+  std::optional<double> alpha;                // --alpha, of the bbox diagonal
+  std::optional<double> offset;               // --offset, of the bbox diagonal
+  std::optional<double> outer_bound;          // --outer-bound, of the bbox diagonal
+  std::optional<double> heightfield_angle;    // --heightfield-angle, degrees
+  std::optional<double> direction_smoothing;  // --direction-smoothing, of the bbox diagonal
+  std::optional<double> fill_holes;           // --fill-holes, of the bbox diagonal (0: none)
+  std::optional<std::string> simplifier;      // --simplifier, "cgal" or "decimater"
+  std::optional<double> max_hausdorff;        // --max-hausdorff (quality bar)
+  std::optional<double> min_hit_fraction;     // --min-hit-fraction (quality bar)
+  std::optional<int> max_violations;          // --max-violations (quality bar)
+  std::optional<double> quality_budget;       // --quality-budget, seconds (0: automatic)
+  std::optional<int> quality_retries;         // --quality-retries
+  std::optional<bool> accept_quality;         // --accept-quality
   bool any() const {
-    return base_faces || alpha || offset || outer_bound || heightfield_angle || fill_holes ||
-           simplifier || max_hausdorff || min_hit_fraction || max_violations || quality_budget ||
-           quality_retries || accept_quality;
+    return base_faces || alpha || offset || outer_bound || heightfield_angle ||
+           direction_smoothing || fill_holes || simplifier || max_hausdorff || min_hit_fraction ||
+           max_violations || quality_budget || quality_retries || accept_quality;
   }
 };
 
