@@ -310,6 +310,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   std::vector<uint8_t> rim_face(original.faces.size(), 0);
   for (size_t f = 0; f < original.faces.size(); ++f)
     for (uint32_t v : original.faces[f]) rim_face[f] |= open.rim[v];
+  const std::vector<uint8_t> rim_vertex = open.rim;
   const OriginalMesh mesh(original, std::move(open.open));
   const auto corner_normal = cornerNormals(original, options.crease_angle);
   const double sin_grazing = std::sin(options.grazing_angle * std::numbers::pi / 180.0);
@@ -329,6 +330,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     double d = 0;
     OriginalMesh::Kind kind = OriginalMesh::Kind::kClosest;
     bool back = false, grazing = false, fill = false;
+    bool rim = false;  // no hit, and the closest point lies on a rim of an open part
   };
   std::vector<Sample> sample(texels);
   std::vector<glm::dvec3> surface(texels, glm::dvec3{});  // S = B - d0 N_B, in double
@@ -351,6 +353,14 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     const glm::dvec3 p0 = toDvec3(original.positions[G[0]]), p1 = toDvec3(original.positions[G[1]]),
                      p2 = toDvec3(original.positions[G[2]]);
     const auto l = pointBarycentric(q.point, p0, p1, p2);
+    // Beside the rim of an open sheet the shell wraps around the sheet's edge: rays there pass
+    // the edge by construction, and the closest point on the rim is the sheet's edge itself.
+    s.rim = false;
+    if (q.kind != OriginalMesh::Kind::kHit && rim_face[q.face])
+      for (int k = 0; k < 3; ++k)
+        if (l[size_t(k)] < 1e-9 && rim_vertex[G[size_t((k + 1) % 3)]] &&
+            rim_vertex[G[size_t((k + 2) % 3)]])
+          s.rim = true;
     const auto& cn = corner_normal[q.face];
     if (q.kind == OriginalMesh::Kind::kHit && !rim_face[q.face])
       s.grazing =
@@ -428,7 +438,8 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
         m.displacement.plane(0)[gt.texel] = float(s.d);
       },
       1, workers);
-  size_t valid_count = 0, hits = 0, violations = 0, outward = 0, closest = 0, back = 0, fill = 0;
+  size_t valid_count = 0, hits = 0, violations = 0, outward = 0, closest = 0, back = 0, fill = 0,
+         rim = 0;
   double max_d = 0;
   for (size_t idx = 0; idx < texels; ++idx) {
     if (layout.chart_of[idx] < 0) continue;
@@ -437,6 +448,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     if (!layout.valid[idx]) continue;
     ++valid_count;
     hits += s.kind == OriginalMesh::Kind::kHit;
+    rim += s.rim;
     outward += s.kind == OriginalMesh::Kind::kOutward;
     closest += s.kind == OriginalMesh::Kind::kClosest;
     back += s.back;
@@ -444,10 +456,13 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     violations += s.grazing || (s.back && closed);
   }
   m.max_displacement = float(max_d + options.displacement_margin * diagonal);
-  const double hit_fraction = valid_count ? double(hits) / double(valid_count) : 0.0;
+  // Rim texels count as hits: their value, the sheet's edge, is exact (docs/design.md, bake).
+  const double hit_fraction = valid_count ? double(hits + rim) / double(valid_count) : 0.0;
   const double fill_fraction = valid_count ? double(fill) / double(valid_count) : 0.0;
-  endStage("bake", fmt::format("{} valid texels, hit fraction {:.5f}, {} violations, {} spikes",
-                               valid_count, hit_fraction, violations, spikes.size()));
+  endStage("bake", fmt::format("{} valid texels, hit fraction {:.5f}{}, {} violations, {} spikes",
+                               valid_count, hit_fraction,
+                               rim ? fmt::format(" ({} beside open rims)", rim) : std::string(),
+                               violations, spikes.size()));
 
   // Thickness (docs/bundles.md, thickness.exr): every texel with surface data casts from S
   // along -N_B (the stored base normal) to where the ray leaves the original. A ray whose first
@@ -638,6 +653,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
       {"hausdorff_displaced_to_original_rel", hausdorff_forward / diagonal},
       {"hausdorff_original_to_displaced_rel", hausdorff_backward / diagonal},
       {"ray_hit_fraction", hit_fraction},
+      {"rim_texels", rim},
       {"atlas_coverage", coverage},
       {"heightfield_violations", violations},
       {"despiked_texels", spikes.size()},

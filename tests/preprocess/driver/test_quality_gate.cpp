@@ -77,6 +77,31 @@ TEST_F(QualityGate, MetBarsWriteTheBundleMarkedMet) {
   EXPECT_EQ(m["quality_targets"]["max_hausdorff"].get<double>(), 0.005);
 }
 
+TEST_F(QualityGate, RimTexelsOfAnOpenSheetCountAsHits) {
+  // A bowl (the sphere less its top cap; the opening is too large to fill): the shell wraps
+  // around the bowl's rim, so the rays of a band of texels there pass beside the sheet's edge.
+  // Their value, the closest point, lies on that edge: they count as hits and are reported.
+  TriMesh bowl = testing::icosphere(3, 1.0);
+  std::vector<std::array<uint32_t, 3>> kept;
+  for (const auto& f : bowl.faces)
+    if (bowl.positions[f[0]][2] + bowl.positions[f[1]][2] + bowl.positions[f[2]][2] < 1.5)
+      kept.push_back(f);
+  bowl.faces = kept;
+  const fs::path file = writeOff(dir / "bowl.off", bowl), out = dir / "bowl";
+  const test::CliResult r = run(pre(file, out, "--accept-quality"));
+  ASSERT_EQ(r.code, 0) << r.log;
+  const nlohmann::json q = readManifest(out)["quality"];
+  EXPECT_FALSE(q["original_closed"].get<bool>());
+  EXPECT_GT(q["rim_texels"].get<size_t>(), 0u);
+  EXPECT_GE(q["ray_hit_fraction"].get<double>(), 0.995);
+  // The rim texels' surface is on the input (the displaced-to-original distance covers them).
+  EXPECT_LE(q["hausdorff_displaced_to_original_rel"].get<double>(), 1e-3);
+
+  const fs::path closed = dir / "closed";
+  ASSERT_EQ(run(pre(sphere, closed, "")).code, 0);
+  EXPECT_EQ(readManifest(closed)["quality"]["rim_texels"].get<size_t>(), 0u);
+}
+
 TEST_F(QualityGate, MissedBarExitsTwoWithOneLineAndWritesNothing) {
   const fs::path out = dir / "missed";
   const test::CliResult r = run(pre(sphere, out, "--max-hausdorff 1e-6 --quality-retries 0"));
