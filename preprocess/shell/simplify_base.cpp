@@ -691,21 +691,24 @@ std::vector<glm::dvec3> directionsOver(const TriangleTree& original_tree, const 
 
 std::vector<std::array<double, 3>> vertexNormals(const TriMesh& original, const TriMesh& base,
                                                  double direction_length) {
-  const TriangleVector tris = trianglesOf(original);
-  TriangleTree tree(tris.begin(), tris.end());
-  tree.build();
+  std::vector<glm::dvec3> n = detail::bakeDirections(base, 0);
+  if (direction_length > 0) {  // the smoothing's reach needs the original's rays
+    const TriangleVector tris = trianglesOf(original);
+    TriangleTree tree(tris.begin(), tris.end());
+    tree.build();
+    n = directionsOver(tree, base, direction_length);
+  }
   std::vector<std::array<double, 3>> out;
-  out.reserve(base.positions.size());
-  for (const glm::dvec3& n : directionsOver(tree, base, direction_length))
-    out.push_back(toArray(n));
+  out.reserve(n.size());
+  for (const glm::dvec3& v : n) out.push_back(toArray(v));
   return out;
 }
 
 size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base, double max_angle,
                                   double direction_length) {
   const std::vector<Sample> samples = inputSamples(original);
-  std::vector<glm::dvec3> normals;
-  {
+  std::vector<glm::dvec3> normals = detail::bakeDirections(base, 0);
+  if (direction_length > 0) {  // the smoothing's reach needs the original's rays
     const TriangleVector original_tris = trianglesOf(original);
     TriangleTree original_tree(original_tris.begin(), original_tris.end());
     original_tree.build();
