@@ -355,8 +355,11 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     const auto l = pointBarycentric(q.point, p0, p1, p2);
     // Beside the rim of an open sheet the shell wraps around the sheet's edge: rays there pass
     // the edge by construction, and the closest point on the rim is the sheet's edge itself.
+    // Only where the ray passes the rim closely (one over the middle of a hole is a miss).
     s.rim = false;
-    if (q.kind != OriginalMesh::Kind::kHit && rim_face[q.face])
+    const glm::dvec3 off = q.point - b;
+    if (q.kind != OriginalMesh::Kind::kHit && rim_face[q.face] &&
+        glm::length(off - glm::dot(off, nb) * nb) <= outward_limit)
       for (int k = 0; k < 3; ++k)
         if (l[size_t(k)] < 1e-9 && rim_vertex[G[size_t((k + 1) % 3)]] &&
             rim_vertex[G[size_t((k + 2) % 3)]])
