@@ -69,7 +69,6 @@ void validateOptions(const AtlasOptions& o) {
   range(o.grazing_angle, 0, 45, "grazing_angle");
   range(o.crease_angle, 0, 180, "crease_angle");
   range(o.displacement_margin, 0, 10, "displacement_margin");
-
   if (o.threads < 0 || o.threads > 256)
     throw InputError(s, fmt::format("threads {} outside [0, 256]", o.threads));
 }
