@@ -98,10 +98,7 @@ inline std::vector<glm::dvec3> bakeDirections(const TriMesh& base, double length
     }
     n.swap(next);
   }
-  for (size_t v = 0; v < nv; ++v) {
-    const glm::dvec3 u = normalizeOrZero(n[v]);
-    n[v] = glm::length(u) > 0 ? u : n[v];
-  }
+  for (auto& x : n) x = normalizeOrZero(x);
   return n;
 }
 

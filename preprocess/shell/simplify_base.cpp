@@ -687,17 +687,21 @@ std::vector<glm::dvec3> directionsOver(const TriangleTree& original_tree, const 
   return detail::bakeDirections(base, direction_length, &reach);
 }
 
+/// The same, building the input's tree only when the smoothing needs it.
+std::vector<glm::dvec3> directionsOf(const TriMesh& original, const TriMesh& base,
+                                     double direction_length) {
+  if (!(direction_length > 0)) return detail::bakeDirections(base, 0);
+  const TriangleVector tris = trianglesOf(original);
+  TriangleTree tree(tris.begin(), tris.end());
+  tree.build();
+  return directionsOver(tree, base, direction_length);
+}
+
 }  // namespace
 
 std::vector<std::array<double, 3>> vertexNormals(const TriMesh& original, const TriMesh& base,
                                                  double direction_length) {
-  std::vector<glm::dvec3> n = detail::bakeDirections(base, 0);
-  if (direction_length > 0) {  // the smoothing's reach needs the original's rays
-    const TriangleVector tris = trianglesOf(original);
-    TriangleTree tree(tris.begin(), tris.end());
-    tree.build();
-    n = directionsOver(tree, base, direction_length);
-  }
+  const std::vector<glm::dvec3> n = directionsOf(original, base, direction_length);
   std::vector<std::array<double, 3>> out;
   out.reserve(n.size());
   for (const glm::dvec3& v : n) out.push_back(toArray(v));
@@ -707,13 +711,7 @@ std::vector<std::array<double, 3>> vertexNormals(const TriMesh& original, const 
 size_t countHeightfieldViolations(const TriMesh& original, const TriMesh& base, double max_angle,
                                   double direction_length) {
   const std::vector<Sample> samples = inputSamples(original);
-  std::vector<glm::dvec3> normals = detail::bakeDirections(base, 0);
-  if (direction_length > 0) {  // the smoothing's reach needs the original's rays
-    const TriangleVector original_tris = trianglesOf(original);
-    TriangleTree original_tree(original_tris.begin(), original_tris.end());
-    original_tree.build();
-    normals = directionsOver(original_tree, base, direction_length);
-  }
+  const std::vector<glm::dvec3> normals = directionsOf(original, base, direction_length);
   const TriangleVector tris = trianglesOf(base);
   TriangleTree tree(tris.begin(), tris.end());
   tree.accelerate_distance_queries();
