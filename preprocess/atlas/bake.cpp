@@ -120,7 +120,7 @@ struct OriginalMesh::Impl {
   Triangles triangles;
   std::vector<glm::dvec3> normal;                       // unnormalized face normals (CCW, outward)
   std::vector<std::array<glm::dvec3, 3>> corner_edges;  // a, b - a, c - a (exitAlong)
-  std::vector<uint8_t> two_sided;
+  std::vector<uint8_t> two_sided, turned_over;
   Tree tree;
 
   struct RayHit {
@@ -148,10 +148,13 @@ struct OriginalMesh::Impl {
   }
 };
 
-OriginalMesh::OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided)
+OriginalMesh::OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided,
+                           std::vector<uint8_t> turned_over)
     : impl_(std::make_unique<Impl>()) {
   WINDWORN_CHECK(two_sided.empty() || two_sided.size() == mesh.faces.size());
+  WINDWORN_CHECK(turned_over.empty() || turned_over.size() == mesh.faces.size());
   impl_->two_sided = std::move(two_sided);
+  impl_->turned_over = std::move(turned_over);
   impl_->triangles.reserve(mesh.faces.size());
   impl_->normal.reserve(mesh.faces.size());
   for (const auto& f : mesh.faces) {
@@ -186,7 +189,8 @@ OriginalMesh::Query OriginalMesh::castInward(glm::dvec3 origin, glm::dvec3 dir,
         two_sided &&
         hit->t > 8.0 * std::sqrt(CGAL::squared_distance(
                            toPoint(origin), impl_->tree.closest_point(toPoint(origin))));
-    if ((front || two_sided) && !through_hole) {
+    const bool turned = !impl_->turned_over.empty() && impl_->turned_over[hit->face];
+    if (((front || two_sided) && !through_hole) || turned) {
       q.kind = Kind::kHit;
       q.flipped = !front;
       q.t = hit->t;

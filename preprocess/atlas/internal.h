@@ -150,8 +150,11 @@ AtlasLayout packAtlas(const BaseTopology& topo, const std::vector<Chart>& charts
 class OriginalMesh {
  public:
   /// `two_sided` (empty, or one flag per face): faces on open components, whose back is as
-  /// much surface as their front (the shell wraps both sides of an open sheet).
-  explicit OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided = {});
+  /// much surface as their front (the shell wraps both sides of an open sheet). `turned_over`
+  /// (empty, or one flag per face): faces folded back over their surroundings
+  /// (detail::turnedOverFaces), whose back, seen first, is the surface there.
+  explicit OriginalMesh(const TriMesh& mesh, std::vector<uint8_t> two_sided = {},
+                        std::vector<uint8_t> turned_over = {});
   ~OriginalMesh();
   OriginalMesh(const OriginalMesh&) = delete;
   OriginalMesh& operator=(const OriginalMesh&) = delete;
@@ -166,7 +169,8 @@ class OriginalMesh {
     glm::dvec3 point{};      // the surface point found
   };
   /// The ray origin - t * dir (t >= 0, dir unit) against the mesh: the first front-facing hit
-  /// (or any hit on a two-sided face, within 8x the distance to the mesh);
+  /// (or any hit on a two-sided face, within 8x the distance to the mesh, or on a turned-over
+  /// face);
   /// otherwise (no hit, or a back-face hit) an outward hit within `outward_limit` (t = 0), else
   /// the point of the inward ray closest to the mesh (t >= 0; `point` = the closest mesh point).
   Query castInward(glm::dvec3 origin, glm::dvec3 dir, double outward_limit) const;

@@ -251,7 +251,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   if (!(diagonal > 0)) throw InputError(options.source, "the mesh has zero extent");
 
   // Charts.
-  const BaseTopology topo = buildBaseTopology(base, options.base_directions);
+  BaseTopology topo = buildBaseTopology(base, options.base_directions);
   std::vector<Chart> charts;
   for (auto& faces : segmentCharts(topo, options)) {
     Chart c;
@@ -310,7 +310,11 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   for (size_t f = 0; f < original.faces.size(); ++f)
     for (uint32_t v : original.faces[f]) rim_face[f] |= open.rim[v];
   const std::vector<uint8_t> rim_vertex = open.rim;
-  const OriginalMesh mesh(original, std::move(open.open));
+  // Faces turned over against their surroundings are seen from behind: a hit on their back is
+  // the surface there, not a ray that entered the solid.
+  std::vector<uint8_t> turned = detail::turnedOverFaces(original);
+  const size_t turned_over = size_t(std::count(turned.begin(), turned.end(), uint8_t(1)));
+  const OriginalMesh mesh(original, std::move(open.open), std::move(turned));
   const auto corner_normal = cornerNormals(original, options.crease_angle);
   const double sin_grazing = std::sin(options.grazing_angle * std::numbers::pi / 180.0);
   const double outward_limit = 0.01 * diagonal;
@@ -329,7 +333,8 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     double d = 0;
     OriginalMesh::Kind kind = OriginalMesh::Kind::kClosest;
     bool back = false, grazing = false, fill = false;
-    bool rim = false;  // no hit, and the closest point lies on a rim of an open part
+    bool rim = false;   // no hit, and the closest point lies on a rim of an open part
+    uint32_t face = 0;  // the original face of the point found
   };
   std::vector<Sample> sample(texels);
   std::vector<glm::dvec3> surface(texels, glm::dvec3{});  // S = B - d0 N_B, in double
@@ -348,6 +353,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     s.back = q.back_face;
     s.fill = !original.face_fill.empty() && original.face_fill[q.face];
     s.d = q.t;
+    s.face = q.face;
     const auto& G = original.faces[q.face];
     const glm::dvec3 p0 = toDvec3(original.positions[G[0]]), p1 = toDvec3(original.positions[G[1]]),
                      p2 = toDvec3(original.positions[G[2]]);
@@ -364,6 +370,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
             rim_vertex[G[size_t((k + 2) % 3)]])
           s.rim = true;
     const auto& cn = corner_normal[q.face];
+    s.grazing = false;
     if (q.kind == OriginalMesh::Kind::kHit && !rim_face[q.face])
       s.grazing =
           std::abs(glm::dot(normalizeOrZero(glm::cross(p1 - p0, p2 - p0)), nb)) < sin_grazing;
@@ -375,96 +382,172 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
     return std::make_pair(b, nb);
   };
   const int rows_per_task = 4;
-  parallelFor((H + rows_per_task - 1) / rows_per_task,
-              [&](int task) {
-                for (int y = task * rows_per_task; y < std::min(H, (task + 1) * rows_per_task); ++y)
-                  for (int x = 0; x < W; ++x) {
-                    const size_t idx = size_t(y) * W + x;
-                    if (!layout.valid[idx]) continue;
-                    const auto [b, nb] = bake(idx, layout.valid_point[idx]);
-                    Sample& s = sample[idx];
-                    surface[idx] = b - s.d * nb;
-                    m.displacement.plane(0)[idx] = float(s.d);
-                  }
-              },
-              1, workers);
-  // Spikes: a ray that ran through a gap to a far part of the model (the corpus armadillo had
-  // 17 texels 2-75% of the diagonal deep, where the 99th percentile is 0.27%) leaves a needle
-  // in the displaced surface and sets max_displacement. A valid texel deeper than the median of
-  // its valid same-chart neighbours (at least three of the eight) by more than kSpike of the
-  // diagonal takes the last resort of the bake instead: the point of its ray closest to the
-  // mesh, which lies near the gap's entrance rather than across it.
-  constexpr double kSpike = 0.02;
-  constexpr int kSpikePasses = 3;  // a cluster of such texels goes from its rim inwards
+  struct BakeCounts {
+    size_t valid = 0, hits = 0, violations = 0, outward = 0, closest = 0, back = 0, fill = 0,
+           rim = 0;
+    double max_d = 0;
+  };
   std::vector<size_t> spikes;
-  for (int pass = 0; pass < kSpikePasses; ++pass) {
-    std::vector<size_t> found;
-    for (int y = 1; y + 1 < H; ++y)
-      for (int x = 1; x + 1 < W; ++x) {
-        const size_t idx = size_t(y) * W + x;
-        if (!layout.valid[idx] || sample[idx].kind != OriginalMesh::Kind::kHit) continue;
-        double around[8];
-        int count = 0;
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx) {
-            const size_t j = size_t(y + dy) * W + size_t(x + dx);
-            if (j != idx && layout.valid[j] && layout.chart_of[j] == layout.chart_of[idx])
-              around[count++] = sample[j].d;
-          }
-        if (count < 3) continue;
-        std::nth_element(around, around + count / 2, around + count);
-        if (sample[idx].d > around[count / 2] + kSpike * diagonal) found.push_back(idx);
-      }
-    if (found.empty()) break;
-    for (const size_t idx : found) {
-      const auto [b, nb] = bake(idx, layout.valid_point[idx], true);
-      Sample& s = sample[idx];
-      surface[idx] = b - s.d * nb;
-      m.displacement.plane(0)[idx] = float(s.d);
-    }
-    spikes.insert(spikes.end(), found.begin(), found.end());
-  }
-  parallelFor(
-      int(layout.gutters.size()),
-      [&](int k) {
-        const GutterTexel& gt = layout.gutters[size_t(k)];
-        const auto [b, nb] = bake(gt.texel, gt.point);
-        Sample& s = sample[gt.texel];
-        if (s.kind != OriginalMesh::Kind::kHit) {  // continue the partner's d0 instead
-          const SeamEntry& e = layout.seams[size_t(k)];
-          double d = 0;
-          for (int t = 0; t < 4; ++t) d += double(e.weight[t]) * sample[e.src[t]].d;
-          s.d = d;
+  // Every texel from the current direction field: valid texels, spikes, then gutters.
+  auto bakeAll = [&]() {
+    spikes.clear();
+    parallelFor((H + rows_per_task - 1) / rows_per_task,
+                [&](int task) {
+                  for (int y = task * rows_per_task; y < std::min(H, (task + 1) * rows_per_task);
+                       ++y)
+                    for (int x = 0; x < W; ++x) {
+                      const size_t idx = size_t(y) * W + x;
+                      if (!layout.valid[idx]) continue;
+                      const auto [b, nb] = bake(idx, layout.valid_point[idx]);
+                      Sample& s = sample[idx];
+                      surface[idx] = b - s.d * nb;
+                      m.displacement.plane(0)[idx] = float(s.d);
+                    }
+                },
+                1, workers);
+    // Spikes: a ray that ran through a gap to a far part of the model (the corpus armadillo had
+    // 17 texels 2-75% of the diagonal deep, where the 99th percentile is 0.27%) leaves a needle
+    // in the displaced surface and sets max_displacement. A valid texel deeper than the median of
+    // its valid same-chart neighbours (at least three of the eight) by more than kSpike of the
+    // diagonal takes the last resort of the bake instead: the point of its ray closest to the
+    // mesh, which lies near the gap's entrance rather than across it.
+    constexpr double kSpike = 0.02;
+    constexpr int kSpikePasses = 3;  // a cluster of such texels goes from its rim inwards
+    for (int pass = 0; pass < kSpikePasses; ++pass) {
+      std::vector<size_t> found;
+      for (int y = 1; y + 1 < H; ++y)
+        for (int x = 1; x + 1 < W; ++x) {
+          const size_t idx = size_t(y) * W + x;
+          if (!layout.valid[idx] || sample[idx].kind != OriginalMesh::Kind::kHit) continue;
+          double around[8];
+          int count = 0;
+          for (int dy = -1; dy <= 1; ++dy)
+            for (int dx = -1; dx <= 1; ++dx) {
+              const size_t j = size_t(y + dy) * W + size_t(x + dx);
+              if (j != idx && layout.valid[j] && layout.chart_of[j] == layout.chart_of[idx])
+                around[count++] = sample[j].d;
+            }
+          if (count < 3) continue;
+          std::nth_element(around, around + count / 2, around + count);
+          if (sample[idx].d > around[count / 2] + kSpike * diagonal) found.push_back(idx);
         }
-        surface[gt.texel] = b - s.d * nb;
-        m.displacement.plane(0)[gt.texel] = float(s.d);
-      },
-      1, workers);
-  size_t valid_count = 0, hits = 0, violations = 0, outward = 0, closest = 0, back = 0, fill = 0,
-         rim = 0;
-  double max_d = 0;
-  for (size_t idx = 0; idx < texels; ++idx) {
-    if (layout.chart_of[idx] < 0) continue;
-    const Sample& s = sample[idx];
-    max_d = std::max(max_d, s.d);
-    if (!layout.valid[idx]) continue;
-    ++valid_count;
-    hits += s.kind == OriginalMesh::Kind::kHit;
-    rim += s.rim;
-    outward += s.kind == OriginalMesh::Kind::kOutward;
-    closest += s.kind == OriginalMesh::Kind::kClosest;
-    back += s.back;
-    fill += s.fill;
-    violations += s.grazing || (s.back && closed);
+      if (found.empty()) break;
+      for (const size_t idx : found) {
+        const auto [b, nb] = bake(idx, layout.valid_point[idx], true);
+        Sample& s = sample[idx];
+        surface[idx] = b - s.d * nb;
+        m.displacement.plane(0)[idx] = float(s.d);
+      }
+      spikes.insert(spikes.end(), found.begin(), found.end());
+    }
+    parallelFor(
+        int(layout.gutters.size()),
+        [&](int k) {
+          const GutterTexel& gt = layout.gutters[size_t(k)];
+          const auto [b, nb] = bake(gt.texel, gt.point);
+          Sample& s = sample[gt.texel];
+          if (s.kind != OriginalMesh::Kind::kHit) {  // continue the partner's d0 instead
+            const SeamEntry& e = layout.seams[size_t(k)];
+            double d = 0;
+            for (int t = 0; t < 4; ++t) d += double(e.weight[t]) * sample[e.src[t]].d;
+            s.d = d;
+          }
+          surface[gt.texel] = b - s.d * nb;
+          m.displacement.plane(0)[gt.texel] = float(s.d);
+        },
+        1, workers);
+    BakeCounts n;
+    for (size_t idx = 0; idx < texels; ++idx) {
+      if (layout.chart_of[idx] < 0) continue;
+      const Sample& s = sample[idx];
+      n.max_d = std::max(n.max_d, s.d);
+      if (!layout.valid[idx]) continue;
+      ++n.valid;
+      n.hits += s.kind == OriginalMesh::Kind::kHit;
+      n.rim += s.rim;
+      n.outward += s.kind == OriginalMesh::Kind::kOutward;
+      n.closest += s.kind == OriginalMesh::Kind::kClosest;
+      n.back += s.back;
+      n.fill += s.fill;
+      n.violations += s.grazing || (s.back && closed);
+    }
+    return n;
+  };
+  BakeCounts counts = bakeAll();
+  // Direction repair (docs/design.md, bake): a grazing hit is an original point whose normal is
+  // perpendicular to N_B, what the base must not have (a wall parallel to the rays beside a
+  // sharp edge of a CAD model). The base vertices of each such texel's face turn their N_B
+  // towards the hit face's normal and every texel is baked again; kept while the violations
+  // fall and no texel more misses.
+  constexpr int kDirectionRepairRounds = 4;
+  constexpr double kRepairTurnDeg = 10.0;     // per round
+  constexpr double kRepairMaxTurnDeg = 30.0;  // from the field the atlas was given
+  size_t repaired_vertices = 0;
+  int repair_rounds = 0;
+  if (counts.violations > 0) {
+    const double tilt = std::tan(kRepairTurnDeg * std::numbers::pi / 180.0);
+    const double cos_limit = std::cos(kRepairMaxTurnDeg * std::numbers::pi / 180.0);
+    const std::vector<glm::dvec3> initial = topo.vertex_normal;
+    for (int round = 0; round < kDirectionRepairRounds; ++round) {
+      std::vector<glm::dvec3> push(topo.position.size(), glm::dvec3{});
+      for (size_t idx = 0; idx < texels; ++idx) {
+        if (!layout.valid[idx] || !sample[idx].grazing) continue;
+        const auto& G = original.faces[sample[idx].face];
+        const glm::dvec3 nf = normalizeOrZero(
+            glm::cross(toDvec3(original.positions[G[1]]) - toDvec3(original.positions[G[0]]),
+                       toDvec3(original.positions[G[2]]) - toDvec3(original.positions[G[0]])));
+        const BasePoint& bp = layout.valid_point[idx];
+        const auto& F = topo.face[size_t(bp.face)];
+        glm::dvec3 nb{};
+        for (int k = 0; k < 3; ++k) nb = nb + bp.bary[k] * topo.vertex_normal[F[size_t(k)]];
+        const double side = glm::dot(nf, nb) < 0 ? -1.0 : 1.0;  // towards the face's hit side
+        for (int k = 0; k < 3; ++k) push[F[size_t(k)]] = push[F[size_t(k)]] + side * nf;
+      }
+      const std::vector<glm::dvec3> previous = topo.vertex_normal;
+      size_t moved = 0;
+      for (size_t v = 0; v < push.size(); ++v) {
+        const glm::dvec3 u = normalizeOrZero(push[v]);
+        if (glm::length(u) == 0) continue;
+        const glm::dvec3 rotated = normalizeOrZero(topo.vertex_normal[v] + tilt * u);
+        if (glm::dot(rotated, initial[v]) < cos_limit) continue;
+        topo.vertex_normal[v] = rotated;
+        ++moved;
+      }
+      if (moved == 0) break;
+      const BakeCounts next = bakeAll();
+      if (next.violations < counts.violations && next.hits + next.rim >= counts.hits + counts.rim) {
+        counts = next;
+        repaired_vertices += moved;
+        ++repair_rounds;
+        if (counts.violations == 0) break;
+        continue;
+      }
+      topo.vertex_normal = previous;  // worse: back to the last field, baked again
+      counts = bakeAll();
+      break;
+    }
   }
+  const size_t valid_count = counts.valid, hits = counts.hits, violations = counts.violations,
+               outward = counts.outward, closest = counts.closest, back = counts.back,
+               fill = counts.fill, rim = counts.rim;
+  const double max_d = counts.max_d;
   m.max_displacement = float(max_d + options.displacement_margin * diagonal);
   // Rim texels count as hits: their value, the sheet's edge, is exact (docs/design.md, bake).
   const double hit_fraction = valid_count ? double(hits + rim) / double(valid_count) : 0.0;
   const double fill_fraction = valid_count ? double(fill) / double(valid_count) : 0.0;
-  endStage("bake", fmt::format("{} valid texels, hit fraction {:.5f}{}, {} violations, {} spikes",
-                               valid_count, hit_fraction,
-                               rim ? fmt::format(" ({} beside open rims)", rim) : std::string(),
-                               violations, spikes.size()));
+  endStage(
+      "bake",
+      fmt::format(
+          "{} valid texels, hit fraction {:.5f}{}, {} violations, {} spikes{}{}", valid_count,
+          hit_fraction, rim ? fmt::format(" ({} beside open rims)", rim) : std::string(),
+          violations, spikes.size(),
+          repair_rounds
+              ? fmt::format(", N_B of {} base vertices turned off "
+                            "grazing hits ({} round{})",
+                            repaired_vertices, repair_rounds, repair_rounds > 1 ? "s" : "")
+              : std::string(),
+          turned_over ? fmt::format(", {} input faces turned over (seen from behind)", turned_over)
+                      : std::string()));
 
   // Thickness (docs/bundles.md, thickness.exr): every texel with surface data casts from S
   // along -N_B (the stored base normal) to where the ray leaves the original. A ray whose first
@@ -656,6 +739,8 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
       {"hausdorff_original_to_displaced_rel", hausdorff_backward / diagonal},
       {"ray_hit_fraction", hit_fraction},
       {"rim_texels", rim},
+      {"turned_over_faces", turned_over},
+      {"direction_repair", {{"rounds", repair_rounds}, {"vertices", repaired_vertices}}},
       {"atlas_coverage", coverage},
       {"heightfield_violations", violations},
       {"despiked_texels", spikes.size()},

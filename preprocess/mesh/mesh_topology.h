@@ -107,4 +107,47 @@ inline OpenParts openParts(const TriMesh& m) {
   return o;
 }
 
+/// Faces turned over against the surface around them: the face's normal points more than 120
+/// degrees away both from the sum of the unit normals of the other faces that share a vertex
+/// with it and from a neighbour across one of its edges (a fold). Such a face lies folded back
+/// over its surroundings, a local self-intersection of the input (a vertex moved across its
+/// one-ring): from outside its back is seen where its front should be. (A face of a closed input
+/// that does not cross itself is never seen from behind first, so where the test is wrong, as
+/// it can be on the long fans of a CAD model, treating the face as seen from behind changes
+/// nothing.)
+inline std::vector<uint8_t> turnedOverFaces(const TriMesh& m) {
+  const size_t nf = m.faces.size(), nv = m.positions.size();
+  std::vector<glm::dvec3> n(nf);
+  std::vector<glm::dvec3> vertex_sum(nv, glm::dvec3{});
+  for (size_t f = 0; f < nf; ++f) {
+    n[f] = normalizeOrZero(faceCross(m, f));
+    for (uint32_t v : m.faces[f]) vertex_sum[v] += n[f];
+  }
+  // Faces sharing a vertex with f, each once: the three vertex sums count f three times and
+  // the faces across its edges twice; those corrections need the edge neighbours.
+  std::vector<glm::dvec3> edge_sum(nf, glm::dvec3{});
+  std::vector<uint8_t> folded(nf, 0);
+  const std::vector<EdgeUse> uses = edgeUses(m);
+  for (size_t i = 0; i < uses.size();) {
+    size_t j = i;
+    while (j < uses.size() && uses[j].key == uses[i].key) ++j;
+    for (size_t a = i; a < j; ++a)
+      for (size_t b = i; b < j; ++b)
+        if (a != b) {
+          edge_sum[uses[a].face] += n[uses[b].face];
+          if (glm::dot(n[uses[a].face], n[uses[b].face]) < -0.5) folded[uses[a].face] = 1;
+        }
+    i = j;
+  }
+  std::vector<uint8_t> turned(nf, 0);
+  parallelFor(nf, [&](size_t f) {
+    glm::dvec3 around{};
+    for (uint32_t v : m.faces[f]) around += vertex_sum[v];
+    around -= 3.0 * n[f] + edge_sum[f];
+    const double l = glm::length(around);
+    turned[f] = folded[f] && l > 0 && glm::dot(n[f], around) < -0.5 * l;
+  });
+  return turned;
+}
+
 }  // namespace windworn::detail

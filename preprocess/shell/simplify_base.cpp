@@ -753,6 +753,8 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
   std::vector<uint8_t> rim_face(original.faces.size(), 0);
   for (size_t f = 0; f < original.faces.size(); ++f)
     for (uint32_t v : original.faces[f]) rim_face[f] |= parts.rim[v];
+  // Faces turned over against their surroundings are seen from behind (as in the bake).
+  const std::vector<uint8_t> turned = detail::turnedOverFaces(original);
   const TriangleVector tris = trianglesOf(original);
   TriangleTree tree(tris.begin(), tris.end());
   tree.build();
@@ -806,7 +808,7 @@ RayCheck castBaseRays(const TriMesh& original, const TriMesh& base, double max_d
         if (std::abs(cs) < sin_grazing) {
           ++r.grazing;
           if (!rim) violation();
-        } else if (cs < 0) {
+        } else if (cs < 0 && !turned[size_t(hit->second - tris.begin())]) {
           ++r.back;
           if (closed) violation();
         }

@@ -28,6 +28,8 @@ struct SampleMesh {
   const char* what;
   const char* error;     // nullptr: meets the bars; else a part of its one-line error
   int resolution = 256;  // atlas size
+  // A manifest figure (JSON pointer) that must be positive: the repair this input exercises.
+  const char* exercised = nullptr;
 };
 
 void PrintTo(const SampleMesh& m, std::ostream* os) {
@@ -42,6 +44,12 @@ const SampleMesh kSample[] = {
     // (a finer wrap does not help); at 512^2 it is met with room (2.4e-3, one attempt).
     {"hole.off", "a hole", nullptr, 512},
     {"cactus.off", "per-vertex colours (COFF)", nullptr},
+    // Flat walls beside sharp edges: a few texels' rays run within 2 degrees of a wall, and the
+    // bake turns those base directions off the wall (at 256^2 the texels miss the band).
+    {"3torus.off", "a sharp-edged genus-3 solid", nullptr, 512, "/quality/direction_repair/rounds"},
+    // A decimated scan with faces folded back over their neighbours (seen from behind).
+    {"elk.off", "faces turned over (a self-intersecting scan)", nullptr, 512,
+     "/quality/turned_over_faces"},
     // The inner part of the triangle lies inside the tetrahedron: no ray from outside sees it,
     // so the Hausdorff bar cannot be met (a finer wrap does not change it: one retry), and the
     // error says so instead of sending the user to a smaller alpha.
@@ -92,6 +100,10 @@ TEST_P(CorpusSample, MeetsTheBarsOrGivesItsClearError) {
   EXPECT_LE(q["hausdorff_rel"].get<double>(), 0.005);
   EXPECT_GE(q["ray_hit_fraction"].get<double>(), 0.995);
   EXPECT_EQ(q["heightfield_violations"].get<int>(), 0);
+  if (GetParam().exercised) {
+    EXPECT_GT(m.at(nlohmann::json::json_pointer(GetParam().exercised)).get<double>(), 0)
+        << GetParam().exercised;
+  }
   std::printf("%-36s %-55s hausdorff_rel %.2e, ray_hit_fraction %.5f, %zu attempt(s)\n",
               GetParam().file, GetParam().what, q["hausdorff_rel"].get<double>(),
               q["ray_hit_fraction"].get<double>(), m["preprocess"]["attempts"].size());

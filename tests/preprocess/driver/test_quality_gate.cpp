@@ -20,6 +20,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cli_test_util.h"
+#include "mesh/mesh_topology.h"
 #include "test_meshes.h"
 #include "windworn/error.h"
 #include "windworn/mesh_preprocess.h"
@@ -100,6 +101,68 @@ TEST_F(QualityGate, RimTexelsOfAnOpenSheetCountAsHits) {
   const fs::path closed = dir / "closed";
   ASSERT_EQ(run(pre(sphere, closed, "")).code, 0);
   EXPECT_EQ(readManifest(closed)["quality"]["rim_texels"].get<size_t>(), 0u);
+}
+
+/// The icosphere with one vertex moved across the far edge of one of its faces and lifted: that
+/// face now lies folded over its neighbour across the edge, turned over, higher than it.
+/// `folded` is that face.
+TriMesh sphereWithAFoldedFace(size_t* folded) {
+  TriMesh m = testing::icosphere(3, 1.0);
+  const auto f = m.faces[100];
+  const auto& a = m.positions[f[1]];
+  const auto& b = m.positions[f[2]];
+  auto& v = m.positions[f[0]];
+  std::array<double, 3> w{};
+  for (int k = 0; k < 3; ++k) w[size_t(k)] = a[size_t(k)] + b[size_t(k)] - v[size_t(k)];
+  const double r = std::hypot(w[0], w[1], w[2]);
+  for (int k = 0; k < 3; ++k) v[size_t(k)] = 1.01 * w[size_t(k)] / r;
+  *folded = 100;
+  return m;
+}
+
+TEST_F(QualityGate, TurnedOverFacesAreSeenFromBehindWithoutAViolation) {
+  size_t folded = 0;
+  const TriMesh m = sphereWithAFoldedFace(&folded);
+  const std::vector<uint8_t> turned = detail::turnedOverFaces(m);
+  EXPECT_TRUE(turned[folded]);
+  EXPECT_LE(std::count(turned.begin(), turned.end(), 1), 2);
+  const std::vector<uint8_t> none = detail::turnedOverFaces(testing::icosphere(3, 1.0));
+  EXPECT_EQ(std::count(none.begin(), none.end(), 1), 0);
+
+  // The radial ray over the folded face's centre meets its back before anything else: the
+  // case the bake would count as a height-field violation were the face one-sided.
+  const auto& f = m.faces[folded];
+  glm::dvec3 c{};
+  for (uint32_t v : f) c += toDvec3(m.positions[v]) / 3.0;
+  const glm::dvec3 origin = 2.0 * c, ray = -glm::normalize(c);
+  double best = 1e30;
+  size_t first = 0;
+  for (size_t g = 0; g < m.faces.size(); ++g) {
+    const glm::dvec3 p0 = toDvec3(m.positions[m.faces[g][0]]),
+                     e1 = toDvec3(m.positions[m.faces[g][1]]) - p0,
+                     e2 = toDvec3(m.positions[m.faces[g][2]]) - p0;
+    const glm::dvec3 h = glm::cross(ray, e2), s = origin - p0, q = glm::cross(s, e1);
+    const double det = glm::dot(e1, h), u = glm::dot(s, h) / det, w = glm::dot(ray, q) / det;
+    const double t = glm::dot(e2, q) / det;
+    if (u >= 0 && w >= 0 && u + w <= 1 && t > 0 && t < best) {
+      best = t;
+      first = g;
+    }
+  }
+  ASSERT_EQ(first, folded);
+  EXPECT_GT(glm::dot(detail::faceCross(m, folded), ray), 0);  // its back faces the ray
+
+  const fs::path file = writeOff(dir / "folded.off", m), out = dir / "folded";
+  const test::CliResult r = run(pre(file, out, "--accept-quality"));
+  ASSERT_EQ(r.code, 0) << r.log;
+  const nlohmann::json q = readManifest(out)["quality"];
+  EXPECT_GE(q["turned_over_faces"].get<size_t>(), 1u);
+  EXPECT_EQ(q["heightfield_violations"].get<size_t>(), 0u);
+  EXPECT_EQ(q["misses"]["back_face"].get<size_t>(), 0u);
+  EXPECT_GE(q["ray_hit_fraction"].get<double>(), 0.995);
+  const fs::path plain = dir / "unfolded";
+  ASSERT_EQ(run(pre(sphere, plain, "")).code, 0);
+  EXPECT_EQ(readManifest(plain)["quality"]["turned_over_faces"].get<size_t>(), 0u);
 }
 
 TEST_F(QualityGate, MissedBarExitsTwoWithOneLineAndWritesNothing) {
