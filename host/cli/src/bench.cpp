@@ -324,6 +324,12 @@ int corpusSweep(const BenchOptions& options) {
           {"atlas_coverage", q.value("atlas_coverage", -1.0)},
           {"base_faces", manifest.value("base_faces", -1)},
           {"charts", manifest.value("charts", -1)},
+          // What the bake repaired (docs/design.md, bake): rim texels counted as hits, faces
+          // read from behind, rounds of bake directions turned off grazing walls.
+          {"rim_texels", q.value("rim_texels", 0)},
+          {"turned_over_faces", q.value("turned_over_faces", 0)},
+          {"direction_repair_rounds",
+           q.value("direction_repair", nlohmann::json::object()).value("rounds", 0)},
           {"attempts",
            manifest.contains("preprocess")
                ? manifest["preprocess"].value("attempts", nlohmann::json::array()).size()

@@ -63,6 +63,8 @@ TEST(CorpusBench, OneLinePerMeshFileAndASummary) {
   EXPECT_GT(sphere["cpu_seconds"].get<double>(), 0.0);
   EXPECT_LE(sphere["metrics"]["hausdorff_rel"].get<double>(), 0.005);
   EXPECT_EQ(sphere["metrics"]["attempts"], 1);
+  EXPECT_EQ(sphere["metrics"]["turned_over_faces"], 0);  // what the bake repaired: nothing
+  EXPECT_EQ(sphere["metrics"]["direction_repair_rounds"], 0);
   const nlohmann::json& tri = by_file["triangle.off"];
   EXPECT_EQ(tri["outcome"], "clear_error");
   EXPECT_EQ(tri["exit"], 2);
