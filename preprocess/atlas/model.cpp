@@ -478,7 +478,7 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
   // perpendicular to N_B, what the base must not have (a wall parallel to the rays beside a
   // sharp edge of a CAD model). The base vertices of each such texel's face turn their N_B
   // towards the hit face's normal and every texel is baked again; kept while the violations
-  // fall and no texel more misses.
+  // fall and the hits stay (within 1e-4 of the texels).
   constexpr int kDirectionRepairRounds = 4;
   constexpr double kRepairTurnDeg = 10.0;     // per round
   constexpr double kRepairMaxTurnDeg = 30.0;  // from the field the atlas was given
@@ -515,7 +515,10 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
       }
       if (moved == 0) break;
       const BakeCounts next = bakeAll();
-      if (next.violations < counts.violations && next.hits + next.rim >= counts.hits + counts.rim) {
+      // Turned rays may pass a few texels beside the input (then read from the closest point):
+      // a round may cost at most 1e-4 of the valid texels' hits.
+      if (next.violations < counts.violations &&
+          next.hits + next.rim + next.valid / 10000 >= counts.hits + counts.rim) {
         counts = next;
         repaired_vertices += moved;
         ++repair_rounds;
