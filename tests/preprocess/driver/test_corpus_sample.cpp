@@ -45,7 +45,7 @@ const SampleMesh kSample[] = {
     {"hole.off", "a hole", nullptr, 512},
     {"cactus.off", "per-vertex colours (COFF)", nullptr},
     // Flat walls beside sharp edges: a few texels' rays run within 2 degrees of a wall, and the
-    // bake turns those base directions off the wall (at 256^2 the texels miss the band).
+    // bake turns those base directions off the wall (at 256^2 no texel falls in that band).
     {"3torus.off", "a sharp-edged genus-3 solid", nullptr, 512, "/quality/direction_repair/rounds"},
     // A decimated scan with faces folded back over their neighbours (seen from behind).
     {"elk.off", "faces turned over (a self-intersecting scan)", nullptr, 512,
