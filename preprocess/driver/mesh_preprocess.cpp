@@ -197,7 +197,7 @@ bool retrySettings(const std::vector<QualityMiss>& misses, const Attempt* last,
 }
 
 /// True when the missed Hausdorff distance of `last` is to parts of the input the displaced
-/// surface cannot reach: above the texel spacing, and a finer wrap did not lower it.
+/// surface cannot reach: above the texel spacing, and a finer wrap lowered it by less than 10%.
 bool hiddenParts(const std::vector<QualityMiss>& misses, const Attempt& last,
                  const nlohmann::json& history) {
   return missed(misses, "hausdorff_rel") && last.report.hausdorff_rel > texelSpacingRel(last) &&
@@ -212,7 +212,8 @@ std::string hiddenPartsReason(const nlohmann::json& history) {
       trail += fmt::format("{}{:.3g} at alpha {:.4g}", trail.empty() ? "" : ", ",
                            h["hausdorff_rel"].get<double>(), h["alpha_rel"].get<double>());
   return fmt::format(
-      "; a finer wrap did not lower hausdorff_rel ({}): the distance is to parts of the input no "
+      "; a finer wrap lowered hausdorff_rel by less than 10% ({}): the distance is to parts of the "
+      "input no "
       "ray from outside reaches (cavities, pits, inner surfaces), which a displacement map over "
       "the base cannot hold",
       trail);

@@ -54,7 +54,7 @@ const SampleMesh kSample[] = {
     // so the Hausdorff bar cannot be met (a finer wrap does not change it: one retry), and the
     // error says so instead of sending the user to a smaller alpha.
     {"tetra_intersected_by_triangle.off", "self-intersecting: a tetrahedron crossed by a triangle",
-     "a finer wrap did not lower hausdorff_rel"},
+     "a finer wrap lowered hausdorff_rel by less than 10%"},
     // Sharp corners: at 256^2 a texel spans more than the Hausdorff bar, and a finer wrap does
     // not help (one retry).
     {"cube-ouvert.off", "an open box", "a larger --resolution (a texel spans"},
