@@ -190,7 +190,7 @@ OriginalMesh::Query OriginalMesh::castInward(glm::dvec3 origin, glm::dvec3 dir,
         hit->t > 8.0 * std::sqrt(CGAL::squared_distance(
                            toPoint(origin), impl_->tree.closest_point(toPoint(origin))));
     const bool turned = !impl_->turned_over.empty() && impl_->turned_over[hit->face];
-    if (((front || two_sided) && !through_hole) || turned) {
+    if ((front || two_sided || turned) && !through_hole) {
       q.kind = Kind::kHit;
       q.flipped = !front;
       q.t = hit->t;
