@@ -492,14 +492,10 @@ ModelBundle buildDisplacedModel(const TriMesh& original, const TriMesh& base,
       std::vector<glm::dvec3> push(topo.position.size(), glm::dvec3{});
       for (size_t idx = 0; idx < texels; ++idx) {
         if (!layout.valid[idx] || !sample[idx].grazing) continue;
-        const auto& G = original.faces[sample[idx].face];
-        const glm::dvec3 nf = normalizeOrZero(
-            glm::cross(toDvec3(original.positions[G[1]]) - toDvec3(original.positions[G[0]]),
-                       toDvec3(original.positions[G[2]]) - toDvec3(original.positions[G[0]])));
-        const BasePoint& bp = layout.valid_point[idx];
-        const auto& F = topo.face[size_t(bp.face)];
-        glm::dvec3 nb{};
-        for (int k = 0; k < 3; ++k) nb = nb + bp.bary[k] * topo.vertex_normal[F[size_t(k)]];
+        const glm::dvec3 nf = normalizeOrZero(detail::faceCross(original, sample[idx].face));
+        const glm::dvec3 nb{m.base_normal.plane(0)[idx], m.base_normal.plane(1)[idx],
+                            m.base_normal.plane(2)[idx]};  // as the last pass baked it
+        const auto& F = topo.face[size_t(layout.valid_point[idx].face)];
         const double side = glm::dot(nf, nb) < 0 ? -1.0 : 1.0;  // towards the face's hit side
         for (int k = 0; k < 3; ++k) push[F[size_t(k)]] = push[F[size_t(k)]] + side * nf;
       }

@@ -213,9 +213,8 @@ std::string hiddenPartsReason(const nlohmann::json& history) {
                            h["hausdorff_rel"].get<double>(), h["alpha_rel"].get<double>());
   return fmt::format(
       "; a finer wrap lowered hausdorff_rel by less than 10% ({}): the distance is to parts of the "
-      "input no "
-      "ray from outside reaches (cavities, pits, inner surfaces), which a displacement map over "
-      "the base cannot hold",
+      "input no ray from outside reaches (cavities, pits, inner surfaces), which a displacement "
+      "map over the base cannot hold",
       trail);
 }
 
