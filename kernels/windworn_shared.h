@@ -27,6 +27,12 @@ typedef struct {
   float r[4];
 } WwMaterial;
 
+/* write_erosion's frame (docs/simulation.md, "Motion along the normal"): the base frame's
+ * tangents follow the surface's depth e by -e dN_B until that change reaches this fraction of
+ * their length, and a texel's axes are kept at least asin(sqrt(WW_MIN_AXIS_SIN2)) apart. */
+#define WW_FRAME_SHRINK_MAX 0.1f
+#define WW_MIN_AXIS_SIN2 0.1f
+
 #define WW_MODEL_SEED 0    /* the thesis's equations (docs/simulation.md, "Two models") */
 #define WW_MODEL_AEOLIAN 1 /* sheltered directional wind plus weathering */
 

@@ -29,6 +29,26 @@ inline float ww_godunov(float a, float b, int eroding) {
   return eroding ? s : -s;
 }
 
+/* The base frame's tangent at depth e: the tangential part of the rest surface's derivative,
+ * less e dN_B/du (central differences of the base-normal map), i.e. the current surface's frame
+ * rather than the rest surface's. N_B is interpolated linearly over each base triangle, so
+ * without the second term the speed of a deep texel jumps across every base edge and the eroded
+ * surface shows the base's facets. Where the rays converge (e towards the base's radius of
+ * curvature, the focal depth) the exact frame shrinks to nothing and the metric turns singular;
+ * the change is kept within WW_FRAME_SHRINK_MAX of the tangent's length (docs/simulation.md,
+ * "Motion along the normal"). */
+inline WwVec ww_current_tangent(__global const float* base_normal, int n, int forward, int backward,
+                                WwVec nb, WwVec derivative, float e) {
+  const WwVec tangent = ww_sub(derivative, ww_scale(nb, ww_dot(derivative, nb)));
+  WwVec dn =
+      ww_scale(ww_sub(ww_load(base_normal, n, forward), ww_load(base_normal, n, backward)), 0.5f);
+  dn = ww_sub(dn, ww_scale(nb, ww_dot(dn, nb)));
+  WwVec change = ww_scale(dn, -e);
+  const float ratio = sqrt(ww_dot(change, change) / fmax(ww_dot(tangent, tangent), 1e-30f));
+  if (ratio > WW_FRAME_SHRINK_MAX) change = ww_scale(change, WW_FRAME_SHRINK_MAX / ratio);
+  return ww_add(tangent, change);
+}
+
 __kernel void write_erosion(__constant WwSimParams* params, __global const float* height,
                             __global const float* offset, __global const float* base_normal,
                             __global const float* surface_derivatives, __global const uchar* flags,
@@ -45,13 +65,20 @@ __kernel void write_erosion(__constant WwSimParams* params, __global const float
   const WwVec nb = ww_load(base_normal, n, i);
   const WwVec su = ww_load(surface_derivatives, n, i);
   const WwVec sv = ww_load(surface_derivatives + 3 * n, n, i);
-  /* Tilt of the rest surface (depth per texel step) and the base frame's tangents. */
+  /* Tilt of the rest surface (depth per texel step) and the current frame's tangents. */
   const float tilt_u = -ww_dot(su, nb), tilt_v = -ww_dot(sv, nb);
-  const WwVec tu = ww_add(su, ww_scale(nb, tilt_u));
-  const WwVec tv = ww_add(sv, ww_scale(nb, tilt_v));
-  const float guu = ww_dot(tu, tu), guv = ww_dot(tu, tv), gvv = ww_dot(tv, tv);
-  const float inv_det = 1.0f / fmax(guu * gvv - guv * guv, 1e-30f);
   const float e = offset[i];
+  const WwVec tu = ww_current_tangent(base_normal, n, i + o.e, i + o.w, nb, su, e);
+  const WwVec tv = ww_current_tangent(base_normal, n, i + o.n, i + o.s, nb, sv, e);
+  const float guu = ww_dot(tu, tu), gvv = ww_dot(tv, tv);
+  /* Axes closer than WW_MIN_AXIS_SIN2 (sin^2 of their angle), where a chart's parameterization
+   * is strongly sheared, make the gradient ill-conditioned: p^T G^-1 p amplifies the one-sided
+   * slopes' disagreement by 1 / sin^2 and one texel eroded many times as fast as its
+   * neighbours (a pit to the shell depth on the corpus pig). The metric is opened to that
+   * angle there. */
+  const float guv_max = sqrt((1.0f - WW_MIN_AXIS_SIN2) * guu * gvv);
+  const float guv = clamp(ww_dot(tu, tv), -guv_max, guv_max);
+  const float inv_det = 1.0f / fmax(guu * gvv - guv * guv, 1e-30f);
   const float au = tilt_u + (e - offset[i + o.w]), bu = tilt_u + (offset[i + o.e] - e);
   const float av = tilt_v + (e - offset[i + o.s]), bv = tilt_v + (offset[i + o.n] - e);
   const float h0 = height[i], h1 = height[n + i];

@@ -99,10 +99,24 @@ void writeErosion(const WwSimParams& p, const float* height, const float* offset
     }
     const dvec3 nb = load(base_normal, n, i), su = load(sd, n, i), sv = load(sd + 3 * n, n, i);
     const double tilt_u = -glm::dot(su, nb), tilt_v = -glm::dot(sv, nb);
-    const dvec3 tu = su + nb * tilt_u, tv = sv + nb * tilt_v;
-    const double guu = glm::dot(tu, tu), guv = glm::dot(tu, tv), gvv = glm::dot(tv, tv);
-    const double det = guu * gvv - guv * guv;
     const double e = offset[i];
+    // The current surface's frame: the rest frame less e dN_B (tangential), the change capped
+    // at WW_FRAME_SHRINK_MAX of the rest tangent's length.
+    auto frame = [&](const dvec3& derivative, size_t ahead, size_t behind) {
+      const dvec3 t = derivative - nb * glm::dot(derivative, nb);
+      dvec3 dn = 0.5 * (load(base_normal, n, ahead) - load(base_normal, n, behind));
+      dn -= nb * glm::dot(dn, nb);
+      dvec3 change = -e * dn;
+      const double len = glm::length(change), limit = double(WW_FRAME_SHRINK_MAX) * glm::length(t);
+      if (len > limit) change *= limit / len;
+      return t + change;
+    };
+    const dvec3 tu = frame(su, i + 1, i - 1), tv = frame(sv, i + w, i - w);
+    const double guu = glm::dot(tu, tu), gvv = glm::dot(tv, tv);
+    // Axes at least asin(sqrt(WW_MIN_AXIS_SIN2)) apart.
+    const double guv_max = std::sqrt((1.0 - double(WW_MIN_AXIS_SIN2)) * guu * gvv);
+    const double guv = std::clamp(glm::dot(tu, tv), -guv_max, guv_max);
+    const double det = guu * gvv - guv * guv;
     // Backward (a) and forward (b) slopes of d = d0 + e along u and v, depth per texel step.
     const double au = tilt_u + (e - offset[i - 1]), bu = tilt_u + (offset[i + 1] - e);
     const double av = tilt_v + (e - offset[i - w]), bv = tilt_v + (offset[i + w] - e);

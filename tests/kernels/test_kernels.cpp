@@ -286,6 +286,82 @@ TEST(Kernels, WriteErosionOnAFlatSurfaceIsTheSpeedTimesTheTilt) {
   }
 }
 
+/// write_erosion's output at the centre texel of a fixture whose maps the caller has set.
+float writeErosionAtCentre(Fixture& f, const std::vector<float>& height) {
+  cl::Buffer p = paramsBuffer(f.s.params), h = upload(height), off = upload(f.s.offset),
+             nb = upload(f.s.base_normal), sd = upload(f.s.surface_derivatives),
+             flags = upload(f.s.flags), out = upload(f.s.erosion);
+  cl::Kernel kernel = context().kernel("write_erosion");
+  setArgs(kernel, p, h, off, nb, sd, flags, out);
+  run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
+  return download<float>(out, f.n)[size_t(f.h / 2) * f.w + size_t(f.w / 2)];
+}
+
+/// Isotropic erosion only (h0 = 10 soil units, no wind term).
+std::vector<float> isotropicHeight(const Fixture& f) {
+  std::vector<float> height(2 * f.n, 0.0f);
+  std::fill(height.begin(), height.begin() + ptrdiff_t(f.n), 10.0f);
+  return height;
+}
+
+TEST(Kernels, WriteErosionFollowsTheFrameOfTheCurrentSurface) {
+  // A cylinder of radius 1 as the base (N_B turning by k per texel along u), the rest surface on
+  // it (d0 = 0) and an offset ramp e = c + s u: the surface at depth c is a cylinder of radius
+  // 1 - c, whose tangent along u is (1 - c) times the base's, so the ramp is steeper there:
+  // g = sqrt(1 + s^2 / ((1 - c) k)^2). Deeper than WW_FRAME_SHRINK_MAX of the radius the frame
+  // stops shrinking (the focal depth's singular metric), at g = sqrt(1 + s^2 / ((1 - cap) k)^2).
+  const double k = 0.01, s = 0.005;
+  for (double c : {0.0, 0.05, 0.3}) {
+    Fixture f;
+    const int xc = f.w / 2;
+    for (int y = 0; y < f.h; ++y)
+      for (int x = 0; x < f.w; ++x) {
+        const size_t i = size_t(y) * f.w + size_t(x);
+        const double theta = k * (x - xc);
+        const double nb[3] = {std::sin(theta), 0.0, std::cos(theta)};
+        const double su[3] = {k * std::cos(theta), 0.0, -k * std::sin(theta)};
+        for (int a = 0; a < 3; ++a) {
+          f.s.base_normal[size_t(a) * f.n + i] = float(nb[a]);
+          f.s.surface_derivatives[size_t(a) * f.n + i] = float(su[a]);
+          f.s.surface_derivatives[size_t(3 + a) * f.n + i] = a == 1 ? float(k) : 0.0f;
+        }
+        f.s.offset[i] = float(c + s * (x - xc));
+      }
+    // Exact up to 5 % of the radius; the central difference of N_B has length sin k.
+    static_assert(WW_FRAME_SHRINK_MAX >= 0.05f && WW_FRAME_SHRINK_MAX < 0.3f);
+    const double shrink = c < 0.1 ? c * std::sin(k) / k : double(WW_FRAME_SHRINK_MAX);
+    const double g = std::sqrt(1.0 + s * s / ((1.0 - shrink) * k * (1.0 - shrink) * k));
+    const double expected = double(f.s.params.erosion_scale) * 10.0 * g;
+    EXPECT_NEAR(writeErosionAtCentre(f, isotropicHeight(f)), expected, 2e-5 * expected) << c;
+  }
+}
+
+TEST(Kernels, WriteErosionOpensTheMetricOfShearedTexels) {
+  // A flat base whose texel axes are 5 degrees apart (a strongly sheared chart) and slopes of
+  // opposite sign along them: the gradient they imply across the axes is ill-conditioned
+  // (sin^2 = 0.0076: q = 4.0 / 0.0076 (s/h)^2). The kernel takes the metric of axes opened to
+  // asin(sqrt(WW_MIN_AXIS_SIN2)), so the speed stays within that bound.
+  Fixture f;
+  const double h = 0.01, s = 0.002, alpha = 5.0 * 3.14159265358979 / 180.0;
+  for (int y = 0; y < f.h; ++y)
+    for (int x = 0; x < f.w; ++x) {
+      const size_t i = size_t(y) * f.w + size_t(x);
+      const double sd[6] = {h, 0.0, 0.0, h * std::cos(alpha), h * std::sin(alpha), 0.0};
+      for (int a = 0; a < 3; ++a) f.s.base_normal[size_t(a) * f.n + i] = a == 2 ? 1.0f : 0.0f;
+      for (int c = 0; c < 6; ++c) f.s.surface_derivatives[size_t(c) * f.n + i] = float(sd[c]);
+      f.s.offset[i] = float(s * (x - f.w / 2) - s * (y - f.h / 2));
+    }
+  const double sin2 = double(WW_MIN_AXIS_SIN2), cos_open = std::sqrt(1.0 - sin2);
+  // p = (s, -s) over G = h^2 [[1, cos], [cos, 1]]: p^T G^-1 p = 2 (1 + cos) s^2 / (h^2 sin^2).
+  const double q_open = 2.0 * (1.0 + cos_open) * s * s / (h * h * sin2);
+  const double q_sheared =
+      2.0 * (1.0 + std::cos(alpha)) * s * s / (h * h * std::sin(alpha) * std::sin(alpha));
+  const double expected = double(f.s.params.erosion_scale) * 10.0 * std::sqrt(1.0 + q_open);
+  const float e = writeErosionAtCentre(f, isotropicHeight(f));
+  EXPECT_NEAR(e, expected, 1e-4 * expected);
+  EXPECT_LT(e, 0.4 * double(f.s.params.erosion_scale) * 10.0 * std::sqrt(1.0 + q_sheared));
+}
+
 TEST(Kernels, MotionAlongTheNormalIsMonotone) {
   // A monotone scheme: raising any offset of the stencil never lowers the updated offset
   // e_i + E_i, for erosion and deposition, with and without wind, on rough random offsets,
