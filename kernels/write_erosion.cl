@@ -31,12 +31,12 @@ inline float ww_godunov(float a, float b, int eroding) {
 
 /* The base frame's tangent at depth e: the tangential part of the rest surface's derivative,
  * less e dN_B/du (central differences of the base-normal map), i.e. the current surface's frame
- * rather than the rest surface's. N_B is interpolated linearly over each base triangle, so
- * without the second term the speed of a deep texel jumps across every base edge and the eroded
- * surface shows the base's facets. Where the rays converge (e towards the base's radius of
- * curvature, the focal depth) the exact frame shrinks to nothing and the metric turns singular;
- * the change is kept within WW_FRAME_SHRINK_MAX of the tangent's length (docs/simulation.md,
- * "Motion along the normal"). */
+ * rather than the rest surface's. Without the second term a deep texel's tangents on a convex
+ * base are too long (its slopes too shallow), by an error that also jumps across every base edge
+ * (N_B is interpolated linearly over each base triangle). Where the rays converge (e towards the
+ * base's radius of curvature, the focal depth) the exact frame shrinks to nothing and the metric
+ * turns singular; the change is kept within WW_FRAME_SHRINK_MAX of the tangent's length
+ * (docs/simulation.md, "Motion along the normal"). */
 inline WwVec ww_current_tangent(__global const float* base_normal, int n, int forward, int backward,
                                 WwVec nb, WwVec derivative, float e) {
   const WwVec tangent = ww_sub(derivative, ww_scale(nb, ww_dot(derivative, nb)));
