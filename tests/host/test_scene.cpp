@@ -153,6 +153,7 @@ deposition_rate = 0.25
 curvature_scale = "auto"
 curvature_percentile = 0.9
 smoothing = 0.5
+curvature_every_substep = true
 [[material]]
 id = 1
 name = "hard"
@@ -179,6 +180,7 @@ e_max = 55
   EXPECT_FALSE(s.simulation.curvature_scale);
   EXPECT_EQ(s.simulation.curvature_percentile, 0.9);
   EXPECT_EQ(s.simulation.smoothing, 0.5);
+  EXPECT_TRUE(s.simulation.curvature_every_substep);
   ASSERT_EQ(s.materials.size(), 1u);
   EXPECT_EQ(s.materials[0].id, 1);
   EXPECT_FALSE(s.materials[0].e_medium);
@@ -314,6 +316,8 @@ TEST_F(SceneFile, BadScenesNameTheFileAndField) {
   EXPECT_EQ(error("[wind]\nweathering = 0\n"), file + ": wind.weathering: must be in (0, 10]");
   EXPECT_EQ(error("[simulation]\nthin_parts = 1\n"),
             file + ": simulation.thin_parts: must be true or false");
+  EXPECT_EQ(error("[simulation]\ncurvature_every_substep = \"yes\"\n"),
+            file + ": simulation.curvature_every_substep: must be true or false");
   EXPECT_EQ(error("[wind]\nstrength = -1\n"), file + ": wind.strength: must be in [0, 10]");
   EXPECT_EQ(error("[wind]\nshelter_distance = 0\n"),
             file + ": wind.shelter_distance: must be > 0 or \"auto\"");

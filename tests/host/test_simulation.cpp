@@ -364,6 +364,43 @@ TEST(Stability, SmallerTimeStepsGiveTheSameSurface) {
   }
 }
 
+TEST(Stability, CurvatureEverySubstepFollowsTheSurfaceAtEachSubstep) {
+  // The option changes only how often the curvature is updated: once per sub-step (the state
+  // says so and the profile counts it), and a surface close to the default run's.
+  const ModelBundle m = torus(256);
+  Scene a, b;
+  a.simulation.model = b.simulation.model = ErosionModel::Aeolian;
+  a.wind.from = b.wind.from = {-1, 0.3, 0.2};
+  a.simulation.dt = b.simulation.dt = 2.0;  // several sub-steps per step (CFL)
+  a.simulation.feature_size = b.simulation.feature_size = 0.4;  // a feedback bound below them
+  b.simulation.curvature_every_substep = true;
+  Simulation sa(context(), m, a), sb(context(), m, b);
+  ASSERT_GT(sa.substeps(), 1);
+  for (int s = 0; s < 4; ++s) {
+    sa.step();
+    sb.step();
+  }
+  const StateData ea = sa.state(), eb = sb.state();
+  EXPECT_LT(ea.info["curvature_updates_per_step"].get<int>(), sa.substeps());
+  EXPECT_EQ(eb.info["curvature_updates_per_step"].get<int>(), sb.substeps());
+  uint64_t curvature_launches = 0;
+  for (const KernelProfile& k : sb.profile())
+    if (k.name == "update_curvature") curvature_launches = k.count;
+  EXPECT_EQ(curvature_launches, uint64_t(4 * sb.substeps()));
+  double diff = 0, norm = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const double da = ea.offset.data[i], db = eb.offset.data[i];
+    diff += (da - db) * (da - db);
+    norm += db * db;
+  }
+  const double nrms = std::sqrt(diff / norm);
+  std::printf("curvature every sub-step (%d) vs as the bound asks: nRMS %.4f\n", sb.substeps(),
+              nrms);
+  EXPECT_GT(nrms, 0.0);
+  EXPECT_LT(nrms, 0.02);
+}
+
 TEST(ThinParts, ErosionStopsWhereTheTwoSidesMeetAndMarksTheTexels) {
   ModelBundle m = torus(128);
   // A band of the torus made thin: half its thickness is less than a few steps of erosion.

@@ -131,7 +131,8 @@ std::string sceneToJson(const Scene& s) {
       {"deposition_rate", sim.deposition_rate},
       {"curvature_scale", sim.curvature_scale ? nlohmann::json(*sim.curvature_scale) : "auto"},
       {"curvature_percentile", sim.curvature_percentile},
-      {"smoothing", sim.smoothing}};
+      {"smoothing", sim.smoothing},
+      {"curvature_every_substep", sim.curvature_every_substep}};
   const MeshSpec& mesh = s.mesh;
   auto put = [&](const char* key, const auto& v) {
     if (v) j["mesh"][key] = *v;
@@ -204,6 +205,8 @@ Scene sceneFromJson(const std::string& text, const fs::path& origin) {
     s.simulation.curvature_scale = opt(sim.at("curvature_scale"));
     s.simulation.curvature_percentile = sim.at("curvature_percentile").get<double>();
     s.simulation.smoothing = sim.at("smoothing").get<double>();
+    if (sim.contains("curvature_every_substep"))
+      s.simulation.curvature_every_substep = sim.at("curvature_every_substep").get<bool>();
     if (j.contains("mesh")) {
       const nlohmann::json& m = j.at("mesh");
       if (m.contains("base_faces")) s.mesh.base_faces = m.at("base_faces").get<int>();

@@ -103,7 +103,8 @@ Scene parseScene(const std::string& text, const fs::path& origin, const fs::path
     if (!t) r.fail("simulation", "must be a table");
     checkKeys(*t,
               {"steps", "model", "dt", "feature_size", "transition", "thin_parts", "erosion_scale",
-               "deposition_rate", "curvature_scale", "curvature_percentile", "smoothing"},
+               "deposition_rate", "curvature_scale", "curvature_percentile", "smoothing",
+               "curvature_every_substep"},
               "simulation.", r);
     SimulationSpec& sim = s.simulation;
     if (auto v = t->get("steps")) sim.steps = integer(*v, "simulation.steps", r);
@@ -133,6 +134,10 @@ Scene parseScene(const std::string& text, const fs::path& origin, const fs::path
     if (auto v = t->get("curvature_percentile"))
       sim.curvature_percentile = number(*v, "simulation.curvature_percentile", r);
     if (auto v = t->get("smoothing")) sim.smoothing = number(*v, "simulation.smoothing", r);
+    if (auto v = t->get("curvature_every_substep")) {
+      if (!v->is_boolean()) r.fail("simulation.curvature_every_substep", "must be true or false");
+      sim.curvature_every_substep = *v->value<bool>();
+    }
   }
   if (auto n = root.get("mesh")) {
     const toml::table* t = n->as_table();

@@ -277,10 +277,12 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
           "simulation.dt or erosion_scale, or raise feature_size)",
           std::ceil(std::max(cfl, feedback)), kMaxSubsteps));
     params_.erosion_scale = float(per_step / substeps_);
-    // The curvature (and the normals) follow the surface as often as the feedback bound asks;
-    // the monotone update itself needs only the offsets.
+    // The curvature (and the normals) follow the surface as often as the feedback bound asks
+    // (or at every sub-step, when the scene asks for it); the monotone update itself needs only
+    // the offsets.
     const int updates = int(std::clamp(std::ceil(feedback), 1.0, double(substeps_)));
-    geometry_interval_ = std::max(1, substeps_ / updates);
+    geometry_interval_ =
+        scene.simulation.curvature_every_substep ? 1 : std::max(1, substeps_ / updates);
 
     shelter_interval_ = scene.wind.shelter_interval;
     shelter_distance_ = scene.wind.shelter_distance ? *scene.wind.shelter_distance
