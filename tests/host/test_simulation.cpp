@@ -371,7 +371,7 @@ TEST(Stability, CurvatureEverySubstepFollowsTheSurfaceAtEachSubstep) {
   Scene a, b;
   a.simulation.model = b.simulation.model = ErosionModel::Aeolian;
   a.wind.from = b.wind.from = {-1, 0.3, 0.2};
-  a.simulation.dt = b.simulation.dt = 2.0;  // several sub-steps per step (CFL)
+  a.simulation.dt = b.simulation.dt = 2.0;                      // several sub-steps per step (CFL)
   a.simulation.feature_size = b.simulation.feature_size = 0.4;  // a feedback bound below them
   b.simulation.curvature_every_substep = true;
   Simulation sa(context(), m, a), sb(context(), m, b);
