@@ -327,9 +327,10 @@ TEST(Kernels, WriteErosionFollowsTheFrameOfTheCurrentSurface) {
         }
         f.s.offset[i] = float(c + s * (x - xc));
       }
-    // Exact up to 5 % of the radius; the central difference of N_B has length sin k.
+    // The depths straddle the cap: 0.05 is followed exactly, 0.3 is capped. The central
+    // difference of N_B has length sin k.
     static_assert(WW_FRAME_SHRINK_MAX >= 0.05f && WW_FRAME_SHRINK_MAX < 0.3f);
-    const double shrink = c < 0.1 ? c * std::sin(k) / k : double(WW_FRAME_SHRINK_MAX);
+    const double shrink = std::min(c * std::sin(k) / k, double(WW_FRAME_SHRINK_MAX));
     const double g = std::sqrt(1.0 + s * s / ((1.0 - shrink) * k * (1.0 - shrink) * k));
     const double expected = double(f.s.params.erosion_scale) * 10.0 * g;
     EXPECT_NEAR(writeErosionAtCentre(f, isotropicHeight(f)), expected, 2e-5 * expected) << c;
