@@ -247,6 +247,17 @@ TEST(Kernels, WriteErosionMatchesReference) {
   expectClose(download<float>(out, f.n), ref, 1e-7, 1e-4, "write_erosion");
 }
 
+/// write_erosion's output at the centre texel of a fixture whose maps the caller has set.
+float writeErosionAtCentre(Fixture& f, const std::vector<float>& height) {
+  cl::Buffer p = paramsBuffer(f.s.params), h = upload(height), off = upload(f.s.offset),
+             nb = upload(f.s.base_normal), sd = upload(f.s.surface_derivatives),
+             flags = upload(f.s.flags), out = upload(f.s.erosion);
+  cl::Kernel kernel = context().kernel("write_erosion");
+  setArgs(kernel, p, h, off, nb, sd, flags, out);
+  run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
+  return download<float>(out, f.n)[size_t(f.h / 2) * f.w + size_t(f.w / 2)];
+}
+
 TEST(Kernels, WriteErosionOnAFlatSurfaceIsTheSpeedTimesTheTilt) {
   // A flat rest surface tilted against N_B by slope s per texel, no offset: the motion along
   // the normal changes d by V * sqrt(1 + s^2 / h^2) (h: texel spacing), and the wind facing the
@@ -270,31 +281,12 @@ TEST(Kernels, WriteErosionOnAFlatSurfaceIsTheSpeedTimesTheTilt) {
       height[i] = 10.0f;
       height[f.n + i] = 2.0f;
     }
-    cl::Buffer p = paramsBuffer(f.s.params), h = upload(height), off = upload(f.s.offset),
-               nb = upload(f.s.base_normal), sd = upload(f.s.surface_derivatives),
-               flags = upload(f.s.flags), out = upload(f.s.erosion);
-    cl::Kernel kernel = context().kernel("write_erosion");
-    setArgs(kernel, p, h, off, nb, sd, flags, out);
-    run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
-    const std::vector<float> e = download<float>(out, f.n);
     const double g = std::sqrt(1.0 + double(slope * slope) / (spacing * spacing));
     // d = d0 grows along +u (S_u has -slope along N_B): the surface faces +x.
     const double facing = std::max(0.0, double(wind_x) * slope / spacing);
     const double expected = 1e-3 * (10.0 * g + 2.0 * facing);
-    const size_t centre = size_t(f.h / 2) * f.w + size_t(f.w / 2);
-    EXPECT_NEAR(e[centre], expected, 1e-6 * expected) << wind_x;
+    EXPECT_NEAR(writeErosionAtCentre(f, height), expected, 1e-6 * expected) << wind_x;
   }
-}
-
-/// write_erosion's output at the centre texel of a fixture whose maps the caller has set.
-float writeErosionAtCentre(Fixture& f, const std::vector<float>& height) {
-  cl::Buffer p = paramsBuffer(f.s.params), h = upload(height), off = upload(f.s.offset),
-             nb = upload(f.s.base_normal), sd = upload(f.s.surface_derivatives),
-             flags = upload(f.s.flags), out = upload(f.s.erosion);
-  cl::Kernel kernel = context().kernel("write_erosion");
-  setArgs(kernel, p, h, off, nb, sd, flags, out);
-  run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
-  return download<float>(out, f.n)[size_t(f.h / 2) * f.w + size_t(f.w / 2)];
 }
 
 /// Isotropic erosion only (h0 = 10 soil units, no wind term).
