@@ -343,9 +343,6 @@ void step(State& s) {
   const size_t n = size_t(s.params.texel_count);
   ++s.step;
   const bool aeolian = s.params.model == WW_MODEL_AEOLIAN;
-  if (aeolian && s.step > 1 && (s.step - 1) % s.shelter_interval == 0)
-    shelter(s.params, s.base_position.data(), s.base_normal.data(), s.d0.data(), s.offset.data(),
-            s.normal.data(), s.flags.data(), s.exposure.data());
   for (int sub = 0; sub < s.substeps; ++sub) {
     erosionHeight(s.params, s.curvature.data(), s.exposure.data(), s.material.data(),
                   s.flags.data(), s.height.data());
@@ -356,8 +353,22 @@ void step(State& s) {
     addErosion(s.params, s.filtered.data(), s.d0.data(), s.thickness.data(), s.flags.data(),
                s.offset.data(), s.eroded_total.data(), s.deposited_total.data(), s.through.data());
     refreshGutters(s.seams.data(), s.seams.size(), n, 1, s.offset.data());
-    if ((sub + 1) % s.geometry_interval == 0 || sub + 1 == s.substeps) updateGeometry(s);
+    if ((sub + 1) % s.geometry_interval == 0 || sub + 1 == s.substeps) {
+      updateGeometry(s);
+      if (aeolian && shelterDue(s.step, sub, s.substeps, s.dt, s.shelter_interval))
+        shelter(s.params, s.base_position.data(), s.base_normal.data(), s.d0.data(),
+                s.offset.data(), s.normal.data(), s.flags.data(), s.exposure.data());
+    }
   }
+}
+
+bool shelterDue(int step, int sub, int substeps, double dt, int interval) {
+  // Clock times of this update and of the sub-step before it, in units of the interval; a
+  // multiple reached in between (to within rounding of the sum of steps) is due.
+  const double scale = dt / (double(substeps) * interval);
+  const double before = (double(step - 1) * substeps + sub) * scale;
+  const double after = before + scale;
+  return std::floor(after + 1e-9) > std::floor(before + 1e-9);
 }
 
 }  // namespace windworn::reference

@@ -10,6 +10,9 @@
 
 #include <fstream>
 #include <set>
+#include <utility>
+
+#include <fmt/format.h>
 
 #include "temp_dir.h"
 #include "test_models.h"
@@ -185,6 +188,7 @@ TEST(Equations, BackwindTexelsGetBasicWindOnly) {
   const ModelBundle m = torus(256);
   Scene scene;                            // wind from -x; a built-in shape runs the seed's model
   scene.simulation.erosion_scale = 2e-6;  // one sub-step: "height" is from the curvature read
+  scene.simulation.dt = 0.5;              //   (and one curvature update per step)
   Simulation sim(context(), m, scene);
   ASSERT_EQ(sim.model(), ErosionModel::Seed);
   ASSERT_EQ(sim.substeps(), 1);
@@ -212,6 +216,7 @@ TEST(Equations, ConcaveTexelsDeposit) {
   const ModelBundle m = torus(256, 1.0, 0.7);
   Scene scene;
   scene.simulation.erosion_scale = 2e-6;  // one sub-step: "height" is from the curvature read
+  scene.simulation.dt = 0.5;              //   (and one curvature update per step)
   Simulation sim(context(), m, scene);
   ASSERT_EQ(sim.substeps(), 1);
   sim.step();
@@ -245,6 +250,7 @@ TEST(Equations, ErosionAndDepositionMeetContinuouslyAtZeroCurvature) {
   const ModelBundle m = torus(256, 1.0, 0.7);
   Scene scene;
   scene.simulation.erosion_scale = 2e-6;
+  scene.simulation.dt = 0.5;
   Simulation sim(context(), m, scene);
   ASSERT_EQ(sim.substeps(), 1);
   const PlanarImage kappa = sim.readMap("curvature");
@@ -364,6 +370,54 @@ TEST(Stability, SmallerTimeStepsGiveTheSameSurface) {
   }
 }
 
+TEST(Stability, HalfStepsRunTheSameScheduleAsWholeSteps) {
+  // The curvature updates and the sheltering passes run on the simulated clock: 8 steps of dt
+  // 0.5 update and shelter at the same times as 4 of dt 1, with the same sub-step length, so
+  // the two surfaces agree to float rounding (not only to the time-discretization error).
+  const ModelBundle m = torus(256);
+  for (ErosionModel model : {ErosionModel::Seed, ErosionModel::Aeolian}) {
+    Scene a, b;
+    a.simulation.model = b.simulation.model = model;
+    a.wind.from = b.wind.from = {-1, 0.3, 0.2};
+    b.simulation.dt = 0.5;
+    Simulation sa(context(), m, a), sb(context(), m, b);
+    ASSERT_EQ(sa.substeps(), 2 * sb.substeps()) << modelName(model);
+    for (int s = 0; s < 4; ++s) sa.step();
+    for (int s = 0; s < 8; ++s) sb.step();
+    const StateData ea = sa.state(), eb = sb.state();
+    EXPECT_EQ(ea.info["curvature_updates_per_step"].get<int>(),
+              2 * eb.info["curvature_updates_per_step"].get<int>());
+    double diff = 0, norm = 0;
+    for (size_t i = 0; i < m.valid.size(); ++i) {
+      if (!m.valid[i]) continue;
+      const double da = ea.offset.data[i], db = eb.offset.data[i];
+      diff += (da - db) * (da - db);
+      norm += da * da;
+    }
+    const double nrms = std::sqrt(diff / norm);
+    std::printf("%s: 4 steps of dt 1 vs 8 of dt 0.5: nRMS %.2e\n", modelName(model), nrms);
+    EXPECT_LT(nrms, 1e-5) << modelName(model);
+  }
+}
+
+TEST(Stability, ShelteringIsDueWhenTheClockReachesAMultipleOfTheInterval) {
+  using reference::shelterDue;
+  auto due = [](int steps, int substeps, double dt, int interval) {
+    std::vector<std::pair<int, int>> at;  // (step, sub-step) pairs
+    for (int step = 1; step <= steps; ++step)
+      for (int sub = 0; sub < substeps; ++sub)
+        if (shelterDue(step, sub, substeps, dt, interval)) at.emplace_back(step, sub);
+    return at;
+  };
+  using At = std::vector<std::pair<int, int>>;
+  EXPECT_EQ(due(3, 4, 1.0, 1), (At{{1, 3}, {2, 3}, {3, 3}}));          // every step's end
+  EXPECT_EQ(due(4, 2, 0.5, 1), (At{{2, 1}, {4, 1}}));                  // every second step
+  EXPECT_EQ(due(2, 4, 2.0, 1), (At{{1, 1}, {1, 3}, {2, 1}, {2, 3}}));  // twice a step
+  EXPECT_EQ(due(6, 3, 1.0, 3), (At{{3, 2}, {6, 2}}));
+  // dt 0.1 does not sum to 1 exactly in floating point: still due once, at the 10th step.
+  EXPECT_EQ(due(12, 1, 0.1, 1), (At{{10, 0}}));
+}
+
 TEST(Stability, CurvatureEverySubstepFollowsTheSurfaceAtEachSubstep) {
   // The option changes only how often the curvature is updated: once per sub-step (the state
   // says so and the profile counts it), and a surface close to the default run's.
@@ -371,7 +425,9 @@ TEST(Stability, CurvatureEverySubstepFollowsTheSurfaceAtEachSubstep) {
   Scene a, b;
   a.simulation.model = b.simulation.model = ErosionModel::Aeolian;
   a.wind.from = b.wind.from = {-1, 0.3, 0.2};
-  a.simulation.dt = b.simulation.dt = 2.0;                      // several sub-steps per step (CFL)
+  a.simulation.dt = b.simulation.dt = 2.0;
+  // More sub-steps (CFL) than the clock's curvature updates (two per unit of dt).
+  a.simulation.erosion_scale = b.simulation.erosion_scale = 4e-4;
   a.simulation.feature_size = b.simulation.feature_size = 0.4;  // a feedback bound below them
   b.simulation.curvature_every_substep = true;
   Simulation sa(context(), m, a), sb(context(), m, b);
@@ -609,28 +665,37 @@ TEST(Curvature, ACubeErodedWithoutWindRoundsTowardsASphere) {
 class Resume : public ::testing::TestWithParam<ErosionModel> {};
 
 TEST_P(Resume, FromAStateBundleEqualsUninterrupted) {
+  // Also resumed between two sheltering passes (dt 0.5, shelter_interval 2: step 3 ends at clock
+  // time 1.5): the state carries the exposure in use.
   const test::TempDir dir("resume");
   const ModelBundle m = torus(256);
   writeModelBundle(dir / "model", m);
   const ModelBundle model = readModelBundle(dir / "model");
-  Scene scene;
-  scene.wind.from = {-0.7, 0.7, 0.1};
-  scene.simulation.model = GetParam();
-  Simulation whole(context(), model, scene);
-  for (int s = 0; s < 6; ++s) whole.step();
+  for (const auto& [dt, interval] : {std::pair{1.0, 1}, std::pair{0.5, 2}}) {
+    SCOPED_TRACE(fmt::format("dt {} shelter_interval {}", dt, interval));
+    Scene scene;
+    scene.wind.from = {-0.7, 0.7, 0.1};
+    scene.simulation.model = GetParam();
+    scene.simulation.dt = dt;
+    scene.wind.shelter_interval = interval;
+    Simulation whole(context(), model, scene);
+    for (int s = 0; s < 6; ++s) whole.step();
 
-  Simulation first(context(), model, scene);
-  for (int s = 0; s < 3; ++s) first.step();
-  writeStateBundle(dir / "state", model, first.state(), {});
-  const ModelBundle reread = readModelBundle(dir / "state");
-  const StateData state = readState(dir / "state", reread);
-  EXPECT_EQ(state.step, 3);
-  Simulation second(context(), reread, scene, &state);
-  for (int s = 0; s < 3; ++s) second.step();
-  EXPECT_EQ(second.stepIndex(), 6);
-  for (const char* name : {"offset", "eroded_total", "deposited_total", "normal", "exposure"}) {
-    const PlanarImage x = whole.readMap(name), y = second.readMap(name);
-    EXPECT_EQ(0, std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(float))) << name;
+    Simulation first(context(), model, scene);
+    for (int s = 0; s < 3; ++s) first.step();
+    writeStateBundle(dir / "state", model, first.state(), {});
+    const ModelBundle reread = readModelBundle(dir / "state");
+    const StateData state = readState(dir / "state", reread);
+    EXPECT_EQ(state.step, 3);
+    EXPECT_EQ(state.exposure.data.empty(), GetParam() == ErosionModel::Seed);
+    Simulation second(context(), reread, scene, &state);
+    for (int s = 0; s < 3; ++s) second.step();
+    EXPECT_EQ(second.stepIndex(), 6);
+    for (const char* name : {"offset", "eroded_total", "deposited_total", "normal", "exposure"}) {
+      const PlanarImage x = whole.readMap(name), y = second.readMap(name);
+      EXPECT_EQ(0, std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(float)))
+          << name;
+    }
   }
 }
 

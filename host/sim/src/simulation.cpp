@@ -269,18 +269,24 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     const double spacing = texelSpacing(model, 0.02);
     const double cfl = per_step * fastestErosion(params_) * 2.0 / spacing / kCflNumber;
     const double feedback = 4.0 * diffusion_ / (std::exp(1.0) * kernel_variance);
-    substeps_ =
+    const int needed =
         int(std::clamp(std::ceil(std::max({cfl, feedback, 1.0})), 1.0, double(kMaxSubsteps)));
     if (std::max(cfl, feedback) > kMaxSubsteps)
       warnings_.push_back(fmt::format(
           "the erosion per step needs {:.0f} sub-steps to stay stable; capped at {} (lower "
           "simulation.dt or erosion_scale, or raise feature_size)",
           std::ceil(std::max(cfl, feedback)), kMaxSubsteps));
+    // The curvature (and the normals) follow the surface on the simulated clock rather than per
+    // step: as often per unit of dt as the feedback bound asks, at least kMinCurvatureUpdates
+    // times, and at every step's end; the sub-steps are a multiple of the updates per step. So
+    // steps = 2N, dt = 0.5 updates at the same times as steps = N, dt = 1, and the schedule does
+    // not change with the atlas resolution (or, with curvature_every_substep, at every
+    // sub-step). The monotone update itself needs only the offsets.
+    const double dt = scene.simulation.dt;
+    const double per_time = std::max(std::ceil(feedback / dt - 1e-9), kMinCurvatureUpdates);
+    const int updates = int(std::clamp(std::ceil(per_time * dt - 1e-9), 1.0, double(kMaxSubsteps)));
+    substeps_ = std::min(updates * ((needed + updates - 1) / updates), kMaxSubsteps);
     params_.erosion_scale = float(per_step / substeps_);
-    // The curvature (and the normals) follow the surface as often as the feedback bound asks
-    // (or at every sub-step, when the scene asks for it); the monotone update itself needs only
-    // the offsets.
-    const int updates = int(std::clamp(std::ceil(feedback), 1.0, double(substeps_)));
     geometry_interval_ =
         scene.simulation.curvature_every_substep ? 1 : std::max(1, substeps_ / updates);
 
@@ -290,7 +296,15 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     if (model_ == ErosionModel::Aeolian) setUpShelter(model, diagonal);
     cl_.queue().enqueueWriteBuffer(params_buffer_, CL_TRUE, 0, sizeof params_, &params_);
     updateGeometry();
-    if (model_ == ErosionModel::Aeolian) shelter();
+    // A resumed run goes on with the exposure the state was using (the clock may be between two
+    // sheltering passes); a fresh run, or an older state without one, shelters now.
+    if (model_ == ErosionModel::Aeolian) {
+      if (resume && resume->exposure.data.size() == texels_)
+        cl_.queue().enqueueWriteBuffer(buffer("exposure"), CL_TRUE, 0, texels_ * sizeof(float),
+                                       resume->exposure.data.data());
+      else
+        shelter();
+    }
     cl_.queue().finish();
     pending_.clear();
     record_ = true;
@@ -414,8 +428,6 @@ void Simulation::step() {
   ++step_;  // every launch of this step is tagged with its 1-based index
   try {
     const cl::NDRange texels{texels_}, grid{size_t(width_), size_t(height_)};
-    if (model_ == ErosionModel::Aeolian && step_ > 1 && (step_ - 1) % shelter_interval_ == 0)
-      shelter();
     for (int sub = 0; sub < substeps_; ++sub) {
       launch("erosion_height", texels, params_buffer_, buffer("curvature"), buffer("exposure"),
              buffer("material"), buffer("flags"), buffer("height"));
@@ -429,7 +441,12 @@ void Simulation::step() {
              buffer("thickness"), buffer("flags"), buffer("offset"), buffer("eroded_total"),
              buffer("deposited_total"), buffer("through"));
       refresh(buffer("offset"), 1);
-      if ((sub + 1) % geometry_interval_ == 0 || sub + 1 == substeps_) updateGeometry();
+      if ((sub + 1) % geometry_interval_ == 0 || sub + 1 == substeps_) {
+        updateGeometry();
+        if (model_ == ErosionModel::Aeolian &&
+            reference::shelterDue(step_, sub, substeps_, scene_.simulation.dt, shelter_interval_))
+          shelter();
+      }
     }
     // Keep the event list short on long runs: resolve timings every few steps.
     if (pending_.size() > 256) collectTimings();
@@ -457,6 +474,7 @@ StateData Simulation::state() const {
   s.eroded_total = readMap("eroded_total");
   s.deposited_total = readMap("deposited_total");
   s.eroded_through = readMap("through");
+  if (model_ == ErosionModel::Aeolian) s.exposure = readMap("exposure");
   size_t through = 0;
   for (float v : s.eroded_through.data) through += v != 0.0f;
   std::vector<float> d0(texels_);
@@ -469,6 +487,8 @@ StateData Simulation::state() const {
   s.info["feedback_diffusion"] = diffusion_;
   s.info["substeps_per_step"] = substeps_;
   s.info["curvature_updates_per_step"] = (substeps_ + geometry_interval_ - 1) / geometry_interval_;
+  if (model_ == ErosionModel::Aeolian)
+    s.info["shelter_passes_per_step"] = scene_.simulation.dt / shelter_interval_;
   s.info["substeps"] = int64_t(step_) * substeps_;
   s.info["eroded_through_texels"] = through;
   nlohmann::json resolved = {
@@ -522,6 +542,7 @@ reference::State Simulation::referenceState(const ModelBundle& model) const {
   s.substeps = substeps_;
   s.geometry_interval = geometry_interval_;
   s.shelter_interval = shelter_interval_;
+  s.dt = scene_.simulation.dt;
   s.vertex_count = projection_.vertex_count;
   s.smoothing_iterations = smoothing_iterations_;
   s.smoothing_lambda = kSmoothingLambda;

@@ -82,7 +82,7 @@ double Simulation::bytesPerStep() const {
   bytes += 2.0 * double(seam_count_) * (36.0 + 5.0 * 4.0);
   bytes *= substeps_;
   if (model_ == ErosionModel::Aeolian)
-    bytes += kShelterBytesPerTexel * double(texels_) / shelter_interval_;
+    bytes += kShelterBytesPerTexel * double(texels_) * scene_.simulation.dt / shelter_interval_;
   // The base-mesh smoother works on a few thousand vertices that stay in cache: not counted.
   return bytes;
 }

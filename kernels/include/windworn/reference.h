@@ -55,6 +55,7 @@ struct State {
       mean_curvature, curvature, height, erosion, filtered, eroded_total, deposited_total, through,
       exposure;
   int step = 0, substeps = 1, geometry_interval = 1, shelter_interval = 1;
+  double dt = 1.0;  // simulated time per step (the shelter's clock)
   std::vector<uint8_t> material, flags;
   std::vector<SeamEntry> seams;
   // Base-scale curvature (see host/sim/include/windworn/base_projection.h).
@@ -68,8 +69,13 @@ struct State {
 
 /// update_normals, update_curvature and the base-scale curvature on the current offset.
 void updateGeometry(State& s);
-/// One whole step in the device's order (sheltering, then per sub-step the six kernels, both
-/// gutter refreshes and the curvature update).
+/// One whole step in the device's order: per sub-step the six kernels and both gutter
+/// refreshes, every geometry_interval sub-steps and at the step's end the curvature update,
+/// followed by sheltering where shelterDue says so.
 void step(State& s);
+/// Whether the sheltering pass runs after the curvature update that ends sub-step `sub`
+/// (0-based) of step `step` (1-based): when the simulated clock, dt per step, reaches a
+/// multiple of `interval` within that sub-step (at dt = 1, at the end of every interval-th step).
+bool shelterDue(int step, int sub, int substeps, double dt, int interval);
 
 }  // namespace windworn::reference

@@ -105,9 +105,10 @@ constexpr const char* kModelOtherFiles[] = {"material.png", "valid.png", "seams.
 constexpr const char* kStateMaps[] = {"state/displacement.exr", "state/offset.exr",
                                       "state/eroded_total.exr", "state/deposited_total.exr"};
 // Optional files: bundles written before they existed read as "no thickness known" and
-// "nothing eroded through".
+// "nothing eroded through"; a state without an exposure map recomputes it on resume.
 constexpr const char* kThicknessFile = "thickness.exr";
 constexpr const char* kErodedThroughFile = "state/eroded_through.exr";
+constexpr const char* kExposureFile = "state/exposure.exr";
 
 nlohmann::json boundsJson(const Bounds& b) {
   return {{"min", b.min}, {"max", b.max}};
@@ -361,6 +362,7 @@ StateData readState(const fs::path& dir, const ModelBundle& model) {
   } else {
     state.eroded_through = PlanarImage(model.width, model.height, 1);
   }
+  if (checksums.contains(kExposureFile)) state.exposure = read(kExposureFile);
   return state;
 }
 
@@ -403,6 +405,10 @@ void writeStateBundle(const fs::path& dir, const ModelBundle& model, const State
   if (!state.eroded_through.data.empty()) {
     writeExr(tmp.path / kErodedThroughFile, state.eroded_through, {"Y"});
     checksums[kErodedThroughFile] = fileChecksum(tmp.path / kErodedThroughFile);
+  }
+  if (!state.exposure.data.empty()) {
+    writeExr(tmp.path / kExposureFile, state.exposure, {"Y"});
+    checksums[kExposureFile] = fileChecksum(tmp.path / kExposureFile);
   }
   if (!extra_maps.empty()) {
     fs::create_directory(tmp.path / "maps");

@@ -52,8 +52,9 @@ inline constexpr float kSmoothingLambda = 0.5f;  // Jacobi step of the base smoo
 int smoothingIterations(double variance, const BaseProjection& projection);
 inline constexpr int kMaxSmoothingIterations = 2048;
 
-inline constexpr double kCflNumber = 0.8;     // of the texel spacing per sub-step
-inline constexpr int kMaxSubsteps = 64;       // per step
-inline constexpr int kMaxShelterSize = 2048;  // shelter map pixels per side
+inline constexpr double kCflNumber = 0.8;            // of the texel spacing per sub-step
+inline constexpr int kMaxSubsteps = 64;              // per step
+inline constexpr double kMinCurvatureUpdates = 2.0;  // per unit of simulated time (dt = 1)
+inline constexpr int kMaxShelterSize = 2048;         // shelter map pixels per side
 
 }  // namespace windworn

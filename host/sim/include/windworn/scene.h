@@ -35,7 +35,8 @@ struct WindSpec {
   std::optional<double> shelter_distance;  // aeolian model: model units over which shelter
                                            //   grows behind a surface, > 0; empty = "auto":
                                            //   kAutoShelterDistance * bbox diagonal
-  int shelter_interval = 1;  // aeolian model: steps between sheltering updates, [1, 1000]
+  int shelter_interval = 1;  // aeolian model: simulated time between sheltering passes (in
+                             //   steps at dt = 1), [1, 1000]
 };
 
 /// The simulation's physics: "seed" (the thesis's equations) or "aeolian" (sheltered wind and

@@ -35,9 +35,10 @@ class Simulation {
   Simulation(OpenClContext& cl, const ModelBundle& model, const Scene& scene,
              const StateData* resume = nullptr);
 
-  /// Runs one step: the sheltering pass (aeolian model, every shelter_interval steps), then per
-  /// sub-step erosion_height, write_erosion, refresh, lowpass, add_erosion, refresh,
-  /// update_normals, update_curvature and the curvature at the feature size.
+  /// Runs one step: per sub-step erosion_height, write_erosion, refresh, lowpass, add_erosion,
+  /// refresh; on the simulated clock (docs/simulation.md, "Stability and time") update_normals,
+  /// update_curvature and the curvature at the feature size, then the sheltering pass when due
+  /// (aeolian model, every shelter_interval units of simulated time).
   void step();
   int stepIndex() const { return step_; }
 

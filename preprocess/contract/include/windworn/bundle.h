@@ -105,6 +105,9 @@ struct StateData {
   PlanarImage deposited_total;  // 1 ch: cumulative material deposited (model units, >= 0)
   PlanarImage eroded_through;   // 1 ch: 1 where the part under the texel is eroded through
                                 //   (its two sides met), else 0; all 0 for older states
+  PlanarImage exposure;         // 1 ch: the aeolian model's wind exposure in use at this step
+                                //   (so --resume goes on with it); empty for the seed model
+                                //   and older states
 };
 
 /// Extra maps `--dump-maps` writes into a state bundle's maps/ folder (name -> image).
