@@ -355,20 +355,22 @@ void step(State& s) {
     refreshGutters(s.seams.data(), s.seams.size(), n, 1, s.offset.data());
     if ((sub + 1) % s.geometry_interval == 0 || sub + 1 == s.substeps) {
       updateGeometry(s);
-      if (aeolian && shelterDue(s.step, sub, s.substeps, s.dt, s.shelter_interval))
+      if (aeolian &&
+          shelterDue(s.step, sub, s.substeps, s.geometry_interval, s.dt, s.shelter_interval))
         shelter(s.params, s.base_position.data(), s.base_normal.data(), s.d0.data(),
                 s.offset.data(), s.normal.data(), s.flags.data(), s.exposure.data());
     }
   }
 }
 
-bool shelterDue(int step, int sub, int substeps, double dt, int interval) {
-  // Clock times of this update and of the sub-step before it, in units of the interval; a
-  // multiple reached in between (to within rounding of the sum of steps) is due.
+bool shelterDue(int step, int sub, int substeps, int geometry_interval, double dt, int interval) {
+  // Sub-steps of this step completed at the previous curvature update (0: the step's start) and
+  // at this one; the clock times in units of the interval; a multiple reached in between (to
+  // within rounding of the sum of steps) is due.
+  const int before = (sub / geometry_interval) * geometry_interval;
   const double scale = dt / (double(substeps) * interval);
-  const double before = (double(step - 1) * substeps + sub) * scale;
-  const double after = before + scale;
-  return std::floor(after + 1e-9) > std::floor(before + 1e-9);
+  const double start = double(step - 1) * substeps;
+  return std::floor((start + sub + 1) * scale + 1e-9) > std::floor((start + before) * scale + 1e-9);
 }
 
 }  // namespace windworn::reference

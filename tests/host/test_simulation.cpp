@@ -401,21 +401,27 @@ TEST(Stability, HalfStepsRunTheSameScheduleAsWholeSteps) {
 }
 
 TEST(Stability, ShelteringIsDueWhenTheClockReachesAMultipleOfTheInterval) {
-  using reference::shelterDue;
-  auto due = [](int steps, int substeps, double dt, int interval) {
-    std::vector<std::pair<int, int>> at;  // (step, sub-step) pairs
+  // The (step, sub-step) of the curvature updates after which the pass runs; updates end every
+  // `every`-th sub-step and every step.
+  auto due = [](int steps, int substeps, int every, double dt, int interval) {
+    std::vector<std::pair<int, int>> at;
     for (int step = 1; step <= steps; ++step)
       for (int sub = 0; sub < substeps; ++sub)
-        if (shelterDue(step, sub, substeps, dt, interval)) at.emplace_back(step, sub);
+        if (((sub + 1) % every == 0 || sub + 1 == substeps) &&
+            reference::shelterDue(step, sub, substeps, every, dt, interval))
+          at.emplace_back(step, sub);
     return at;
   };
   using At = std::vector<std::pair<int, int>>;
-  EXPECT_EQ(due(3, 4, 1.0, 1), (At{{1, 3}, {2, 3}, {3, 3}}));          // every step's end
-  EXPECT_EQ(due(4, 2, 0.5, 1), (At{{2, 1}, {4, 1}}));                  // every second step
-  EXPECT_EQ(due(2, 4, 2.0, 1), (At{{1, 1}, {1, 3}, {2, 1}, {2, 3}}));  // twice a step
-  EXPECT_EQ(due(6, 3, 1.0, 3), (At{{3, 2}, {6, 2}}));
+  EXPECT_EQ(due(3, 4, 2, 1.0, 1), (At{{1, 3}, {2, 3}, {3, 3}}));          // every step's end
+  EXPECT_EQ(due(4, 2, 2, 0.5, 1), (At{{2, 1}, {4, 1}}));                  // every second step
+  EXPECT_EQ(due(2, 4, 1, 2.0, 1), (At{{1, 1}, {1, 3}, {2, 1}, {2, 3}}));  // twice a step
+  EXPECT_EQ(due(6, 3, 3, 1.0, 3), (At{{3, 2}, {6, 2}}));
   // dt 0.1 does not sum to 1 exactly in floating point: still due once, at the 10th step.
-  EXPECT_EQ(due(12, 1, 0.1, 1), (At{{10, 0}}));
+  EXPECT_EQ(due(12, 1, 1, 0.1, 1), (At{{10, 0}}));
+  // dt 0.75 with updates every 3 of 6 sub-steps: the clock reaches 1 at the end of step 2's
+  // sub-step 1, between two updates: due at the next one (sub-step 2), and 2 and 3 likewise.
+  EXPECT_EQ(due(4, 6, 3, 0.75, 1), (At{{2, 2}, {3, 5}, {4, 5}}));
 }
 
 TEST(Stability, CurvatureEverySubstepFollowsTheSurfaceAtEachSubstep) {

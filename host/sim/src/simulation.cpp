@@ -444,7 +444,8 @@ void Simulation::step() {
       if ((sub + 1) % geometry_interval_ == 0 || sub + 1 == substeps_) {
         updateGeometry();
         if (model_ == ErosionModel::Aeolian &&
-            reference::shelterDue(step_, sub, substeps_, scene_.simulation.dt, shelter_interval_))
+            reference::shelterDue(step_, sub, substeps_, geometry_interval_, scene_.simulation.dt,
+                                  shelter_interval_))
           shelter();
       }
     }

@@ -74,8 +74,9 @@ void updateGeometry(State& s);
 /// followed by sheltering where shelterDue says so.
 void step(State& s);
 /// Whether the sheltering pass runs after the curvature update that ends sub-step `sub`
-/// (0-based) of step `step` (1-based): when the simulated clock, dt per step, reaches a
-/// multiple of `interval` within that sub-step (at dt = 1, at the end of every interval-th step).
-bool shelterDue(int step, int sub, int substeps, double dt, int interval);
+/// (0-based) of step `step` (1-based; updates end every `geometry_interval`-th sub-step and the
+/// step): when the simulated clock, dt per step, reached a multiple of `interval` since the
+/// previous update (at dt = 1, at the end of every interval-th step).
+bool shelterDue(int step, int sub, int substeps, int geometry_interval, double dt, int interval);
 
 }  // namespace windworn::reference
