@@ -62,8 +62,9 @@ struct SimulationSpec {
   double curvature_percentile = 0.95;     // for the auto curvature scale, (0, 1]
   double smoothing = 1.0;                 // low-pass blend, [0, 1]
   bool curvature_every_substep = false;   // true: the curvature follows the surface at every
-                                          //   sub-step (closer in time and resolution, ~2x
-                                          //   the step time); false: as often as its bound asks
+                                          //   sub-step (closer in resolution, ~1.35x the step
+                                          //   time); false: on the simulated clock, as often as
+                                          //   its bound asks and at least twice per unit of dt
 };
 
 inline constexpr double kAutoErosionScale = 2.0e-5;   // of the bbox diagonal per soil unit
