@@ -346,6 +346,18 @@ TEST(Sheltering, TheAeolianModelErodesTheWindwardSideMoreThanTheLee) {
   EXPECT_GT(ratio, 3.0);
 }
 
+/// nRMS of the difference of two offset maps over the valid texels, normalized by `reference`.
+double offsetNrms(const ModelBundle& m, const PlanarImage& other, const PlanarImage& reference) {
+  double diff = 0, norm = 0;
+  for (size_t i = 0; i < m.valid.size(); ++i) {
+    if (!m.valid[i]) continue;
+    const double r = reference.data[i], o = other.data[i];
+    diff += (r - o) * (r - o);
+    norm += r * r;
+  }
+  return std::sqrt(diff / norm);
+}
+
 TEST(Stability, SmallerTimeStepsGiveTheSameSurface) {
   const ModelBundle m = torus(256);
   for (ErosionModel model : {ErosionModel::Seed, ErosionModel::Aeolian}) {
@@ -356,14 +368,7 @@ TEST(Stability, SmallerTimeStepsGiveTheSameSurface) {
     Simulation sa(context(), m, a), sb(context(), m, b);
     for (int s = 0; s < 6; ++s) sa.step();
     for (int s = 0; s < 20; ++s) sb.step();
-    const PlanarImage oa = sa.readMap("offset"), ob = sb.readMap("offset");
-    double diff = 0, norm = 0;
-    for (size_t i = 0; i < m.valid.size(); ++i) {
-      if (!m.valid[i]) continue;
-      diff += double(oa.data[i] - ob.data[i]) * double(oa.data[i] - ob.data[i]);
-      norm += double(oa.data[i]) * double(oa.data[i]);
-    }
-    const double nrms = std::sqrt(diff / norm);
+    const double nrms = offsetNrms(m, sb.readMap("offset"), sa.readMap("offset"));
     std::printf("%s: 6 steps of dt 1 vs 20 of dt 0.3: nRMS %.4f (sub-steps %d / %d)\n",
                 modelName(model), nrms, sa.substeps(), sb.substeps());
     EXPECT_LT(nrms, 0.02);
@@ -387,14 +392,7 @@ TEST(Stability, HalfStepsRunTheSameScheduleAsWholeSteps) {
     const StateData ea = sa.state(), eb = sb.state();
     EXPECT_EQ(ea.info["curvature_updates_per_step"].get<int>(),
               2 * eb.info["curvature_updates_per_step"].get<int>());
-    double diff = 0, norm = 0;
-    for (size_t i = 0; i < m.valid.size(); ++i) {
-      if (!m.valid[i]) continue;
-      const double da = ea.offset.data[i], db = eb.offset.data[i];
-      diff += (da - db) * (da - db);
-      norm += da * da;
-    }
-    const double nrms = std::sqrt(diff / norm);
+    const double nrms = offsetNrms(m, eb.offset, ea.offset);
     std::printf("%s: 4 steps of dt 1 vs 8 of dt 0.5: nRMS %.2e\n", modelName(model), nrms);
     EXPECT_LT(nrms, 1e-5) << modelName(model);
   }
@@ -449,14 +447,7 @@ TEST(Stability, CurvatureEverySubstepFollowsTheSurfaceAtEachSubstep) {
   for (const KernelProfile& k : sb.profile())
     if (k.name == "update_curvature") curvature_launches = k.count;
   EXPECT_EQ(curvature_launches, uint64_t(4 * sb.substeps()));
-  double diff = 0, norm = 0;
-  for (size_t i = 0; i < m.valid.size(); ++i) {
-    if (!m.valid[i]) continue;
-    const double da = ea.offset.data[i], db = eb.offset.data[i];
-    diff += (da - db) * (da - db);
-    norm += db * db;
-  }
-  const double nrms = std::sqrt(diff / norm);
+  const double nrms = offsetNrms(m, ea.offset, eb.offset);
   std::printf("curvature every sub-step (%d) vs as the bound asks: nRMS %.4f\n", sb.substeps(),
               nrms);
   EXPECT_GT(nrms, 0.0);
