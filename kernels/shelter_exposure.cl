@@ -38,8 +38,13 @@ __kernel void shelter_exposure(__constant WwSimParams* params, __global const fl
    * fades over about two pixels (a third of the feature size) instead of stepping. */
   const int x0 = (int)floor(px - 0.5f) - 1, y0 = (int)floor(py - 0.5f) - 1;
   const float fx = px - 0.5f - floor(px - 0.5f), fy = py - 0.5f - floor(py - 0.5f);
+  /* Unrolled, so that the work-item loop PoCL wraps around the kernel has no inner loop; a
+   * pixel where nothing lies in front of the texel's own surface adds exp(0) = 1 without the
+   * exponential. */
   float sum = 0.0f, weight = 0.0f;
+#pragma unroll
   for (int dy = 0; dy < 4; ++dy)
+#pragma unroll
     for (int dx = 0; dx < 4; ++dx) {
       const int x = x0 + dx, y = y0 + dy;
       const float ox = (float)(dx - 1) - fx, oy = (float)(dy - 1) - fy; /* pixel - point */
@@ -47,7 +52,8 @@ __kernel void shelter_exposure(__constant WwSimParams* params, __global const fl
       float nearest = z;
       if (x >= 0 && y >= 0 && x < s && y < s) nearest = fmin(z, as_float(depth[y * s + x]));
       const float bias = (1.0f + sqrt(ox * ox + oy * oy)) * slope;
-      sum += w * exp(-fmax(z - nearest - bias, 0.0f) / params->shelter_distance);
+      const float behind = z - nearest - bias;
+      sum += behind > 0.0f ? w * exp(-behind / params->shelter_distance) : w;
       weight += w;
     }
   exposure[i] = sum / weight;
