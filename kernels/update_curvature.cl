@@ -2,7 +2,7 @@
  * fundamental forms (docs/design.md §4): E, F, G from P_u, P_v and L, M, N from P_uu, P_uv, P_vv
  * against the normal, H = -(E N - 2 F M + G L) / (2 (E G - F^2)), the sign chosen so that convex
  * is positive with outward normals. Exact for non-conformal (area-preserving) maps. This is the
- * texel-scale curvature, clamped to |H| <= 1 / texel spacing; the erosion uses it averaged at the
+ * texel-scale curvature, clamped to |H| <= 8 / texel spacing; the erosion uses it averaged at the
  * feature size (restrict_to_base, smooth_base, prolong_from_base). Valid texels get H; others
  * are left untouched. */
 #include "common.cl"
@@ -38,9 +38,9 @@ __kernel void update_curvature(__constant WwSimParams* params, __global const fl
   const float l = ww_dot(puu, nrm), m = ww_dot(puv, nrm), nn = ww_dot(pvv, nrm);
   const float det = e * g - f * f;
   const float h = -(e * nn - 2.0f * f * m + g * l) / (2.0f * det);
-  /* A radius below the texel spacing is not resolved: |H| is kept below 1 / spacing, so that
-   * one spiked texel (a bake outlier, a crease) cannot dominate the average at the feature
-   * size. */
+  /* A radius far below the texel spacing is not resolved: |H| is kept below 8 / spacing, so
+   * that one spiked texel (a bake outlier, a crease) cannot dominate the average at the
+   * feature size. */
   const float limit = 8.0f * rsqrt(sqrt(fmax(det, 1e-30f)));
   if (flags[i] & WW_FLAG_VALID) mean_curvature[i] = clamp(h, -limit, limit);
 }
