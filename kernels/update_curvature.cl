@@ -1,11 +1,25 @@
-/* update_curvature: signed mean curvature of the displaced surface P = S - e * N_B through the
- * fundamental forms (docs/design.md §4): E, F, G from P_u, P_v and L, M, N from P_uu, P_uv, P_vv
- * against the normal, H = -(E N - 2 F M + G L) / (2 (E G - F^2)), the sign chosen so that convex
- * is positive with outward normals. Exact for non-conformal (area-preserving) maps. This is the
- * texel-scale curvature, clamped to |H| <= 8 / texel spacing; the erosion uses it averaged at the
- * feature size (restrict_to_base, smooth_base, prolong_from_base). Valid texels get H; others
- * are left untouched. */
+/* update_curvature: signed mean curvature of the displaced surface P = S - e * N_B, from the
+ * Laplace-Beltrami operator in finite-volume form (docs/simulation.md, "Normals and
+ * curvature"): the net flux of the conormal through the four faces of the texel's cell, over
+ * the cell's area, is Delta_S P = -2 H N, the sign chosen so that convex is positive with
+ * outward normals. A face's flux is the unit conormal times the face's length, so a crease
+ * between two texels adds its turning however steep its sides (the fundamental forms' L, M, N
+ * from second differences gave a crease's texels |H| in the tens of thousands, of either sign,
+ * and a sum that moved with the crease's sub-texel position). This is the texel-scale
+ * curvature, clamped to |H| <= 8 / texel spacing; the erosion uses it averaged at the feature
+ * size (restrict_to_base, smooth_base, prolong_from_base). Valid texels get H; others are left
+ * untouched. */
 #include "common.cl"
+
+/* The conormal flux through a face of a texel's cell: across the face the surface's derivative
+ * is `across`, along it `along`; sqrt(det) g^-1 gives (|along|^2 across - (along . across)
+ * along) / |along x across|, the unit conormal times the face's length |along| (for the faces
+ * crossed along v, across = P_v and along = P_u: the same expression). */
+inline WwVec ww_face_flux(WwVec across, WwVec along) {
+  const float aa = ww_dot(along, along), ac = ww_dot(along, across), cc = ww_dot(across, across);
+  const float area = sqrt(fmax(aa * cc - ac * ac, 1e-30f));
+  return ww_scale(ww_sub(ww_scale(across, aa), ww_scale(along, ac)), 1.0f / area);
+}
 
 __kernel void update_curvature(__constant WwSimParams* params, __global const float* offset,
                                __global const float* base_normal,
@@ -29,18 +43,29 @@ __kernel void update_curvature(__constant WwSimParams* params, __global const fl
   const WwVec dsw = ww_offset_vector(offset, base_normal, n, i + o.s + o.w);
   const WwVec pu = ww_sub(ww_load(sd, n, i), ww_scale(ww_sub(de, dw), 0.5f));
   const WwVec pv = ww_sub(ww_load(sd + 3 * n, n, i), ww_scale(ww_sub(dn, ds), 0.5f));
-  const WwVec puu = ww_sub(ww_load(sd + 6 * n, n, i), ww_add(ww_sub(de, ww_scale(dc, 2.0f)), dw));
   const WwVec puv = ww_sub(ww_load(sd + 9 * n, n, i),
                            ww_scale(ww_sub(ww_sub(dne, dse), ww_sub(dnw, dsw)), 0.25f));
-  const WwVec pvv = ww_sub(ww_load(sd + 12 * n, n, i), ww_add(ww_sub(dn, ww_scale(dc, 2.0f)), ds));
   const WwVec nrm = ww_load(normal, n, i);
   const float e = ww_dot(pu, pu), f = ww_dot(pu, pv), g = ww_dot(pv, pv);
-  const float l = ww_dot(puu, nrm), m = ww_dot(puv, nrm), nn = ww_dot(pvv, nrm);
   const float det = e * g - f * f;
-  const float h = -(e * nn - 2.0f * f * m + g * l) / (2.0f * det);
-  /* A radius far below the texel spacing is not resolved: |H| is kept below 8 / spacing, so
-   * that one spiked texel (a bake outlier, a crease) cannot dominate the average at the
-   * feature size. */
+  /* Finite volumes: the Laplace-Beltrami operator of P over the texel's cell is the net flux of
+   * the conormal through its four faces, sqrt(det) g^ab P_b per face, divided by the cell's
+   * area, and 2 H N = -Delta_S P. Each face's slope across it is the one-sided difference of D
+   * (the rest surface's part to second order from S_u +- S_uu / 2), so a crease between two
+   * texels contributes its turning, bounded by the face length, however steep its sides. */
+  const WwVec h_uv = ww_scale(puv, 0.5f);
+  const WwVec su = ww_load(sd, n, i), sv = ww_load(sd + 3 * n, n, i);
+  const WwVec suu = ww_scale(ww_load(sd + 6 * n, n, i), 0.5f);
+  const WwVec svv = ww_scale(ww_load(sd + 12 * n, n, i), 0.5f);
+  const WwVec fe = ww_face_flux(ww_sub(ww_add(su, suu), ww_sub(de, dc)), ww_add(pv, h_uv));
+  const WwVec fw = ww_face_flux(ww_sub(ww_sub(su, suu), ww_sub(dc, dw)), ww_sub(pv, h_uv));
+  const WwVec fn = ww_face_flux(ww_sub(ww_add(sv, svv), ww_sub(dn, dc)), ww_add(pu, h_uv));
+  const WwVec fs = ww_face_flux(ww_sub(ww_sub(sv, svv), ww_sub(dc, ds)), ww_sub(pu, h_uv));
+  const WwVec laplace = ww_add(ww_sub(fe, fw), ww_sub(fn, fs));
+  const float h = -0.5f * ww_dot(laplace, nrm) * rsqrt(fmax(det, 1e-30f));
+  /* A radius below the texel spacing is not resolved: |H| is kept below 1 / spacing, so that
+   * one spiked texel (a bake outlier, a crease) cannot dominate the average at the feature
+   * size. */
   const float limit = 8.0f * rsqrt(sqrt(fmax(det, 1e-30f)));
   if (flags[i] & WW_FLAG_VALID) mean_curvature[i] = clamp(h, -limit, limit);
 }

@@ -25,6 +25,7 @@ bool isValid(const uint8_t* flags, size_t i) {
 /// Displaced-surface derivatives at texel i: P = S - e * N_B, S's derivatives precomputed.
 struct Derivatives {
   dvec3 pu, pv, puu, puv, pvv;
+  dvec3 c, e, w, n, s;  // D = e N_B at the texel and its four neighbours
 };
 
 Derivatives derivatives(const WwSimParams& p, const float* offset, const float* base_normal,
@@ -35,6 +36,7 @@ Derivatives derivatives(const WwSimParams& p, const float* offset, const float* 
   const dvec3 c = d(i), e = d(i + 1), west = d(i - 1), north = d(i + w), south = d(i - w);
   const dvec3 ne = d(i + w + 1), nw = d(i + w - 1), se = d(i - w + 1), sw = d(i - w - 1);
   Derivatives r;
+  r.c = c, r.e = e, r.w = west, r.n = north, r.s = south;
   r.pu = load(sd, n, i) - (e - west) * 0.5;
   r.pv = load(sd + 3 * n, n, i) - (north - south) * 0.5;
   r.puu = load(sd + 6 * n, n, i) - ((e - c * 2.0) + west);
@@ -252,18 +254,40 @@ void updateNormals(const WwSimParams& p, const float* offset, const float* base_
   }
 }
 
+namespace {
+
+/// The conormal flux through a cell face (update_curvature.cl's ww_face_flux).
+dvec3 faceFlux(const dvec3& across, const dvec3& along) {
+  const double aa = glm::dot(along, along), ac = glm::dot(along, across),
+               cc = glm::dot(across, across);
+  const double area = std::sqrt(std::max(aa * cc - ac * ac, 1e-30));
+  return (across * aa - along * ac) / area;
+}
+
+}  // namespace
+
 void updateCurvature(const WwSimParams& p, const float* offset, const float* base_normal,
                      const float* surface_derivatives, const float* normal, const uint8_t* flags,
                      float* mean_curvature) {
   const size_t n = size_t(p.texel_count);
+  const float* sd = surface_derivatives;
   for (size_t i = 0; i < n; ++i) {
     if (!isValid(flags, i)) continue;
-    const Derivatives d = derivatives(p, offset, base_normal, surface_derivatives, i);
+    const Derivatives d = derivatives(p, offset, base_normal, sd, i);
     const dvec3 nrm = load(normal, n, i);
     const double e = glm::dot(d.pu, d.pu), f = glm::dot(d.pu, d.pv), g = glm::dot(d.pv, d.pv);
-    const double l = glm::dot(d.puu, nrm), m = glm::dot(d.puv, nrm), nn = glm::dot(d.pvv, nrm);
     const double det = e * g - f * f;
-    const double h = -(e * nn - 2.0 * f * m + g * l) / (2.0 * det);
+    // Finite volumes: the conormal's net flux through the cell's faces over its area is
+    // Delta_S P = -2 H N; across each face the one-sided difference of D, the rest surface's
+    // part from S_u +- S_uu / 2, along it the central derivative moved half a texel by P_uv.
+    const dvec3 su = load(sd, n, i), sv = load(sd + 3 * n, n, i);
+    const dvec3 suu = load(sd + 6 * n, n, i) * 0.5, svv = load(sd + 12 * n, n, i) * 0.5;
+    const dvec3 half_uv = d.puv * 0.5;
+    const dvec3 laplace = (faceFlux(su + suu - (d.e - d.c), d.pv + half_uv) -
+                           faceFlux(su - suu - (d.c - d.w), d.pv - half_uv)) +
+                          (faceFlux(sv + svv - (d.n - d.c), d.pu + half_uv) -
+                           faceFlux(sv - svv - (d.c - d.s), d.pu - half_uv));
+    const double h = -0.5 * glm::dot(laplace, nrm) / std::sqrt(std::max(det, 1e-30));
     const double limit = 8.0 / std::sqrt(std::sqrt(std::max(det, 1e-30)));  // 8 / spacing
     mean_curvature[i] = float(std::clamp(h, -limit, limit));
   }
