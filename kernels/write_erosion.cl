@@ -49,18 +49,14 @@ inline WwVec ww_current_tangent(__global const float* base_normal, int n, int fo
   return ww_add(tangent, change);
 }
 
-__kernel void write_erosion(__constant WwSimParams* params, __global const float* height,
-                            __global const float* offset, __global const float* base_normal,
-                            __global const float* surface_derivatives, __global const uchar* flags,
-                            __global float* erosion) {
-  const int x = get_global_id(0);
-  const int y = get_global_id(1);
+/* E at texel (x, y), 0 where it is not valid. */
+float ww_erosion_at(__constant WwSimParams* params, __global const float* height,
+                    __global const float* offset, __global const float* base_normal,
+                    __global const float* surface_derivatives, __global const uchar* flags, int x,
+                    int y) {
   const int n = params->texel_count;
   const int i = y * params->width + x;
-  if (!(flags[i] & WW_FLAG_VALID)) {
-    erosion[i] = 0.0f;
-    return;
-  }
+  if (!(flags[i] & WW_FLAG_VALID)) return 0.0f;
   const WwNeighbours o = ww_neighbours(x, y, params->width, params->height);
   const WwVec nb = ww_load(base_normal, n, i);
   const WwVec su = ww_load(surface_derivatives, n, i);
@@ -99,5 +95,130 @@ __kernel void write_erosion(__constant WwSimParams* params, __global const float
   const float sv_w = h1 * wv > 0.0f ? bv : av;
   const float facing = fmax(ww_dot(wind, nb) + wu * su_w + wv * sv_w, 0.0f);
 
-  erosion[i] = params->erosion_scale * (h0 * g + h1 * facing);
+  return params->erosion_scale * (h0 * g + h1 * facing);
+}
+
+/* The same for the WW_WRITE_EROSION_SPAN = 8 texels i .. i + 7 of one row, none of them on the
+ * atlas border (so no neighbour clamps), in OpenCL's float8: the per-texel code above, lane by
+ * lane, with selects for its branches. PoCL's loop vectorizer cannot turn the scalar code into
+ * SIMD (LLVM's SLP pass in its front end pairs the u and v arithmetic into two-wide vectors
+ * first, and the loop vectorizer refuses vector types), so the kernel says it itself. */
+typedef struct {
+  float8 x, y, z;
+} WwVec8;
+
+inline WwVec8 ww_load8(__global const float* map, int n, int i) {
+  WwVec8 v;
+  v.x = vload8(0, map + i);
+  v.y = vload8(0, map + n + i);
+  v.z = vload8(0, map + 2 * n + i);
+  return v;
+}
+inline WwVec8 ww_sub8(WwVec8 a, WwVec8 b) {
+  a.x -= b.x;
+  a.y -= b.y;
+  a.z -= b.z;
+  return a;
+}
+inline WwVec8 ww_add8(WwVec8 a, WwVec8 b) {
+  a.x += b.x;
+  a.y += b.y;
+  a.z += b.z;
+  return a;
+}
+inline WwVec8 ww_scale8(WwVec8 a, float8 s) {
+  a.x *= s;
+  a.y *= s;
+  a.z *= s;
+  return a;
+}
+inline float8 ww_dot8(WwVec8 a, WwVec8 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+inline float8 ww_godunov8(float8 a, float8 b, int8 eroding) {
+  a = select(-a, a, eroding);
+  b = select(-b, b, eroding);
+  const float8 larger = select(b, a, fabs(a) > fabs(b));
+  const float8 smaller = select(b, a, fabs(a) < fabs(b));
+  const float8 s =
+      select(select(smaller, (float8)(0.0f), (b <= 0.0f) & (a >= 0.0f)), larger, a <= b);
+  return select(-s, s, eroding);
+}
+
+inline WwVec8 ww_current_tangent8(__global const float* base_normal, int n, int forward,
+                                  int backward, WwVec8 nb, WwVec8 derivative, float8 e) {
+  const WwVec8 tangent = ww_sub8(derivative, ww_scale8(nb, ww_dot8(derivative, nb)));
+  WwVec8 dn =
+      ww_scale8(ww_sub8(ww_load8(base_normal, n, forward), ww_load8(base_normal, n, backward)),
+                (float8)(0.5f));
+  dn = ww_sub8(dn, ww_scale8(nb, ww_dot8(dn, nb)));
+  WwVec8 change = ww_scale8(dn, -e);
+  const float8 ratio = sqrt(ww_dot8(change, change) / fmax(ww_dot8(tangent, tangent), 1e-30f));
+  change = ww_scale8(
+      change, select((float8)(1.0f), WW_FRAME_SHRINK_MAX / ratio, ratio > WW_FRAME_SHRINK_MAX));
+  return ww_add8(tangent, change);
+}
+
+float8 ww_erosion_at8(__constant WwSimParams* params, __global const float* height,
+                      __global const float* offset, __global const float* base_normal,
+                      __global const float* surface_derivatives, __global const uchar* flags,
+                      int i) {
+  const int n = params->texel_count, w = params->width;
+  const WwVec8 nb = ww_load8(base_normal, n, i);
+  const WwVec8 su = ww_load8(surface_derivatives, n, i);
+  const WwVec8 sv = ww_load8(surface_derivatives + 3 * n, n, i);
+  const float8 tilt_u = -ww_dot8(su, nb), tilt_v = -ww_dot8(sv, nb);
+  const float8 e = vload8(0, offset + i);
+  const WwVec8 tu = ww_current_tangent8(base_normal, n, i + 1, i - 1, nb, su, e);
+  const WwVec8 tv = ww_current_tangent8(base_normal, n, i + w, i - w, nb, sv, e);
+  const float8 guu = ww_dot8(tu, tu), gvv = ww_dot8(tv, tv);
+  const float8 guv_max = sqrt((1.0f - WW_MIN_AXIS_SIN2) * guu * gvv);
+  const float8 guv = clamp(ww_dot8(tu, tv), -guv_max, guv_max);
+  const float8 inv_det = 1.0f / fmax(guu * gvv - guv * guv, 1e-30f);
+  const float8 au = tilt_u + (e - vload8(0, offset + i - 1));
+  const float8 bu = tilt_u + (vload8(0, offset + i + 1) - e);
+  const float8 av = tilt_v + (e - vload8(0, offset + i - w));
+  const float8 bv = tilt_v + (vload8(0, offset + i + w) - e);
+  const float8 h0 = vload8(0, height + i), h1 = vload8(0, height + n + i);
+
+  const int8 eroding = h0 >= 0.0f;
+  const float8 pu = ww_godunov8(au, bu, eroding), pv = ww_godunov8(av, bv, eroding);
+  const float8 q = (gvv * pu * pu - 2.0f * guv * pu * pv + guu * pv * pv) * inv_det;
+  const float8 g = sqrt(1.0f + q);
+
+  WwVec8 wind;
+  wind.x = (float8)(params->wind[0]);
+  wind.y = (float8)(params->wind[1]);
+  wind.z = (float8)(params->wind[2]);
+  const float8 tw_u = ww_dot8(tu, wind), tw_v = ww_dot8(tv, wind);
+  const float8 wu = (gvv * tw_u - guv * tw_v) * inv_det;
+  const float8 wv = (guu * tw_v - guv * tw_u) * inv_det;
+  const float8 su_w = select(au, bu, h1 * wu > 0.0f);
+  const float8 sv_w = select(av, bv, h1 * wv > 0.0f);
+  const float8 facing = fmax(ww_dot8(wind, nb) + wu * su_w + wv * sv_w, 0.0f);
+
+  const float8 erosion = params->erosion_scale * (h0 * g + h1 * facing);
+  const int8 valid = convert_int8((vload8(0, flags + i) & (uchar8)(WW_FLAG_VALID)) != (uchar8)(0));
+  return select((float8)(0.0f), erosion, valid);
+}
+
+/* One work-item per WW_WRITE_EROSION_SPAN texels of a row: float8 away from the atlas border,
+ * texel by texel next to it and at the row's end. */
+__kernel void write_erosion(__constant WwSimParams* params, __global const float* height,
+                            __global const float* offset, __global const float* base_normal,
+                            __global const float* surface_derivatives, __global const uchar* flags,
+                            __global float* erosion) {
+  const int x0 = get_global_id(0) * WW_WRITE_EROSION_SPAN;
+  const int y = get_global_id(1);
+  const int w = params->width;
+  if (x0 >= 1 && x0 + WW_WRITE_EROSION_SPAN <= w - 1 && y >= 1 && y + 1 < params->height) {
+    const int i = y * w + x0;
+    vstore8(ww_erosion_at8(params, height, offset, base_normal, surface_derivatives, flags, i), 0,
+            erosion + i);
+    return;
+  }
+  for (int x = x0; x < min(x0 + WW_WRITE_EROSION_SPAN, w); ++x)
+    erosion[y * w + x] =
+        ww_erosion_at(params, height, offset, base_normal, surface_derivatives, flags, x, y);
 }

@@ -233,7 +233,15 @@ TEST(Kernels, CurvatureResponseIsContinuousAcrossZero) {
   }
 }
 
+/// write_erosion's global size: a work-item per WW_WRITE_EROSION_SPAN texels of a row.
+cl::NDRange writeErosionGrid(const Fixture& f) {
+  return cl::NDRange(size_t((f.w + WW_WRITE_EROSION_SPAN - 1) / WW_WRITE_EROSION_SPAN),
+                     size_t(f.h));
+}
+
 TEST(Kernels, WriteErosionMatchesReference) {
+  // The fixture's 37 columns give each row a span next to the west border (texel by texel),
+  // three float8 spans, and a partial span at the east border.
   Fixture f;
   std::vector<float> ref(f.n);
   reference::writeErosion(f.s.params, f.s.height.data(), f.s.offset.data(), f.s.base_normal.data(),
@@ -243,7 +251,7 @@ TEST(Kernels, WriteErosionMatchesReference) {
              flags = upload(f.s.flags), out = upload(f.s.erosion);
   cl::Kernel kernel = context().kernel("write_erosion");
   setArgs(kernel, p, h, off, nb, sd, flags, out);
-  run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
+  run(kernel, writeErosionGrid(f));
   expectClose(download<float>(out, f.n), ref, 1e-7, 1e-4, "write_erosion");
 }
 
@@ -254,7 +262,7 @@ float writeErosionAtCentre(Fixture& f, const std::vector<float>& height) {
              flags = upload(f.s.flags), out = upload(f.s.erosion);
   cl::Kernel kernel = context().kernel("write_erosion");
   setArgs(kernel, p, h, off, nb, sd, flags, out);
-  run(kernel, cl::NDRange(size_t(f.w), size_t(f.h)));
+  run(kernel, writeErosionGrid(f));
   return download<float>(out, f.n)[size_t(f.h / 2) * f.w + size_t(f.w / 2)];
 }
 

@@ -428,10 +428,12 @@ void Simulation::step() {
   ++step_;  // every launch of this step is tagged with its 1-based index
   try {
     const cl::NDRange texels{texels_}, grid{size_t(width_), size_t(height_)};
+    const cl::NDRange erosion_grid{
+        size_t((width_ + WW_WRITE_EROSION_SPAN - 1) / WW_WRITE_EROSION_SPAN), size_t(height_)};
     for (int sub = 0; sub < substeps_; ++sub) {
       launch("erosion_height", texels, params_buffer_, buffer("curvature"), buffer("exposure"),
              buffer("material"), buffer("flags"), buffer("height"));
-      launch("write_erosion", grid, params_buffer_, buffer("height"), buffer("offset"),
+      launch("write_erosion", erosion_grid, params_buffer_, buffer("height"), buffer("offset"),
              buffer("base_normal"), buffer("surface_derivatives"), buffer("flags"),
              buffer("erosion"));
       refresh(buffer("erosion"), 1);
