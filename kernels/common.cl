@@ -47,6 +47,48 @@ inline WwVec ww_cross(WwVec a, WwVec b) {
   return ww_vec(a.y * b.z - a.z * b.y, a.z * b.x - a.x * b.z, a.x * b.y - a.y * b.x);
 }
 
+/* The same for the 8 consecutive texels i .. i + 7 of a row in OpenCL's float8, for kernels that
+ * cover a span of a row per work-item (PoCL's loop vectorizer does not turn their scalar code
+ * into SIMD: LLVM's SLP pass in its front end pairs the u and v arithmetic into two-wide
+ * vectors first, and the loop vectorizer refuses vector types). */
+typedef struct {
+  float8 x, y, z;
+} WwVec8;
+
+inline WwVec8 ww_load8(__global const float* map, int n, int i) {
+  WwVec8 v;
+  v.x = vload8(0, map + i);
+  v.y = vload8(0, map + n + i);
+  v.z = vload8(0, map + 2 * n + i);
+  return v;
+}
+inline WwVec8 ww_sub8(WwVec8 a, WwVec8 b) {
+  a.x -= b.x;
+  a.y -= b.y;
+  a.z -= b.z;
+  return a;
+}
+inline WwVec8 ww_add8(WwVec8 a, WwVec8 b) {
+  a.x += b.x;
+  a.y += b.y;
+  a.z += b.z;
+  return a;
+}
+inline WwVec8 ww_scale8(WwVec8 a, float8 s) {
+  a.x *= s;
+  a.y *= s;
+  a.z *= s;
+  return a;
+}
+inline float8 ww_dot8(WwVec8 a, WwVec8 b) {
+  return a.x * b.x + a.y * b.y + a.z * b.z;
+}
+
+inline WwVec8 ww_offset_vector8(__global const float* offset, __global const float* base_normal,
+                                int n, int i) {
+  return ww_scale8(ww_load8(base_normal, n, i), vload8(0, offset + i));
+}
+
 /* D = e * N_B at texel i. */
 inline WwVec ww_offset_vector(__global const float* offset, __global const float* base_normal,
                               int n, int i) {

@@ -33,9 +33,10 @@ typedef struct {
 #define WW_FRAME_SHRINK_MAX 0.1f
 #define WW_MIN_AXIS_SIN2 0.1f
 
-/* write_erosion covers this many consecutive texels of a row per work-item: its global size is
- * (ceil(width / WW_WRITE_EROSION_SPAN), height). */
-#define WW_WRITE_EROSION_SPAN 8
+/* write_erosion and update_curvature cover this many consecutive texels of a row per work-item
+ * (float8 away from the atlas border): their global size is (ceil(width / WW_ROW_SPAN),
+ * height). */
+#define WW_ROW_SPAN 8
 
 #define WW_MODEL_SEED 0    /* the thesis's equations (docs/simulation.md, "Two models") */
 #define WW_MODEL_AEOLIAN 1 /* sheltered directional wind plus weathering */

@@ -98,44 +98,11 @@ float ww_erosion_at(__constant WwSimParams* params, __global const float* height
   return params->erosion_scale * (h0 * g + h1 * facing);
 }
 
-/* The same for the WW_WRITE_EROSION_SPAN = 8 texels i .. i + 7 of one row, none of them on the
+/* The same for the WW_ROW_SPAN = 8 texels i .. i + 7 of one row, none of them on the
  * atlas border (so no neighbour clamps), in OpenCL's float8: the per-texel code above, lane by
  * lane, with selects for its branches. PoCL's loop vectorizer cannot turn the scalar code into
  * SIMD (LLVM's SLP pass in its front end pairs the u and v arithmetic into two-wide vectors
  * first, and the loop vectorizer refuses vector types), so the kernel says it itself. */
-typedef struct {
-  float8 x, y, z;
-} WwVec8;
-
-inline WwVec8 ww_load8(__global const float* map, int n, int i) {
-  WwVec8 v;
-  v.x = vload8(0, map + i);
-  v.y = vload8(0, map + n + i);
-  v.z = vload8(0, map + 2 * n + i);
-  return v;
-}
-inline WwVec8 ww_sub8(WwVec8 a, WwVec8 b) {
-  a.x -= b.x;
-  a.y -= b.y;
-  a.z -= b.z;
-  return a;
-}
-inline WwVec8 ww_add8(WwVec8 a, WwVec8 b) {
-  a.x += b.x;
-  a.y += b.y;
-  a.z += b.z;
-  return a;
-}
-inline WwVec8 ww_scale8(WwVec8 a, float8 s) {
-  a.x *= s;
-  a.y *= s;
-  a.z *= s;
-  return a;
-}
-inline float8 ww_dot8(WwVec8 a, WwVec8 b) {
-  return a.x * b.x + a.y * b.y + a.z * b.z;
-}
-
 inline float8 ww_godunov8(float8 a, float8 b, int8 eroding) {
   a = select(-a, a, eroding);
   b = select(-b, b, eroding);
@@ -203,22 +170,22 @@ float8 ww_erosion_at8(__constant WwSimParams* params, __global const float* heig
   return select((float8)(0.0f), erosion, valid);
 }
 
-/* One work-item per WW_WRITE_EROSION_SPAN texels of a row: float8 away from the atlas border,
+/* One work-item per WW_ROW_SPAN texels of a row: float8 away from the atlas border,
  * texel by texel next to it and at the row's end. */
 __kernel void write_erosion(__constant WwSimParams* params, __global const float* height,
                             __global const float* offset, __global const float* base_normal,
                             __global const float* surface_derivatives, __global const uchar* flags,
                             __global float* erosion) {
-  const int x0 = get_global_id(0) * WW_WRITE_EROSION_SPAN;
+  const int x0 = get_global_id(0) * WW_ROW_SPAN;
   const int y = get_global_id(1);
   const int w = params->width;
-  if (x0 >= 1 && x0 + WW_WRITE_EROSION_SPAN <= w - 1 && y >= 1 && y + 1 < params->height) {
+  if (x0 >= 1 && x0 + WW_ROW_SPAN <= w - 1 && y >= 1 && y + 1 < params->height) {
     const int i = y * w + x0;
     vstore8(ww_erosion_at8(params, height, offset, base_normal, surface_derivatives, flags, i), 0,
             erosion + i);
     return;
   }
-  for (int x = x0; x < min(x0 + WW_WRITE_EROSION_SPAN, w); ++x)
+  for (int x = x0; x < min(x0 + WW_ROW_SPAN, w); ++x)
     erosion[y * w + x] =
         ww_erosion_at(params, height, offset, base_normal, surface_derivatives, flags, x, y);
 }

@@ -233,10 +233,10 @@ TEST(Kernels, CurvatureResponseIsContinuousAcrossZero) {
   }
 }
 
-/// write_erosion's global size: a work-item per WW_WRITE_EROSION_SPAN texels of a row.
-cl::NDRange writeErosionGrid(const Fixture& f) {
-  return cl::NDRange(size_t((f.w + WW_WRITE_EROSION_SPAN - 1) / WW_WRITE_EROSION_SPAN),
-                     size_t(f.h));
+/// write_erosion's and update_curvature's global size: a work-item per WW_ROW_SPAN texels of a
+/// row.
+cl::NDRange rowSpanGrid(const Fixture& f) {
+  return cl::NDRange(size_t((f.w + WW_ROW_SPAN - 1) / WW_ROW_SPAN), size_t(f.h));
 }
 
 TEST(Kernels, WriteErosionMatchesReference) {
@@ -251,7 +251,7 @@ TEST(Kernels, WriteErosionMatchesReference) {
              flags = upload(f.s.flags), out = upload(f.s.erosion);
   cl::Kernel kernel = context().kernel("write_erosion");
   setArgs(kernel, p, h, off, nb, sd, flags, out);
-  run(kernel, writeErosionGrid(f));
+  run(kernel, rowSpanGrid(f));
   expectClose(download<float>(out, f.n), ref, 1e-7, 1e-4, "write_erosion");
 }
 
@@ -262,7 +262,7 @@ float writeErosionAtCentre(Fixture& f, const std::vector<float>& height) {
              flags = upload(f.s.flags), out = upload(f.s.erosion);
   cl::Kernel kernel = context().kernel("write_erosion");
   setArgs(kernel, p, h, off, nb, sd, flags, out);
-  run(kernel, writeErosionGrid(f));
+  run(kernel, rowSpanGrid(f));
   return download<float>(out, f.n)[size_t(f.h / 2) * f.w + size_t(f.w / 2)];
 }
 
@@ -537,7 +537,7 @@ TEST(Kernels, UpdateNormalsAndCurvatureMatchReference) {
   curvature.setArg(4, nrm);
   curvature.setArg(5, flags);
   curvature.setArg(6, h);
-  run(curvature, cl::NDRange(size_t(f.w), size_t(f.h)));
+  run(curvature, rowSpanGrid(f));
   // Curvature divides by the first form and differences offsets: looser, still tight.
   expectClose(download<float>(h, f.n), r.mean_curvature, 1e-3, 2e-3, "mean_curvature");
 }

@@ -398,9 +398,10 @@ void Simulation::refresh(cl::Buffer& map, cl_uint channels) {
 
 void Simulation::updateGeometry() {
   const cl::NDRange grid{size_t(width_), size_t(height_)};
+  const cl::NDRange span_grid{size_t((width_ + WW_ROW_SPAN - 1) / WW_ROW_SPAN), size_t(height_)};
   launch("update_normals", grid, params_buffer_, buffer("offset"), buffer("base_normal"),
          buffer("surface_derivatives"), buffer("flags"), buffer("normal"));
-  launch("update_curvature", grid, params_buffer_, buffer("offset"), buffer("base_normal"),
+  launch("update_curvature", span_grid, params_buffer_, buffer("offset"), buffer("base_normal"),
          buffer("surface_derivatives"), buffer("normal"), buffer("flags"),
          buffer("mean_curvature"));
   restrictCurvature();
@@ -428,8 +429,8 @@ void Simulation::step() {
   ++step_;  // every launch of this step is tagged with its 1-based index
   try {
     const cl::NDRange texels{texels_}, grid{size_t(width_), size_t(height_)};
-    const cl::NDRange erosion_grid{
-        size_t((width_ + WW_WRITE_EROSION_SPAN - 1) / WW_WRITE_EROSION_SPAN), size_t(height_)};
+    const cl::NDRange erosion_grid{size_t((width_ + WW_ROW_SPAN - 1) / WW_ROW_SPAN),
+                                   size_t(height_)};
     for (int sub = 0; sub < substeps_; ++sub) {
       launch("erosion_height", texels, params_buffer_, buffer("curvature"), buffer("exposure"),
              buffer("material"), buffer("flags"), buffer("height"));
