@@ -75,7 +75,9 @@ inline WwVec8 ww_face_flux8(WwVec8 across, WwVec8 along) {
   return ww_scale8(ww_sub8(ww_scale8(across, aa), ww_scale8(along, ac)), 1.0f / area);
 }
 
-/* The same for the 8 texels i .. i + 7 of a row away from the atlas border, lane by lane. */
+/* The same for the 8 texels i .. i + 7 of a row away from the atlas border, lane by lane (kept
+ * in step with the scalar code above: Kernels.UpdateNormalsAndCurvatureMatchReference checks
+ * both paths against the reference). */
 float8 ww_mean_curvature_at8(__constant WwSimParams* params, __global const float* offset,
                              __global const float* base_normal,
                              __global const float* surface_derivatives,

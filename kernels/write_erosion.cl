@@ -102,7 +102,9 @@ float ww_erosion_at(__constant WwSimParams* params, __global const float* height
  * atlas border (so no neighbour clamps), in OpenCL's float8: the per-texel code above, lane by
  * lane, with selects for its branches. PoCL's loop vectorizer cannot turn the scalar code into
  * SIMD (LLVM's SLP pass in its front end pairs the u and v arithmetic into two-wide vectors
- * first, and the loop vectorizer refuses vector types), so the kernel says it itself. */
+ * first, and the loop vectorizer refuses vector types), so the kernel says it itself. Keep the
+ * two in step: Kernels.WriteErosionMatchesReference checks both paths against the scalar
+ * reference (its fixture's rows have border spans and float8 spans). */
 inline float8 ww_godunov8(float8 a, float8 b, int8 eroding) {
   a = select(-a, a, eroding);
   b = select(-b, b, eroding);
