@@ -122,6 +122,8 @@ TEST_F(StateStatsTest, SelfIntersectionsOnlyWhenTheSurfaceCrossesItself) {
   ASSERT_TRUE(clean.self_intersections_eroded.has_value());
   EXPECT_EQ(*clean.self_intersections_uneroded, 0u);
   EXPECT_EQ(*clean.self_intersections_eroded, 0u);
+  EXPECT_GT(clean.faces, 1000u);
+  EXPECT_EQ(clean.reversed_faces, 0u);
   // The cap x > 0.2 (radius 1) pushed 1.6 inward lands inside-out past the centre; the band that
   // joins it to the rest crosses itself near the axis.
   const StateData folded = erodedState(
@@ -130,6 +132,11 @@ TEST_F(StateStatsTest, SelfIntersectionsOnlyWhenTheSurfaceCrossesItself) {
   const StateStats crossed = computeStateStats(m, folded, with);
   EXPECT_EQ(*crossed.self_intersections_uneroded, 0u);
   EXPECT_GT(*crossed.self_intersections_eroded, 10u);
+  // The band where the push jumps from 0 to 1.6 is folded along one axis: its faces are turned
+  // over. The cap itself passed the centre along both of its axes (the map is -0.6 times the
+  // sphere there), which keeps its faces' orientation.
+  EXPECT_GT(crossed.reversed_faces, 50u);
+  EXPECT_LT(crossed.reversed_faces, crossed.faces / 10);
   EXPECT_TRUE(stateStatsJson(crossed).contains("self_intersections"));
 }
 

@@ -198,6 +198,13 @@ StateStats computeStateStats(const ModelBundle& model, const StateData& state,
   r.deviation_uneroded = ringDeviation(NB, F);
   r.deviation_eroded = ringDeviation(NE, F);
 
+  r.faces = F.size();
+  for (const auto& t : F) {
+    const V3 nb = cross(sub(B[t[1]], B[t[0]]), sub(B[t[2]], B[t[0]]));
+    const V3 ne = cross(sub(E[t[1]], E[t[0]]), sub(E[t[2]], E[t[0]]));
+    if (dot(nb, ne) < 0) ++r.reversed_faces;
+  }
+
   // Depth minus its one-ring mean (same neighbour counting), over RMS depth.
   std::vector<double> s(B.size(), 0.0), c(B.size(), 0.0);
   for (const auto& t : F)
@@ -275,6 +282,8 @@ nlohmann::json stateStatsJson(const StateStats& r) {
       {"eroded",
        {{"median", num(r.deviation_eroded.median)}, {"p99", num(r.deviation_eroded.p99)}}}};
   j["depth_roughness"] = num(r.depth_roughness);
+  j["faces"] = r.faces;
+  j["reversed_faces"] = r.reversed_faces;
   j["valid_texels"] = r.valid_texels;
   j["eroded_through_texels"] = r.eroded_through_texels;
   if (r.self_intersections_eroded)
@@ -328,6 +337,10 @@ std::string stateStatsText(const StateStats& r) {
   line("normal deviation p99, eroded", g(r.deviation_eroded.p99, "{:.3f}") + " deg");
   line("depth roughness",
        g(r.depth_roughness, "{:.4f}") + " (RMS of depth minus its one-ring mean / RMS depth)");
+  line("faces turned over",
+       fmt::format(
+           "{} of {} ({} %)", r.reversed_faces, r.faces,
+           g(r.faces ? 100.0 * double(r.reversed_faces) / double(r.faces) : kNaN, "{:.3f}")));
   line("texels eroded through",
        fmt::format("{} of {} valid texels", r.eroded_through_texels, r.valid_texels));
   if (r.self_intersections_eroded)

@@ -50,6 +50,11 @@ struct StateStats {
   // Texel-scale depth roughness: RMS(depth − its one-ring mean) / RMS(depth).
   double depth_roughness = 0;
 
+  // Faces of the exported surface (holes not cut) and those the erosion turned over: the eroded
+  // face's normal points against the uneroded one's, where the map from texels to the surface
+  // folds (docs/simulation.md, "Known limits"). Degenerate faces count as not turned over.
+  size_t faces = 0, reversed_faces = 0;
+
   size_t valid_texels = 0;
   size_t eroded_through_texels = 0;  // valid texels with eroded_through > 0.5
 
