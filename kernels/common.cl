@@ -89,6 +89,12 @@ inline WwVec8 ww_offset_vector8(__global const float* offset, __global const flo
   return ww_scale8(ww_load8(base_normal, n, i), vload8(0, offset + i));
 }
 
+/* Whether the span of WW_ROW_SPAN texels from (x0, y) lies away from the atlas border, so that
+ * its neighbours need no clamping and it can run in float8. */
+inline int ww_span_inside(int x0, int y, int width, int height) {
+  return x0 >= 1 && x0 + WW_ROW_SPAN <= width - 1 && y >= 1 && y + 1 < height;
+}
+
 /* D = e * N_B at texel i. */
 inline WwVec ww_offset_vector(__global const float* offset, __global const float* base_normal,
                               int n, int i) {

@@ -125,7 +125,7 @@ __kernel void update_curvature(__constant WwSimParams* params, __global const fl
   const int x0 = get_global_id(0) * WW_ROW_SPAN;
   const int y = get_global_id(1);
   const int w = params->width;
-  if (x0 >= 1 && x0 + WW_ROW_SPAN <= w - 1 && y >= 1 && y + 1 < params->height) {
+  if (ww_span_inside(x0, y, w, params->height)) {
     const int i = y * w + x0;
     const int8 valid =
         convert_int8((vload8(0, flags + i) & (uchar8)(WW_FLAG_VALID)) != (uchar8)(0));

@@ -181,7 +181,7 @@ __kernel void write_erosion(__constant WwSimParams* params, __global const float
   const int x0 = get_global_id(0) * WW_ROW_SPAN;
   const int y = get_global_id(1);
   const int w = params->width;
-  if (x0 >= 1 && x0 + WW_ROW_SPAN <= w - 1 && y >= 1 && y + 1 < params->height) {
+  if (ww_span_inside(x0, y, w, params->height)) {
     const int i = y * w + x0;
     vstore8(ww_erosion_at8(params, height, offset, base_normal, surface_derivatives, flags, i), 0,
             erosion + i);

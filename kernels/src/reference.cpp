@@ -24,7 +24,7 @@ bool isValid(const uint8_t* flags, size_t i) {
 
 /// Displaced-surface derivatives at texel i: P = S - e * N_B, S's derivatives precomputed.
 struct Derivatives {
-  dvec3 pu, pv, puu, puv, pvv;
+  dvec3 pu, pv, puv;
   dvec3 c, e, w, n, s;  // D = e N_B at the texel and its four neighbours
 };
 
@@ -39,9 +39,7 @@ Derivatives derivatives(const WwSimParams& p, const float* offset, const float* 
   r.c = c, r.e = e, r.w = west, r.n = north, r.s = south;
   r.pu = load(sd, n, i) - (e - west) * 0.5;
   r.pv = load(sd + 3 * n, n, i) - (north - south) * 0.5;
-  r.puu = load(sd + 6 * n, n, i) - ((e - c * 2.0) + west);
   r.puv = load(sd + 9 * n, n, i) - ((ne - se) - (nw - sw)) * 0.25;
-  r.pvv = load(sd + 12 * n, n, i) - ((north - c * 2.0) + south);
   return r;
 }
 
