@@ -112,6 +112,12 @@ double texelSpacing(const ModelBundle& model, double q) {
   return h[k];
 }
 
+/// The global size of the kernels that cover WW_ROW_SPAN texels of a row per work-item
+/// (write_erosion, update_curvature).
+cl::NDRange rowSpanGrid(int width, int height) {
+  return cl::NDRange{size_t((width + WW_ROW_SPAN - 1) / WW_ROW_SPAN), size_t(height)};
+}
+
 /// The thickness the erosion clamp uses (docs/simulation.md, "Thin parts"): the model's,
 /// limited so that it grows by at most twice the texel spacing from texel to texel (the clamp
 /// at half of it then has no cliff steeper than 45 degrees where the bake's rays exit
@@ -398,11 +404,10 @@ void Simulation::refresh(cl::Buffer& map, cl_uint channels) {
 
 void Simulation::updateGeometry() {
   const cl::NDRange grid{size_t(width_), size_t(height_)};
-  const cl::NDRange span_grid{size_t((width_ + WW_ROW_SPAN - 1) / WW_ROW_SPAN), size_t(height_)};
   launch("update_normals", grid, params_buffer_, buffer("offset"), buffer("base_normal"),
          buffer("surface_derivatives"), buffer("flags"), buffer("normal"));
-  launch("update_curvature", span_grid, params_buffer_, buffer("offset"), buffer("base_normal"),
-         buffer("surface_derivatives"), buffer("normal"), buffer("flags"),
+  launch("update_curvature", rowSpanGrid(width_, height_), params_buffer_, buffer("offset"),
+         buffer("base_normal"), buffer("surface_derivatives"), buffer("normal"), buffer("flags"),
          buffer("mean_curvature"));
   restrictCurvature();
 }
@@ -429,8 +434,7 @@ void Simulation::step() {
   ++step_;  // every launch of this step is tagged with its 1-based index
   try {
     const cl::NDRange texels{texels_}, grid{size_t(width_), size_t(height_)};
-    const cl::NDRange erosion_grid{size_t((width_ + WW_ROW_SPAN - 1) / WW_ROW_SPAN),
-                                   size_t(height_)};
+    const cl::NDRange erosion_grid = rowSpanGrid(width_, height_);
     for (int sub = 0; sub < substeps_; ++sub) {
       launch("erosion_height", texels, params_buffer_, buffer("curvature"), buffer("exposure"),
              buffer("material"), buffer("flags"), buffer("height"));
