@@ -7,8 +7,9 @@
  * from second differences gave a crease's texels |H| in the tens of thousands, of either sign,
  * and a sum that moved with the crease's sub-texel position). This is the texel-scale
  * curvature, clamped to |H| <= 8 / texel spacing; the erosion uses it averaged at the feature
- * size (restrict_to_base, smooth_base, prolong_from_base). Valid texels get H; others are left
- * untouched. */
+ * size (restrict_to_base, smooth_base, prolong_from_base), weighted by the cell's area ratio
+ * (current over rest area, also written here). Valid texels get H and the ratio; others are
+ * left untouched. */
 #include "common.cl"
 
 /* The conormal flux through a face of a texel's cell: across the face the surface's derivative
@@ -21,11 +22,11 @@ inline WwVec ww_face_flux(WwVec across, WwVec along) {
   return ww_scale(ww_sub(ww_scale(across, aa), ww_scale(along, ac)), 1.0f / area);
 }
 
-/* H at texel (x, y), clamped. */
+/* H at texel (x, y), clamped; *ratio: the cell's current area over its rest area. */
 float ww_mean_curvature_at(__constant WwSimParams* params, __global const float* offset,
                            __global const float* base_normal,
                            __global const float* surface_derivatives, __global const float* normal,
-                           int x, int y) {
+                           int x, int y, float* ratio) {
   const int n = params->texel_count;
   const int i = y * params->width + x;
   const WwNeighbours o = ww_neighbours(x, y, params->width, params->height);
@@ -65,6 +66,11 @@ float ww_mean_curvature_at(__constant WwSimParams* params, __global const float*
    * that one spiked texel (a bake outlier, a crease) cannot dominate the average at the
    * feature size. */
   const float limit = 8.0f * rsqrt(sqrt(fmax(det, 1e-30f)));
+  /* The cell's area against its rest area |S_u x S_v|: restrict_to_base weights H by it, so
+   * that the feature-size average is of the curvature integral H dA (the net turning of the
+   * normal, bounded however far a cell has shrunk), not of H itself. */
+  const WwVec rest = ww_cross(su, sv);
+  *ratio = sqrt(fmax(det, 0.0f)) * rsqrt(fmax(ww_dot(rest, rest), 1e-30f));
   return clamp(h, -limit, limit);
 }
 
@@ -81,7 +87,7 @@ inline WwVec8 ww_face_flux8(WwVec8 across, WwVec8 along) {
 float8 ww_mean_curvature_at8(__constant WwSimParams* params, __global const float* offset,
                              __global const float* base_normal,
                              __global const float* surface_derivatives,
-                             __global const float* normal, int i) {
+                             __global const float* normal, int i, float8* ratio) {
   const int n = params->texel_count, w = params->width;
   __global const float* sd = surface_derivatives;
   const WwVec8 dc = ww_offset_vector8(offset, base_normal, n, i);
@@ -112,6 +118,9 @@ float8 ww_mean_curvature_at8(__constant WwSimParams* params, __global const floa
   const WwVec8 laplace = ww_add8(ww_sub8(fe, fw), ww_sub8(fn, fs));
   const float8 h = -0.5f * ww_dot8(laplace, nrm) * rsqrt(fmax(det, 1e-30f));
   const float8 limit = 8.0f * rsqrt(sqrt(fmax(det, 1e-30f)));
+  const float8 rx = su.y * sv.z - su.z * sv.y, ry = su.z * sv.x - su.x * sv.z,
+               rz = su.x * sv.y - su.y * sv.x;
+  *ratio = sqrt(fmax(det, 0.0f)) * rsqrt(fmax(rx * rx + ry * ry + rz * rz, 1e-30f));
   return clamp(h, -limit, limit);
 }
 
@@ -121,7 +130,7 @@ __kernel void update_curvature(__constant WwSimParams* params, __global const fl
                                __global const float* base_normal,
                                __global const float* surface_derivatives,
                                __global const float* normal, __global const uchar* flags,
-                               __global float* mean_curvature) {
+                               __global float* mean_curvature, __global float* area_ratio) {
   const int x0 = get_global_id(0) * WW_ROW_SPAN;
   const int y = get_global_id(1);
   const int w = params->width;
@@ -129,13 +138,18 @@ __kernel void update_curvature(__constant WwSimParams* params, __global const fl
     const int i = y * w + x0;
     const int8 valid =
         convert_int8((vload8(0, flags + i) & (uchar8)(WW_FLAG_VALID)) != (uchar8)(0));
+    float8 ratio;
     const float8 h =
-        ww_mean_curvature_at8(params, offset, base_normal, surface_derivatives, normal, i);
+        ww_mean_curvature_at8(params, offset, base_normal, surface_derivatives, normal, i, &ratio);
     vstore8(select(vload8(0, mean_curvature + i), h, valid), 0, mean_curvature + i);
+    vstore8(select(vload8(0, area_ratio + i), ratio, valid), 0, area_ratio + i);
     return;
   }
   for (int x = x0; x < min(x0 + WW_ROW_SPAN, w); ++x)
-    if (flags[y * w + x] & WW_FLAG_VALID)
-      mean_curvature[y * w + x] =
-          ww_mean_curvature_at(params, offset, base_normal, surface_derivatives, normal, x, y);
+    if (flags[y * w + x] & WW_FLAG_VALID) {
+      float ratio;
+      mean_curvature[y * w + x] = ww_mean_curvature_at(params, offset, base_normal,
+                                                       surface_derivatives, normal, x, y, &ratio);
+      area_ratio[y * w + x] = ratio;
+    }
 }

@@ -266,7 +266,7 @@ dvec3 faceFlux(const dvec3& across, const dvec3& along) {
 
 void updateCurvature(const WwSimParams& p, const float* offset, const float* base_normal,
                      const float* surface_derivatives, const float* normal, const uint8_t* flags,
-                     float* mean_curvature) {
+                     float* mean_curvature, float* area_ratio) {
   const size_t n = size_t(p.texel_count);
   const float* sd = surface_derivatives;
   for (size_t i = 0; i < n; ++i) {
@@ -288,15 +288,19 @@ void updateCurvature(const WwSimParams& p, const float* offset, const float* bas
     const double h = -0.5 * glm::dot(laplace, nrm) / std::sqrt(std::max(det, 1e-30));
     const double limit = 8.0 / std::sqrt(std::sqrt(std::max(det, 1e-30)));  // 8 / spacing
     mean_curvature[i] = float(std::clamp(h, -limit, limit));
+    const dvec3 rest = glm::cross(su, sv);
+    area_ratio[i] =
+        float(std::sqrt(std::max(det, 0.0)) / std::sqrt(std::max(glm::dot(rest, rest), 1e-30)));
   }
 }
 
 void restrictToBase(const uint32_t* offsets, const uint32_t* texels, const float* weights,
-                    const float* mean_curvature, uint32_t vertex_count, float* vertex_value) {
+                    const float* mean_curvature, const float* area_ratio, uint32_t vertex_count,
+                    float* vertex_value) {
   for (uint32_t v = 0; v < vertex_count; ++v) {
     double sum = 0, weight = 0;
     for (uint32_t k = offsets[v]; k < offsets[v + 1]; ++k) {
-      sum += double(weights[k]) * mean_curvature[texels[k]];
+      sum += double(weights[k]) * double(area_ratio[texels[k]]) * mean_curvature[texels[k]];
       weight += weights[k];
     }
     vertex_value[v] = weight > 0 ? float(sum / weight) : 0.0f;
@@ -347,11 +351,12 @@ void updateGeometry(State& s) {
   updateNormals(s.params, s.offset.data(), s.base_normal.data(), s.surface_derivatives.data(),
                 s.flags.data(), s.normal.data());
   updateCurvature(s.params, s.offset.data(), s.base_normal.data(), s.surface_derivatives.data(),
-                  s.normal.data(), s.flags.data(), s.mean_curvature.data());
+                  s.normal.data(), s.flags.data(), s.mean_curvature.data(), s.area_ratio.data());
   s.vertex_value.resize(s.vertex_count);
   std::vector<float> next(s.vertex_count);
   restrictToBase(s.restrict_offsets.data(), s.restrict_texels.data(), s.restrict_weights.data(),
-                 s.mean_curvature.data(), s.vertex_count, s.vertex_value.data());
+                 s.mean_curvature.data(), s.area_ratio.data(), s.vertex_count,
+                 s.vertex_value.data());
   for (int it = 0; it < s.smoothing_iterations; ++it) {
     smoothBase(s.adjacency_offsets.data(), s.adjacency.data(), s.adjacency_weights.data(),
                s.vertex_value.data(), s.vertex_count, s.smoothing_lambda, next.data());

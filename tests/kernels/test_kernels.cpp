@@ -113,6 +113,7 @@ struct Fixture {
     fill(s.eroded_total, n, 0.01f, 0.01f);
     fill(s.deposited_total, n, 0.01f, 0.01f);
     s.mean_curvature.assign(n, 0.0f);
+    s.area_ratio.assign(n, 0.0f);
     // Normals and base normals: unit vectors around +z.
     auto unit_field = [&](std::vector<float>& v) {
       v.resize(3 * n);
@@ -516,10 +517,11 @@ TEST(Kernels, UpdateNormalsAndCurvatureMatchReference) {
                            r.surface_derivatives.data(), r.flags.data(), r.normal.data());
   reference::updateCurvature(r.params, r.offset.data(), r.base_normal.data(),
                              r.surface_derivatives.data(), r.normal.data(), r.flags.data(),
-                             r.mean_curvature.data());
+                             r.mean_curvature.data(), r.area_ratio.data());
   cl::Buffer p = paramsBuffer(f.s.params), off = upload(f.s.offset), bn = upload(f.s.base_normal),
              sd = upload(f.s.surface_derivatives), flags = upload(f.s.flags),
-             nrm = upload(f.s.normal), h = upload(f.s.mean_curvature);
+             nrm = upload(f.s.normal), h = upload(f.s.mean_curvature),
+             area = upload(f.s.area_ratio);
   cl::Kernel normals = context().kernel("update_normals");
   normals.setArg(0, p);
   normals.setArg(1, off);
@@ -537,9 +539,11 @@ TEST(Kernels, UpdateNormalsAndCurvatureMatchReference) {
   curvature.setArg(4, nrm);
   curvature.setArg(5, flags);
   curvature.setArg(6, h);
+  curvature.setArg(7, area);
   run(curvature, rowSpanGrid(f));
   // Curvature divides by the first form and differences offsets: looser, still tight.
   expectClose(download<float>(h, f.n), r.mean_curvature, 1e-3, 2e-3, "mean_curvature");
+  expectClose(download<float>(area, f.n), r.area_ratio, 1e-5, 1e-4, "area_ratio");
 }
 
 TEST(Kernels, BaseScaleCurvatureMatchesReference) {
@@ -572,27 +576,30 @@ TEST(Kernels, BaseScaleCurvatureMatchesReference) {
       tw[3 * i + k] = w3[k];
     }
   }
-  std::vector<float> h(f.n);
+  std::vector<float> h(f.n), area(f.n);
   for (float& x : h) x = 3.0f * u(rng) - 1.0f;
+  for (float& x : area) x = 0.5f + u(rng);
   std::vector<float> ref_v(vertices), ref_s(vertices), ref_k(f.n);
-  reference::restrictToBase(offsets.data(), texels.data(), weights.data(), h.data(), vertices,
-                            ref_v.data());
+  reference::restrictToBase(offsets.data(), texels.data(), weights.data(), h.data(), area.data(),
+                            vertices, ref_v.data());
   reference::smoothBase(adj_offsets.data(), adj.data(), adj_weights.data(), ref_v.data(), vertices,
                         0.5f, ref_s.data());
   reference::prolongFromBase(f.s.params, tv.data(), tw.data(), ref_s.data(), f.s.flags.data(),
                              ref_k.data());
 
   cl::Buffer bo = upload(offsets), bt = upload(texels), bw = upload(weights), bh = upload(h),
-             bv = upload(ref_v), bs = upload(ref_s), bao = upload(adj_offsets), ba = upload(adj),
-             baw = upload(adj_weights), btv = upload(tv), btw = upload(tw),
-             flags = upload(f.s.flags), bk = upload(f.s.curvature), p = paramsBuffer(f.s.params);
+             barea = upload(area), bv = upload(ref_v), bs = upload(ref_s),
+             bao = upload(adj_offsets), ba = upload(adj), baw = upload(adj_weights),
+             btv = upload(tv), btw = upload(tw), flags = upload(f.s.flags),
+             bk = upload(f.s.curvature), p = paramsBuffer(f.s.params);
   cl::Kernel restrict_k = context().kernel("restrict_to_base");
   restrict_k.setArg(0, bo);
   restrict_k.setArg(1, bt);
   restrict_k.setArg(2, bw);
   restrict_k.setArg(3, bh);
-  restrict_k.setArg(4, vertices);
-  restrict_k.setArg(5, bv);
+  restrict_k.setArg(4, barea);
+  restrict_k.setArg(5, vertices);
+  restrict_k.setArg(6, bv);
   run(restrict_k, cl::NDRange(vertices));
   expectClose(download<float>(bv, vertices), ref_v, 1e-6, 1e-5, "restrict_to_base");
   cl::Kernel smooth = context().kernel("smooth_base");
@@ -614,6 +621,44 @@ TEST(Kernels, BaseScaleCurvatureMatchesReference) {
   prolong.setArg(5, bk);
   run(prolong, cl::NDRange(f.n));
   expectClose(download<float>(bk, f.n), ref_k, 1e-6, 1e-5, "prolong_from_base");
+}
+
+TEST(Kernels, RestrictionAveragesTheCurvatureIntegral) {
+  // restrict_to_base averages H dA of the current surface over the rest area: a cell that shrank
+  // (area ratio a) adds H a. Vertex 0: a patch whose cells halved in area while their curvature
+  // doubled (an offset cylinder: the turning is unchanged) reads as the unshrunk patch. Vertex 1:
+  // five collapsed cells with the clamp-sized |H| of a fold add their bounded turning, not their H.
+  std::vector<uint32_t> offsets = {0, 100, 200}, texels(200);
+  std::vector<float> weights(200, 0.01f), h(200), ratio(200);
+  for (uint32_t k = 0; k < 200; ++k) texels[k] = k;
+  for (int k = 0; k < 100; ++k) {
+    h[size_t(k)] = k < 50 ? 2.0f * 3.0f : 3.0f;
+    ratio[size_t(k)] = k < 50 ? 0.5f : 1.0f;
+  }
+  for (int k = 100; k < 200; ++k) {
+    const bool collapsed = k >= 195;
+    h[size_t(k)] = collapsed ? (k % 2 ? 5000.0f : -5000.0f) : 2.0f;
+    ratio[size_t(k)] = collapsed ? 1e-4f : 1.0f;
+  }
+  std::vector<float> ref(2);
+  reference::restrictToBase(offsets.data(), texels.data(), weights.data(), h.data(), ratio.data(),
+                            2, ref.data());
+  cl::Buffer bo = upload(offsets), bt = upload(texels), bw = upload(weights), bh = upload(h),
+             br = upload(ratio), bv = upload(ref);
+  cl::Kernel k = context().kernel("restrict_to_base");
+  k.setArg(0, bo);
+  k.setArg(1, bt);
+  k.setArg(2, bw);
+  k.setArg(3, bh);
+  k.setArg(4, br);
+  k.setArg(5, cl_uint(2));
+  k.setArg(6, bv);
+  run(k, cl::NDRange(2));
+  const std::vector<float> got = download<float>(bv, 2);
+  EXPECT_NEAR(got[0], 3.0f, 1e-5f);
+  EXPECT_NEAR(got[1], (95 * 2.0f + 0.5f - 0.5f + 0.5f - 0.5f + 0.5f) / 100.0f, 1e-5f);
+  EXPECT_NEAR(ref[0], got[0], 1e-6f);
+  EXPECT_NEAR(ref[1], got[1], 1e-6f);
 }
 
 TEST(Kernels, RefreshGuttersMatchesReference) {

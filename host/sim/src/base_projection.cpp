@@ -200,7 +200,18 @@ BaseProjection buildBaseProjection(const ModelBundle& model, double max_edge) {
       throw InputError(model.source_dir.string(),
                        "base mesh uvs do not cover the atlas's valid texels");
 
-  // Restriction CSR: vertex -> (texel, weight), over valid texels only.
+  // Restriction CSR: vertex -> (texel, weight), over valid texels only. The weight is the hat
+  // function times the texel's rest area |S_u x S_v|: restrict_to_base averages the current
+  // surface's curvature integral over the rest surface's area.
+  std::vector<float> rest_area(texels, 0.0f);
+  {
+    const PlanarImage& sd = model.surface_derivatives;
+    for (size_t i = 0; i < texels; ++i) {
+      const glm::dvec3 su(sd.plane(0)[i], sd.plane(1)[i], sd.plane(2)[i]);
+      const glm::dvec3 sv(sd.plane(3)[i], sd.plane(4)[i], sd.plane(5)[i]);
+      rest_area[i] = float(glm::length(glm::cross(su, sv)));
+    }
+  }
   std::vector<uint32_t> counts(out.vertex_count + 1, 0);
   for (size_t i = 0; i < texels; ++i)
     if (model.valid[i])
@@ -218,7 +229,7 @@ BaseProjection buildBaseProjection(const ModelBundle& model, double max_edge) {
         if (out.texel_weights[3 * i + k] > 0) {
           const uint32_t v = out.texel_vertices[3 * i + k];
           out.restrict_texels[cursor[v]] = uint32_t(i);
-          out.restrict_weights[cursor[v]] = out.texel_weights[3 * i + k];
+          out.restrict_weights[cursor[v]] = out.texel_weights[3 * i + k] * rest_area[i];
           ++cursor[v];
         }
 

@@ -218,7 +218,7 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     upload_vec("adjacency_weights", bp.adjacency_weights);
     zeros("vertex_a", bp.vertex_count);
     zeros("vertex_b", bp.vertex_count);
-    for (const char* name : {"mean_curvature", "curvature", "erosion", "filtered"})
+    for (const char* name : {"mean_curvature", "area_ratio", "curvature", "erosion", "filtered"})
       zeros(name, texels_);
     const size_t seam_bytes = std::max<size_t>(1, model.seams.size()) * sizeof(SeamEntry);
     seams_buffer_ = cl::Buffer(ctx, CL_MEM_READ_ONLY, seam_bytes);
@@ -408,15 +408,15 @@ void Simulation::updateGeometry() {
          buffer("surface_derivatives"), buffer("flags"), buffer("normal"));
   launch("update_curvature", rowSpanGrid(width_, height_), params_buffer_, buffer("offset"),
          buffer("base_normal"), buffer("surface_derivatives"), buffer("normal"), buffer("flags"),
-         buffer("mean_curvature"));
+         buffer("mean_curvature"), buffer("area_ratio"));
   restrictCurvature();
 }
 
 void Simulation::restrictCurvature() {
   const cl_uint vertices = projection_.vertex_count;
   launch("restrict_to_base", cl::NDRange(vertices), buffer("restrict_offsets"),
-         buffer("restrict_texels"), buffer("restrict_weights"), buffer("mean_curvature"), vertices,
-         buffer("vertex_a"));
+         buffer("restrict_texels"), buffer("restrict_weights"), buffer("mean_curvature"),
+         buffer("area_ratio"), vertices, buffer("vertex_a"));
   // Ping-pong between the two vertex buffers; prolongation reads whichever holds the result.
   for (int it = 0; it < smoothing_iterations_; ++it) {
     const bool even = it % 2 == 0;
@@ -541,8 +541,8 @@ reference::State Simulation::referenceState(const ModelBundle& model) const {
   s.normal.assign(3 * texels_, 0.0f);
   s.height.assign(2 * texels_, 0.0f);
   s.exposure.assign(texels_, 1.0f);
-  for (auto* v : {&s.mean_curvature, &s.curvature, &s.erosion, &s.filtered, &s.eroded_total,
-                  &s.deposited_total, &s.through})
+  for (auto* v : {&s.mean_curvature, &s.area_ratio, &s.curvature, &s.erosion, &s.filtered,
+                  &s.eroded_total, &s.deposited_total, &s.through})
     v->assign(texels_, 0.0f);
   s.material = model.material;
   s.flags = simulationFlags(model);

@@ -31,10 +31,11 @@ void updateNormals(const WwSimParams& p, const float* offset, const float* base_
                    const float* surface_derivatives, const uint8_t* flags, float* normal);
 void updateCurvature(const WwSimParams& p, const float* offset, const float* base_normal,
                      const float* surface_derivatives, const float* normal, const uint8_t* flags,
-                     float* mean_curvature);
+                     float* mean_curvature, float* area_ratio);
 /// Base-scale curvature: restriction (CSR gather), one smoother iteration, prolongation + kappa.
 void restrictToBase(const uint32_t* offsets, const uint32_t* texels, const float* weights,
-                    const float* mean_curvature, uint32_t vertex_count, float* vertex_value);
+                    const float* mean_curvature, const float* area_ratio, uint32_t vertex_count,
+                    float* vertex_value);
 void smoothBase(const uint32_t* offsets, const uint32_t* neighbours, const float* weights,
                 const float* in, uint32_t vertex_count, float lambda, float* out);
 void prolongFromBase(const WwSimParams& p, const uint32_t* texel_vertices,
@@ -52,8 +53,8 @@ double curvatureResponse(const WwSimParams& p, const WwMaterial& m, double kappa
 struct State {
   WwSimParams params{};
   std::vector<float> offset, d0, base_position, base_normal, surface_derivatives, thickness, normal,
-      mean_curvature, curvature, height, erosion, filtered, eroded_total, deposited_total, through,
-      exposure;
+      mean_curvature, area_ratio, curvature, height, erosion, filtered, eroded_total,
+      deposited_total, through, exposure;
   int step = 0, substeps = 1, geometry_interval = 1, shelter_interval = 1;
   double dt = 1.0;  // simulated time per step (the shelter's clock)
   std::vector<uint8_t> material, flags;
