@@ -497,6 +497,48 @@ TEST(ThinParts, ErosionStopsWhereTheTwoSidesMeetAndMarksTheTexels) {
   EXPECT_EQ(state.info["eroded_through_texels"].get<size_t>(), through);
 }
 
+TEST(ThinParts, TexelsAreErodedThroughBeforeTheirRaysCross) {
+  // The torus's rays meet at the tube's centre circle, at the depth rB (the base point's
+  // distance from that circle) below the base: past it a texel's point would lie beyond its
+  // neighbours'. The clamp stops each texel at 0.95 of that depth, below the half thickness r
+  // (the tube's radius), and marks it through there.
+  ModelBundle m = torus(64);
+  m.max_displacement = 2.0f;  // the shell depth no longer stops the erosion first
+  const size_t n = size_t(m.width) * m.height;
+  Scene scene;
+  scene.simulation.erosion_scale = 2e-3;  // a flat texel ~0.08 per step: through within 8
+  Simulation sim(context(), m, scene);
+  const PlanarImage limited = sim.readMap("thickness");
+  double worst = 0;
+  size_t checked = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!m.valid[i]) continue;
+    const double b[3] = {m.base_position.data[i], m.base_position.data[n + i],
+                         m.base_position.data[2 * n + i]};
+    const double rb = std::hypot(std::hypot(b[0], b[1]) - 1.0, b[2]);
+    const double expected = 2 * (0.95 * rb - double(m.displacement.data[i]));
+    ASSERT_LT(expected, m.thickness.data[i]);
+    worst = std::max(worst, std::abs(double(limited.data[i]) - expected) / expected);
+    ++checked;
+  }
+  ASSERT_GT(checked, 500u);
+  std::printf("clamp against the rays' crossing depth: largest relative difference %.2e\n", worst);
+  EXPECT_LT(worst, 2e-3);
+  for (int s = 0; s < 8; ++s) sim.step();
+  const StateData state = sim.state();
+  size_t through = 0;
+  for (size_t i = 0; i < n; ++i) {
+    if (!m.valid[i]) continue;
+    EXPECT_LE(state.offset.data[i], 0.5f * limited.data[i]);
+    if (state.eroded_through.data[i] != 0.0f) {
+      EXPECT_EQ(state.offset.data[i], 0.5f * limited.data[i]);
+      ++through;
+    }
+  }
+  std::printf("eroded through at the rays' crossing: %zu texels\n", through);
+  EXPECT_GT(through, 100u);
+}
+
 TEST(Equations, RotatingModelAndWindTogetherLeavesResultsUnchanged) {
   const ModelBundle m = torus(256);
   ModelBundle rotated = m;
