@@ -500,8 +500,8 @@ TEST(ThinParts, ErosionStopsWhereTheTwoSidesMeetAndMarksTheTexels) {
 TEST(ThinParts, TexelsAreErodedThroughBeforeTheirRaysCross) {
   // The torus's rays meet at the tube's centre circle, at the depth rB (the base point's
   // distance from that circle) below the base: past it a texel's point would lie beyond its
-  // neighbours'. The clamp stops each texel at 0.95 of that depth, below the half thickness r
-  // (the tube's radius), and marks it through there.
+  // neighbours'. The tube is a thin part (its half thickness r is about that depth), so the
+  // clamp stops each texel at 0.95 of that depth, short of r, and marks it through there.
   ModelBundle m = torus(64);
   m.max_displacement = 2.0f;  // the shell depth no longer stops the erosion first
   const size_t n = size_t(m.width) * m.height;
@@ -537,6 +537,15 @@ TEST(ThinParts, TexelsAreErodedThroughBeforeTheirRaysCross) {
   }
   std::printf("eroded through at the rays' crossing: %zu texels\n", through);
   EXPECT_GT(through, 100u);
+
+  // A thick part is not cut: with the solid 100 deep under every texel (half of it far more
+  // than 8 times the depth of the crossing), the clamp is the thickness alone.
+  ModelBundle thick = torus(64);
+  std::fill(thick.thickness.data.begin(), thick.thickness.data.end(), 100.0f);
+  Simulation sim_thick(context(), thick, scene);
+  const PlanarImage untouched = sim_thick.readMap("thickness");
+  for (size_t i = 0; i < n; ++i)
+    if (thick.valid[i]) ASSERT_EQ(untouched.data[i], 100.0f) << "texel " << i;
 }
 
 TEST(Equations, RotatingModelAndWindTogetherLeavesResultsUnchanged) {

@@ -160,17 +160,23 @@ double focalDepth(const ModelBundle& model, size_t i) {
   return best;
 }
 
-/// How deep below the rest surface a texel may erode before its rays cross, as a fraction of
-/// the depth at which they do (the surface passes it only by turning inside out).
+/// How deep a texel may erode before its rays cross, as a fraction of the depth below the base
+/// at which they do (the surface passes it only by turning inside out).
 constexpr double kFocalFraction = 0.95;
+/// The cut applies to thin parts only: where half the part's thickness is at most this many
+/// times the depth left to the crossing. Under the rims of thin parts both sides' fronts meet
+/// there; under a sharp edge of a thick part (a relief's rim, the bottom rim of a statue) the
+/// rays cross too, but the surface beyond is still there, only parameterized backwards, and a
+/// cut would open slits into the solid (docs/simulation.md, "Thin parts").
+constexpr double kCutThinness = 8.0;
 
 /// The thickness the erosion clamp uses (docs/simulation.md, "Thin parts"): the model's,
 /// limited so that it grows by at most twice the texel spacing from texel to texel (the clamp
 /// at half of it then has no cliff steeper than 45 degrees where the bake's rays exit
 /// different parts from neighbouring texels; two raster passes of a chamfer transform over the
-/// valid texels), then to twice the depth below the rest surface at which the texel's rays
-/// cross their neighbours' (kFocalFraction of focalDepth, less d0): a texel that gets there is
-/// eroded through rather than folded.
+/// valid texels), then, in thin parts (kCutThinness), to twice the depth below the rest surface
+/// at which the texel's rays cross their neighbours' (kFocalFraction of focalDepth, less d0): a
+/// texel that gets there is eroded through rather than folded.
 std::vector<float> limitedThickness(const ModelBundle& model) {
   const int W = model.width, H = model.height;
   const size_t n = size_t(W) * size_t(H);
@@ -200,6 +206,7 @@ std::vector<float> limitedThickness(const ModelBundle& model) {
     const double focal = focalDepth(model, i);
     if (!std::isfinite(focal)) continue;
     const double limit = 2.0 * (kFocalFraction * focal - double(model.displacement.data[i]));
+    if (double(t[i]) > kCutThinness * limit) continue;  // a thick part: no cut
     t[i] = float(std::min(double(t[i]), std::max(limit, 0.0)));
   }
   return t;
