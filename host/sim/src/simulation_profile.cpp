@@ -28,9 +28,9 @@ constexpr KernelTraffic kTraffic[] = {
     {"add_erosion", 41},
     // offset(4) + base_normal(12) + S_u,S_v(24) + flags(1) -> normal(12)
     {"update_normals", 53},
-    // offset(4) + base_normal(12) + S derivatives(60) + normal(12) + flags(1) -> H, area(8)
+    // offset(4) + base_normal(12) + S derivatives(60) + normal(12) + flags(1) -> H, area ratio(8)
     {"update_curvature", 97},
-    // 3 CSR entries per texel: texel index, weight, H, cell area (16 each)
+    // 3 CSR entries per texel: texel index, weight, H, area ratio (16 each)
     {"restrict_to_base", 48},
     // 3 vertex ids + 3 weights (24) + flags(1) + vertex values (cached) -> kappa(4)
     {"prolong_from_base", 29},
