@@ -523,23 +523,11 @@ TEST(Kernels, UpdateNormalsAndCurvatureMatchReference) {
              nrm = upload(f.s.normal), h = upload(f.s.mean_curvature),
              area = upload(f.s.area_ratio);
   cl::Kernel normals = context().kernel("update_normals");
-  normals.setArg(0, p);
-  normals.setArg(1, off);
-  normals.setArg(2, bn);
-  normals.setArg(3, sd);
-  normals.setArg(4, flags);
-  normals.setArg(5, nrm);
+  setArgs(normals, p, off, bn, sd, flags, nrm);
   run(normals, cl::NDRange(size_t(f.w), size_t(f.h)));
   expectClose(download<float>(nrm, 3 * f.n), r.normal, 1e-5, 1e-4, "normal");
   cl::Kernel curvature = context().kernel("update_curvature");
-  curvature.setArg(0, p);
-  curvature.setArg(1, off);
-  curvature.setArg(2, bn);
-  curvature.setArg(3, sd);
-  curvature.setArg(4, nrm);
-  curvature.setArg(5, flags);
-  curvature.setArg(6, h);
-  curvature.setArg(7, area);
+  setArgs(curvature, p, off, bn, sd, nrm, flags, h, area);
   run(curvature, rowSpanGrid(f));
   // Curvature divides by the first form and differences offsets: looser, still tight.
   expectClose(download<float>(h, f.n), r.mean_curvature, 1e-3, 2e-3, "mean_curvature");
@@ -593,32 +581,15 @@ TEST(Kernels, BaseScaleCurvatureMatchesReference) {
              btv = upload(tv), btw = upload(tw), flags = upload(f.s.flags),
              bk = upload(f.s.curvature), p = paramsBuffer(f.s.params);
   cl::Kernel restrict_k = context().kernel("restrict_to_base");
-  restrict_k.setArg(0, bo);
-  restrict_k.setArg(1, bt);
-  restrict_k.setArg(2, bw);
-  restrict_k.setArg(3, bh);
-  restrict_k.setArg(4, barea);
-  restrict_k.setArg(5, vertices);
-  restrict_k.setArg(6, bv);
+  setArgs(restrict_k, bo, bt, bw, bh, barea, vertices, bv);
   run(restrict_k, cl::NDRange(vertices));
   expectClose(download<float>(bv, vertices), ref_v, 1e-6, 1e-5, "restrict_to_base");
   cl::Kernel smooth = context().kernel("smooth_base");
-  smooth.setArg(0, bao);
-  smooth.setArg(1, ba);
-  smooth.setArg(2, baw);
-  smooth.setArg(3, bv);
-  smooth.setArg(4, vertices);
-  smooth.setArg(5, 0.5f);
-  smooth.setArg(6, bs);
+  setArgs(smooth, bao, ba, baw, bv, vertices, 0.5f, bs);
   run(smooth, cl::NDRange(vertices));
   expectClose(download<float>(bs, vertices), ref_s, 1e-6, 1e-5, "smooth_base");
   cl::Kernel prolong = context().kernel("prolong_from_base");
-  prolong.setArg(0, p);
-  prolong.setArg(1, btv);
-  prolong.setArg(2, btw);
-  prolong.setArg(3, bs);
-  prolong.setArg(4, flags);
-  prolong.setArg(5, bk);
+  setArgs(prolong, p, btv, btw, bs, flags, bk);
   run(prolong, cl::NDRange(f.n));
   expectClose(download<float>(bk, f.n), ref_k, 1e-6, 1e-5, "prolong_from_base");
 }
@@ -646,17 +617,12 @@ TEST(Kernels, RestrictionAveragesTheCurvatureIntegral) {
   cl::Buffer bo = upload(offsets), bt = upload(texels), bw = upload(weights), bh = upload(h),
              br = upload(ratio), bv = upload(ref);
   cl::Kernel k = context().kernel("restrict_to_base");
-  k.setArg(0, bo);
-  k.setArg(1, bt);
-  k.setArg(2, bw);
-  k.setArg(3, bh);
-  k.setArg(4, br);
-  k.setArg(5, cl_uint(2));
-  k.setArg(6, bv);
+  setArgs(k, bo, bt, bw, bh, br, cl_uint(2), bv);
   run(k, cl::NDRange(2));
   const std::vector<float> got = download<float>(bv, 2);
   EXPECT_NEAR(got[0], 3.0f, 1e-5f);
-  EXPECT_NEAR(got[1], (95 * 2.0f + 0.5f - 0.5f + 0.5f - 0.5f + 0.5f) / 100.0f, 1e-5f);
+  // 95 cells of H = 2, and the collapsed five's H a = +0.5, -0.5, +0.5, -0.5, +0.5.
+  EXPECT_NEAR(got[1], (95 * 2.0f + 0.5f) / 100.0f, 1e-5f);
   EXPECT_NEAR(ref[0], got[0], 1e-6f);
   EXPECT_NEAR(ref[1], got[1], 1e-6f);
 }
