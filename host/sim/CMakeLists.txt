@@ -7,6 +7,7 @@ add_library(windworn_sim
   src/simulation_profile.cpp
   src/simulation_inputs.cpp
   src/base_projection.cpp
+  src/thin_parts.cpp
   src/scene.cpp
   src/scene_file.cpp
   src/kernel_params.cpp

@@ -15,6 +15,10 @@ windworn_add_test(test_turntable_video LABEL unit
 windworn_add_test(test_state_stats LABEL unit
   SOURCES test_state_stats.cpp
   LIBS windworn::cli windworn::preprocess)
+# The surface's pieces, the texels across thin parts and the clamp that follows the far side.
+windworn_add_test(test_thin_parts LABEL unit
+  SOURCES test_thin_parts.cpp
+  LIBS windworn::sim)
 windworn_add_test(test_simulation LABEL opencl
   SOURCES test_simulation.cpp
   LIBS windworn::sim windworn::preprocess)

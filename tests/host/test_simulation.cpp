@@ -22,6 +22,7 @@
 #include "windworn/parametric.h"
 #include "windworn/reference.h"
 #include "windworn/simulation.h"
+#include "windworn/thin_parts.h"
 
 namespace windworn {
 namespace {
@@ -526,17 +527,18 @@ TEST(ThinParts, TexelsAreErodedThroughBeforeTheirRaysCross) {
   EXPECT_LT(worst, 2e-3);
   for (int s = 0; s < 8; ++s) sim.step();
   const StateData state = sim.state();
-  size_t through = 0;
+  // A texel eroded through stopped at the limit, or earlier where the texel across the tube
+  // got through first and opened the wall (or its piece fell away): none went past it.
+  size_t at_limit = 0, opened = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!m.valid[i]) continue;
     EXPECT_LE(state.offset.data[i], 0.5f * limited.data[i]);
-    if (state.eroded_through.data[i] != 0.0f) {
-      EXPECT_EQ(state.offset.data[i], 0.5f * limited.data[i]);
-      ++through;
-    }
+    if (state.eroded_through.data[i] != 0.0f)
+      ++(state.offset.data[i] == 0.5f * limited.data[i] ? at_limit : opened);
   }
-  std::printf("eroded through at the rays' crossing: %zu texels\n", through);
-  EXPECT_GT(through, 100u);
+  std::printf("eroded through at the rays' crossing: %zu texels, %zu more opened with them\n",
+              at_limit, opened);
+  EXPECT_GT(at_limit, 100u);
 
   // A thick part is not cut: with the solid 100 deep under every texel (half of it far more
   // than 8 times the depth of the crossing), the clamp is the thickness alone.
@@ -587,13 +589,15 @@ TEST(Determinism, TwoRunsGiveIdenticalMaps) {
 
 /// The mesh pipeline's model of the cube [-1, 1]^3 (12 triangles; its base is simplified to
 /// large triangles on the flat faces and small ones around the rounded edges of the shell).
-ModelBundle cube(int resolution, double direction_smoothing = 0) {
+/// The box [-half, half] (8 corners, 12 triangles) as a mesh file, preprocessed.
+ModelBundle box(const std::array<double, 3>& half, int resolution, double direction_smoothing = 0) {
   const test::TempDir dir("cube");
   {
     std::ofstream off(dir / "cube.off");
     off << "OFF\n8 12 0\n";
     for (int v = 0; v < 8; ++v)
-      off << (v & 1 ? 1 : -1) << ' ' << (v & 2 ? 1 : -1) << ' ' << (v & 4 ? 1 : -1) << '\n';
+      off << (v & 1 ? half[0] : -half[0]) << ' ' << (v & 2 ? half[1] : -half[1]) << ' '
+          << (v & 4 ? half[2] : -half[2]) << '\n';
     const int faces[12][3] = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
                               {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
     for (const auto& f : faces) off << "3 " << f[0] << ' ' << f[1] << ' ' << f[2] << '\n';
@@ -605,6 +609,10 @@ ModelBundle cube(int resolution, double direction_smoothing = 0) {
   o.accept_quality = true;  // at 128^2 a texel spans more than the Hausdorff bar: the curvature
                             // tests do not need the bar
   return preprocessMesh(dir / "cube.off", o);
+}
+
+ModelBundle cube(int resolution, double direction_smoothing = 0) {
+  return box({1, 1, 1}, resolution, direction_smoothing);
 }
 
 /// Distance of a point on the cube [-1, 1]^3 to its nearest edge.
@@ -710,6 +718,65 @@ TEST(Curvature, ACubeErodedWithoutWindRoundsTowardsASphere) {
   for (size_t k = 1; k < psi.size(); ++k) EXPECT_GT(psi[k], psi[k - 1] + 1e-3) << k;
 }
 
+TEST(ThinParts, APlateErodedFromOneSideStandsUntilTheWallIsThinThenOpensOnBothFaces) {
+  // A plate 0.08 thick with the wind on its top face: the lee face below erodes only by the
+  // isotropic part. The top erodes past the plate's middle (half the thickness no longer marks
+  // it through) while the wall left is thicker than kWallBreak of the plate; where it gets that
+  // thin, the top and the face under it open together, a hole through the plate.
+  const double t = 0.08;
+  ModelBundle m = box({1, 1, 0.5 * t}, 256);
+  m.max_displacement = 2.0f;  // the shell depth does not stop the erosion first
+  const size_t n = size_t(m.width) * m.height;
+  const OppositeTexels opposite = findOppositeTexels(m);
+  std::vector<size_t> top;  // the top face's texels away from the rims, and their far texels
+  for (size_t i = 0; i < n; ++i) {
+    const auto p = restPoint(m, i);
+    if (m.valid[i] && m.base_normal.plane(2)[i] > 0.99f && std::abs(p[0]) < 0.7 &&
+        std::abs(p[1]) < 0.7)
+      top.push_back(i);
+  }
+  ASSERT_GT(top.size(), 1000u);
+  size_t paired = 0;
+  for (size_t i : top)
+    if (opposite.texel[i] != kNoOpposite && m.base_normal.plane(2)[opposite.texel[i]] < -0.99f)
+      ++paired;
+  EXPECT_GT(paired, top.size() * 95 / 100);
+
+  Scene scene;
+  scene.wind.from = {0, 0, 1};
+  scene.simulation.model = ErosionModel::Aeolian;
+  scene.simulation.erosion_scale = 1e-4;
+  Simulation sim(context(), m, scene);
+  size_t past_middle = 0, holes = 0, one_sided = 0;
+  double thinnest_standing = 1.0;
+  for (int s = 0; s < 80 && holes < 50; ++s) {
+    sim.step();
+    const StateData state = sim.state();
+    holes = one_sided = 0;
+    for (size_t i : top) {
+      const uint32_t j = opposite.texel[i];
+      if (j == kNoOpposite) continue;
+      const float e_top = state.offset.data[i], e_far = state.offset.data[j];
+      if (state.eroded_through.data[i] != 0.0f) {
+        ++holes;
+        one_sided += state.eroded_through.data[j] == 0.0f;
+        continue;
+      }
+      if (e_top > 0.55 * t) ++past_middle;
+      thinnest_standing =
+          std::min(thinnest_standing, t - double(e_top) - double(std::max(e_far, 0.0f)));
+    }
+  }
+  std::printf(
+      "plate: %zu texel-steps standing past the middle, %zu holes through the plate, "
+      "thinnest wall left standing %.4f (of %.2f)\n",
+      past_middle, holes, thinnest_standing, t);
+  EXPECT_GT(past_middle, 100u);
+  EXPECT_GE(holes, 50u);
+  EXPECT_EQ(one_sided, 0u);
+  EXPECT_GT(thinnest_standing, 0.9 * kWallBreak * t);
+}
+
 class Resume : public ::testing::TestWithParam<ErosionModel> {};
 
 TEST_P(Resume, FromAStateBundleEqualsUninterrupted) {
@@ -739,7 +806,8 @@ TEST_P(Resume, FromAStateBundleEqualsUninterrupted) {
     Simulation second(context(), reread, scene, &state);
     for (int s = 0; s < 3; ++s) second.step();
     EXPECT_EQ(second.stepIndex(), 6);
-    for (const char* name : {"offset", "eroded_total", "deposited_total", "normal", "exposure"}) {
+    for (const char* name : {"offset", "eroded_total", "deposited_total", "normal", "exposure",
+                             "through", "thickness"}) {
       const PlanarImage x = whole.readMap(name), y = second.readMap(name);
       EXPECT_EQ(0, std::memcmp(x.data.data(), y.data.data(), x.data.size() * sizeof(float)))
           << name;

@@ -216,6 +216,10 @@ TEST_F(StateStatsTest, ErodedThroughTexelsAreCountedOnValidTexelsOnly) {
   s.eroded_through.at(0, 7, 5) = 0.5f;  // not above 0.5
   s.eroded_through.at(0, 0, 0) = 1.0f;  // a gutter texel
   EXPECT_EQ(computeStateStats(m, s).eroded_through_texels, 2u);
+  EXPECT_EQ(computeStateStats(m, s).detached_texels, 0u);
+  s.eroded_through.at(0, 8, 5) = 2.0f;  // fell away with its piece
+  EXPECT_EQ(computeStateStats(m, s).eroded_through_texels, 3u);
+  EXPECT_EQ(computeStateStats(m, s).detached_texels, 1u);
   s.eroded_through = PlanarImage();  // an in-memory state without the map
   EXPECT_EQ(computeStateStats(m, s).eroded_through_texels, 0u);
   s.eroded_total = PlanarImage(8, 8, 1);

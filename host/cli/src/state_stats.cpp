@@ -159,7 +159,10 @@ StateStats computeStateStats(const ModelBundle& model, const StateData& state,
     const double area = norm(cross(su, sv));
     r.eroded_volume += double(state.eroded_total.plane(0)[i]) * area;
     r.deposited_volume += double(state.deposited_total.plane(0)[i]) * area;
-    if (has_through && state.eroded_through.plane(0)[i] > 0.5f) ++r.eroded_through_texels;
+    if (has_through && state.eroded_through.plane(0)[i] > 0.5f) {
+      ++r.eroded_through_texels;
+      if (state.eroded_through.plane(0)[i] > 1.5f) ++r.detached_texels;
+    }
   }
   r.net_volume = r.deposited_volume - r.eroded_volume;
 
@@ -286,6 +289,7 @@ nlohmann::json stateStatsJson(const StateStats& r) {
   j["reversed_faces"] = r.reversed_faces;
   j["valid_texels"] = r.valid_texels;
   j["eroded_through_texels"] = r.eroded_through_texels;
+  j["detached_texels"] = r.detached_texels;
   if (r.self_intersections_eroded)
     j["self_intersections"] = {{"uneroded", *r.self_intersections_uneroded},
                                {"eroded", *r.self_intersections_eroded}};
@@ -342,7 +346,8 @@ std::string stateStatsText(const StateStats& r) {
            "{} of {} ({} %)", r.reversed_faces, r.faces,
            g(r.faces ? 100.0 * double(r.reversed_faces) / double(r.faces) : kNaN, "{:.3f}")));
   line("texels eroded through",
-       fmt::format("{} of {} valid texels", r.eroded_through_texels, r.valid_texels));
+       fmt::format("{} of {} valid texels ({} fell away)", r.eroded_through_texels, r.valid_texels,
+                   r.detached_texels));
   if (r.self_intersections_eroded)
     line("self-intersecting face pairs",
          fmt::format("{} uneroded, {} eroded", *r.self_intersections_uneroded,

@@ -177,10 +177,13 @@ constexpr double kCutThinness = 8.0;
 /// valid texels), then, in thin parts (kCutThinness), to twice the depth below the rest surface
 /// at which the texel's rays cross their neighbours' (kFocalFraction of focalDepth, less d0): a
 /// texel that gets there is eroded through rather than folded.
-std::vector<float> limitedThickness(const ModelBundle& model) {
+ThinPartLimits limitedThickness(const ModelBundle& model) {
   const int W = model.width, H = model.height;
   const size_t n = size_t(W) * size_t(H);
-  std::vector<float> t(n, kUnknownThickness);
+  ThinPartLimits out;
+  std::vector<float>& t = out.thickness;
+  t.assign(n, kUnknownThickness);
+  out.cut.assign(n, kUnknownThickness);
   if (model.thickness.data.size() == n) t = model.thickness.data;
   std::vector<float> step(n, 0.0f);  // twice the mean spacing
   for (size_t i = 0; i < n; ++i)
@@ -207,9 +210,9 @@ std::vector<float> limitedThickness(const ModelBundle& model) {
     if (!std::isfinite(focal)) continue;
     const double limit = 2.0 * (kFocalFraction * focal - double(model.displacement.data[i]));
     if (double(t[i]) > kCutThinness * limit) continue;  // a thick part: no cut
-    t[i] = float(std::min(double(t[i]), std::max(limit, 0.0)));
+    out.cut[i] = float(std::max(limit, 0.0));
   }
-  return t;
+  return out;
 }
 
 }  // namespace
@@ -244,24 +247,31 @@ Simulation::Simulation(OpenClContext& cl, const ModelBundle& model, const Scene&
     upload("base_normal", model.base_normal.data.data(), 3 * texels_ * sizeof(float));
     upload("surface_derivatives", model.surface_derivatives.data.data(),
            15 * texels_ * sizeof(float));
-    thickness_ = scene.simulation.thin_parts ? limitedThickness(model)
-                                             : std::vector<float>(texels_, kUnknownThickness);
-    upload("thickness", thickness_.data(), texels_ * sizeof(float));
     if (resume) {
       upload("offset", resume->offset.data.data(), texels_ * sizeof(float));
       upload("eroded_total", resume->eroded_total.data.data(), texels_ * sizeof(float));
       upload("deposited_total", resume->deposited_total.data.data(), texels_ * sizeof(float));
-      if (resume->eroded_through.data.size() == texels_)
-        upload("through", resume->eroded_through.data.data(), texels_ * sizeof(float));
-      else
-        zeros("through", texels_);
       step_ = resume->step;
     } else {
       zeros("offset", texels_);
       zeros("eroded_total", texels_);
       zeros("deposited_total", texels_);
-      zeros("through", texels_);
     }
+    if (resume && resume->eroded_through.data.size() == texels_)
+      through_before_ = resume->eroded_through.data;
+    else
+      through_before_.assign(texels_, 0.0f);
+    upload("through", through_before_.data(), texels_ * sizeof(float));
+    if (scene.simulation.thin_parts) {
+      thin_limits_ = limitedThickness(model);
+      opposite_ = findOppositeTexels(model);
+      pieces_.emplace(model);
+      thinPartClamp(thin_limits_, opposite_,
+                    resume ? resume->offset.data : std::vector<float>(texels_, 0.0f), thickness_);
+    } else {
+      thickness_.assign(texels_, kUnknownThickness);
+    }
+    upload("thickness", thickness_.data(), texels_ * sizeof(float));
     zeros("normal", 3 * texels_);
     zeros("height", 2 * texels_);
     const std::vector<float> ones(texels_, 1.0f);
@@ -518,10 +528,33 @@ void Simulation::step() {
           shelter();
       }
     }
+    updateThinParts();
     // Keep the event list short on long runs: resolve timings every few steps.
     if (pending_.size() > 256) collectTimings();
   } catch (const cl::Error& e) {
     throw Error(fmt::format("simulation step {}: {}", step_, describeClError(e)));
+  }
+}
+
+void Simulation::updateThinParts() {
+  if (!pieces_) return;
+  std::vector<float> through(texels_), offset(texels_);
+  cl_.queue().enqueueReadBuffer(buffer("through"), CL_TRUE, 0, texels_ * sizeof(float),
+                                through.data());
+  cl_.queue().enqueueReadBuffer(buffer("offset"), CL_TRUE, 0, texels_ * sizeof(float),
+                                offset.data());
+  if (through != through_before_) {  // newly eroded through: walls may have opened, pieces split
+    const size_t met = closeMetWalls(thin_limits_, opposite_, thickness_, through_before_, through);
+    const size_t dropped = pieces_->dropDetached(through);
+    if (met + dropped > 0)
+      cl_.queue().enqueueWriteBuffer(buffer("through"), CL_TRUE, 0, texels_ * sizeof(float),
+                                     through.data());
+    through_before_ = std::move(through);
+  }
+  if (opposite_.paired > 0) {
+    thinPartClamp(thin_limits_, opposite_, offset, thickness_);
+    cl_.queue().enqueueWriteBuffer(buffer("thickness"), CL_TRUE, 0, texels_ * sizeof(float),
+                                   thickness_.data());
   }
 }
 
@@ -545,8 +578,11 @@ StateData Simulation::state() const {
   s.deposited_total = readMap("deposited_total");
   s.eroded_through = readMap("through");
   if (model_ == ErosionModel::Aeolian) s.exposure = readMap("exposure");
-  size_t through = 0;
-  for (float v : s.eroded_through.data) through += v != 0.0f;
+  size_t through = 0, detached = 0;
+  for (float v : s.eroded_through.data) {
+    through += v != 0.0f;
+    detached += v == kThroughDetached;
+  }
   std::vector<float> d0(texels_);
   cl_.queue().enqueueReadBuffer(buffer("d0"), CL_TRUE, 0, texels_ * sizeof(float), d0.data());
   s.displacement = PlanarImage(width_, height_, 1);
@@ -561,6 +597,7 @@ StateData Simulation::state() const {
     s.info["shelter_passes_per_step"] = scene_.simulation.dt / shelter_interval_;
   s.info["substeps"] = int64_t(step_) * substeps_;
   s.info["eroded_through_texels"] = through;
+  s.info["detached_texels"] = detached;
   nlohmann::json resolved = {
       {"model", modelName(model_)},
       {"basic_wind", params_.basic_wind},

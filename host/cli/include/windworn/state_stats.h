@@ -57,6 +57,8 @@ struct StateStats {
 
   size_t valid_texels = 0;
   size_t eroded_through_texels = 0;  // valid texels with eroded_through > 0.5
+  size_t detached_texels = 0;        // of those, the ones that fell away (eroded_through > 1.5,
+                                     //   docs/simulation.md, "Thin parts")
 
   // Pairs of faces that intersect other than along what they share (selfIntersections), on the
   // surfaces `windworn export` writes: the model's, and the state's with its holes. Only when

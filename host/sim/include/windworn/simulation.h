@@ -5,6 +5,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "windworn/reference.h"
 #include "windworn/scene.h"
 #include "windworn/simulation_inputs.h"
+#include "windworn/thin_parts.h"
 
 namespace windworn {
 
@@ -38,7 +40,8 @@ class Simulation {
   /// Runs one step: per sub-step erosion_height, write_erosion, refresh, lowpass, add_erosion,
   /// refresh; on the simulated clock (docs/simulation.md, "Stability and time") update_normals,
   /// update_curvature and the curvature at the feature size, then the sheltering pass when due
-  /// (aeolian model, every shelter_interval units of simulated time).
+  /// (aeolian model, every shelter_interval units of simulated time). At the step's end, with
+  /// thin parts on, the pieces erosion cut off fall away (a host pass, dropDetachedPieces).
   void step();
   int stepIndex() const { return step_; }
 
@@ -108,6 +111,10 @@ class Simulation {
   void shelter();  // shelter_clear, shelter_splat, shelter_exposure
   void restrictCurvature();
   void collectTimings() const;
+  /// After a step's kernels, with thin parts on (docs/simulation.md, "Thin parts"): the walls
+  /// whose two sides met are eroded through on both, the pieces erosion cut off fall away, and
+  /// the clamp follows the far sides' erosion. A host pass over the read-back maps.
+  void updateThinParts();
 
   OpenClContext& cl_;
   int width_, height_;
@@ -124,7 +131,13 @@ class Simulation {
   double feature_size_ = 0;
   double shelter_distance_ = 0, shelter_pixel_ = 0;
   int shelter_interval_ = 1;
-  std::vector<float> thickness_;  // what the erosion clamp uses (limitedThickness)
+  std::vector<float> thickness_;  // add_erosion's clamp map as uploaded (thinPartClamp)
+  // With thin parts on: what the clamp is made of, the texels across each thin part, the
+  // surface's pieces, and `through` as the last pass left it.
+  ThinPartLimits thin_limits_;
+  OppositeTexels opposite_;
+  std::optional<SurfacePieces> pieces_;
+  std::vector<float> through_before_;
   BaseProjection projection_;
   Scene scene_;
   WwSimParams params_{};

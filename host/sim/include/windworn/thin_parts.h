@@ -1,0 +1,95 @@
+// Thin parts on the atlas (docs/simulation.md, "Thin parts"): which texel lies across a thin part
+// from which, so that a wall is eroded through where its two sides meet, wherever that is; and
+// which valid texels are connected to which, within a chart and across its seams, so that a piece
+// of a model that erosion cuts off falls away instead of floating in the air.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "windworn/bundle.h"
+
+namespace windworn {
+
+/// What `eroded_through` holds per texel: 0 standing, kThroughEroded where erosion reached the
+/// middle of a thin part (add_erosion), kThroughDetached where the texel's piece was cut off
+/// from the rest of its part and fell away (SurfacePieces). Consumers test > 0.5.
+inline constexpr float kThroughEroded = 1.0f;
+inline constexpr float kThroughDetached = 2.0f;
+
+/// A wall gives way when erosion has thinned it to this fraction of its thickness: its two sides
+/// would otherwise come closer than the texels can keep apart (docs/simulation.md, "Thin parts").
+inline constexpr double kWallBreak = 0.25;
+
+inline constexpr uint32_t kNoOpposite = 0xffffffffu;
+
+/// Per texel, the texel on the far side of the part: where the ray that measured the texel's
+/// thickness (from the rest surface S along -N_B, model.thickness) leaves the solid, the valid
+/// texel whose rest point is nearest, if it lies within twice the two texels' spacings and its
+/// base normal faces back (facing = -N_B(i) . N_B(j) at least 0.5); else kNoOpposite.
+struct OppositeTexels {
+  std::vector<uint32_t> texel;
+  std::vector<float> facing;
+  size_t paired = 0;  // texels with an opposite
+};
+OppositeTexels findOppositeTexels(const ModelBundle& model);
+
+/// What add_erosion's clamp is made of (docs/simulation.md, "Thin parts"): the model's thickness
+/// limited to grow by at most twice the texel spacing from texel to texel, and the cut where the
+/// base's rays cross (twice the depth a texel may erode to there; kUnknownThickness where none).
+struct ThinPartLimits {
+  std::vector<float> thickness, cut;
+};
+
+/// add_erosion's clamp map for the current offsets: a texel stops, eroded through, at half of
+/// it. A texel with no opposite texel stops in the middle of its part, min(thickness, cut); one
+/// with an opposite texel j goes on until the wall left between it and the far side where that
+/// side is now is kWallBreak of the thickness, min(2 ((1 - kWallBreak) thickness -
+/// facing max(offset_j, 0)), cut), never below 0.
+void thinPartClamp(const ThinPartLimits& limits, const OppositeTexels& opposite,
+                   const std::vector<float>& offset, std::vector<float>& clamp);
+
+/// The walls whose two sides met since `before`: the opposite texel of every texel that became
+/// eroded through against the far side (clamp below cut) is marked eroded through too, unless
+/// it already was. Returns how many were marked. Decided on `before` and the texels' marks as
+/// add_erosion left them, so the order of the loop does not matter.
+size_t closeMetWalls(const ThinPartLimits& limits, const OppositeTexels& opposite,
+                     const std::vector<float>& clamp, const std::vector<float>& before,
+                     std::vector<float>& through);
+
+/// The texel graph of a model: a valid texel's neighbours are the valid texels of its 3x3
+/// neighbourhood and, for each gutter texel there, the valid texels the seam table samples it
+/// from (the chart across the seam). Eight-connected, so that only a closed ring of eroded-through
+/// texels cuts a piece off. The model's own pieces (its connected components before erosion:
+/// separate objects of one file, say) are labelled once at construction.
+class SurfacePieces {
+ public:
+  explicit SurfacePieces(const ModelBundle& model);
+
+  /// Marks kThroughDetached every standing texel (through[i] == 0) of a piece that is no longer
+  /// the largest, by rest area |S_u x S_v|, of the standing pieces within its model piece; returns
+  /// how many. `through` holds width * height texels. Ties go to the piece whose first texel
+  /// comes first, so the result depends on `through` alone.
+  size_t dropDetached(std::vector<float>& through) const;
+
+  /// The model's own pieces (connected components of its valid texels).
+  size_t modelPieces() const { return model_pieces_; }
+
+ private:
+  /// Component labels (the smallest texel index of each component, kNone off it) of the valid
+  /// texels standing in `through` (all of them when it is null).
+  std::vector<uint32_t> label(const float* through) const;
+
+  int width_ = 0, height_ = 0;
+  std::vector<uint8_t> valid_;
+  // Across seams: (valid texel, a valid texel that a gutter texel in its 3x3 neighbourhood is
+  // sampled from).
+  std::vector<std::pair<uint32_t, uint32_t>> seam_edges_;
+  std::vector<float> area_;  // rest area |S_u x S_v| per valid texel
+  std::vector<uint32_t> model_label_;
+  size_t model_pieces_ = 0;
+};
+
+}  // namespace windworn

@@ -1,0 +1,191 @@
+// Thin parts on the host (windworn/thin_parts.h): the surface's pieces across seams, the texels
+// across a thin part, the clamp that follows the far side, and the walls whose sides met.
+#include <gtest/gtest.h>
+
+#include <vector>
+
+#include "windworn/bundle.h"
+#include "windworn/thin_parts.h"
+
+namespace windworn {
+namespace {
+
+constexpr double kTexel = 0.01;
+
+/// Two charts side by side in a 24 x 12 atlas, each 8 x 8 texels (A: x 2..9, B: x 14..21, rows
+/// 2..9), their points one texel apart on a regular grid. `slab`: B lies `depth` under A facing
+/// down, texel (14 + k, y) under (2 + k, y), like the two faces of a plate; else B continues A in
+/// the plane, texel (14 + k, y) at the grid position 8 + k. With `seam`, the gutter columns
+/// between them (x 10 and 13) sample the chart across: x 10 (right of A's x 9) takes B's x 14,
+/// x 13 (left of B's x 14) takes A's x 9, as the atlas's seam table does for an edge the two
+/// charts share in the plane.
+ModelBundle twoCharts(bool seam, bool slab, double depth = 0.05) {
+  ModelBundle m = allocateModel(24, 12, 2);
+  m.bbox = {{0.0, 0.0, -depth}, {0.2, 0.1, 0.0}};
+  auto set = [&](int x, int y, double px, double py, double pz, double nz) {
+    m.base_position.at(0, x, y) = float(px);
+    m.base_position.at(1, x, y) = float(py);
+    m.base_position.at(2, x, y) = float(pz);
+    m.base_normal.at(2, x, y) = float(nz);
+    m.surface_derivatives.at(0, x, y) = float(kTexel);
+    m.surface_derivatives.at(4, x, y) = float(kTexel);
+    m.thickness.at(0, x, y) = slab ? float(depth) : kUnknownThickness;
+  };
+  for (int y = 2; y < 10; ++y)
+    for (int k = 0; k < 8; ++k) {
+      set(2 + k, y, k * kTexel, y * kTexel, 0.0, 1.0);
+      if (slab)
+        set(14 + k, y, k * kTexel, y * kTexel, -depth, -1.0);
+      else
+        set(14 + k, y, (8 + k) * kTexel, y * kTexel, 0.0, 1.0);
+      m.valid[size_t(y) * 24 + size_t(2 + k)] = 1;
+      m.valid[size_t(y) * 24 + size_t(14 + k)] = 1;
+    }
+  if (seam)
+    for (int y = 2; y < 10; ++y) {
+      SeamEntry a, b;
+      a.dst = uint32_t(y * 24 + 10);
+      a.src[0] = a.src[1] = a.src[2] = a.src[3] = uint32_t(y * 24 + 14);
+      a.weight[0] = 1.0f;
+      b.dst = uint32_t(y * 24 + 13);
+      b.src[0] = b.src[1] = b.src[2] = b.src[3] = uint32_t(y * 24 + 9);
+      b.weight[0] = 1.0f;
+      m.seams.push_back(a);
+      m.seams.push_back(b);
+    }
+  return m;
+}
+
+size_t at(int x, int y) {
+  return size_t(y) * 24 + size_t(x);
+}
+
+size_t countValue(const std::vector<float>& v, float value) {
+  size_t c = 0;
+  for (float x : v) c += x == value;
+  return c;
+}
+
+TEST(SurfacePieces, AnIslandInsideARingFallsAway) {
+  const ModelBundle m = twoCharts(true, false);
+  const SurfacePieces pieces(m);
+  EXPECT_EQ(pieces.modelPieces(), 1u);  // the seam joins the charts
+  std::vector<float> through(m.valid.size(), 0.0f);
+  // A ring of eroded-through texels around A's 2 x 2 centre (x 5..6, y 5..6).
+  for (int y = 4; y <= 7; ++y)
+    for (int x = 4; x <= 7; ++x)
+      if (x == 4 || x == 7 || y == 4 || y == 7) through[at(x, y)] = kThroughEroded;
+  const std::vector<float> ring = through;
+  EXPECT_EQ(pieces.dropDetached(through), 4u);
+  for (int y = 5; y <= 6; ++y)
+    for (int x = 5; x <= 6; ++x) EXPECT_EQ(through[at(x, y)], kThroughDetached);
+  EXPECT_EQ(countValue(through, kThroughEroded), countValue(ring, kThroughEroded));
+  EXPECT_EQ(countValue(through, kThroughDetached), 4u);
+
+  // One texel of the ring left standing: the centre hangs on by it (diagonal neighbours count).
+  std::vector<float> open = ring;
+  open[at(7, 7)] = 0.0f;
+  EXPECT_EQ(pieces.dropDetached(open), 0u);
+  EXPECT_EQ(open, [&] {
+    std::vector<float> r = ring;
+    r[at(7, 7)] = 0.0f;
+    return r;
+  }());
+}
+
+TEST(SurfacePieces, SeamsCarryTheConnectionToTheChartAcross) {
+  // A cut through chart A at x 7 leaves 5 columns left of it and 2 right of it. Across the seam
+  // the 2 columns hold on to chart B (8 columns): the 5 fall away. Without the seam the charts
+  // are two separate objects, each keeping its larger piece: then the 2 columns fall away.
+  for (const bool seam : {true, false}) {
+    const ModelBundle m = twoCharts(seam, false);
+    const SurfacePieces pieces(m);
+    EXPECT_EQ(pieces.modelPieces(), seam ? 1u : 2u);
+    std::vector<float> through(m.valid.size(), 0.0f);
+    for (int y = 2; y < 10; ++y) through[at(7, y)] = kThroughEroded;
+    const size_t dropped = pieces.dropDetached(through);
+    EXPECT_EQ(dropped, seam ? 5u * 8u : 2u * 8u) << "seam " << seam;
+    const int fallen_x = seam ? 2 : 8, standing_x = seam ? 8 : 2;
+    EXPECT_EQ(through[at(fallen_x, 5)], kThroughDetached) << "seam " << seam;
+    EXPECT_EQ(through[at(standing_x, 5)], 0.0f) << "seam " << seam;
+    EXPECT_EQ(through[at(16, 5)], 0.0f) << "seam " << seam;  // chart B stands either way
+  }
+}
+
+TEST(SurfacePieces, SeparateObjectsOfOneModelAllStand) {
+  const ModelBundle m = twoCharts(false, false);
+  const SurfacePieces pieces(m);
+  std::vector<float> through(m.valid.size(), 0.0f);
+  EXPECT_EQ(pieces.dropDetached(through), 0u);
+  // Chart A almost gone: its last texel is still the largest piece of its object.
+  for (int y = 2; y < 10; ++y)
+    for (int x = 2; x < 10; ++x) through[at(x, y)] = kThroughEroded;
+  through[at(9, 9)] = 0.0f;
+  EXPECT_EQ(pieces.dropDetached(through), 0u);
+  EXPECT_EQ(through[at(9, 9)], 0.0f);
+}
+
+TEST(OppositeTexels, PairTheTwoFacesOfAPlate) {
+  const ModelBundle m = twoCharts(false, true);
+  const OppositeTexels opposite = findOppositeTexels(m);
+  EXPECT_EQ(opposite.paired, 2u * 64u);
+  for (int y = 2; y < 10; ++y)
+    for (int k = 0; k < 8; ++k) {
+      EXPECT_EQ(opposite.texel[at(2 + k, y)], at(14 + k, y));
+      EXPECT_EQ(opposite.texel[at(14 + k, y)], at(2 + k, y));
+      EXPECT_FLOAT_EQ(opposite.facing[at(2 + k, y)], 1.0f);
+    }
+
+  // Thicker than the plate: the exit lies in the air, nothing is paired.
+  ModelBundle thick = twoCharts(false, true);
+  for (float& t : thick.thickness.data) t = 0.5f;
+  EXPECT_EQ(findOppositeTexels(thick).paired, 0u);
+  // The far face turned the same way: A's exits land on B's texels, which do not face back
+  // (and B's exits, below B, find nothing).
+  ModelBundle same = twoCharts(false, true);
+  for (int y = 2; y < 10; ++y)
+    for (int k = 0; k < 8; ++k) same.base_normal.at(2, 14 + k, y) = 1.0f;
+  EXPECT_EQ(findOppositeTexels(same).paired, 0u);
+}
+
+TEST(ThinPartClamp, FollowsTheFarSideAndClosesTheWallWhereTheSidesMet) {
+  const double t = 0.05;
+  const ModelBundle m = twoCharts(false, true, t);
+  const OppositeTexels opposite = findOppositeTexels(m);
+  const size_t n = m.valid.size();
+  ThinPartLimits limits;
+  limits.thickness = m.thickness.data;
+  limits.cut.assign(n, kUnknownThickness);
+  limits.cut[at(3, 3)] = 0.02f;  // the rays cross shallow under this one texel
+  std::vector<float> offset(n, 0.0f), clamp;
+
+  // Nothing eroded yet: each side may go on until a quarter of the plate is left.
+  thinPartClamp(limits, opposite, offset, clamp);
+  EXPECT_NEAR(clamp[at(5, 5)], 2 * (1 - kWallBreak) * t, 1e-7);
+  EXPECT_FLOAT_EQ(clamp[at(3, 3)], 0.02f);
+  // The far side eroded by 0.01 (and one far texel gained soil, which does not count).
+  offset[at(17, 5)] = 0.01f;
+  offset[at(18, 5)] = -0.01f;
+  thinPartClamp(limits, opposite, offset, clamp);
+  EXPECT_NEAR(clamp[at(5, 5)], 2 * ((1 - kWallBreak) * t - 0.01), 1e-7);
+  EXPECT_NEAR(clamp[at(6, 5)], 2 * (1 - kWallBreak) * t, 1e-7);
+  // A texel with no far side stops in the middle, as before.
+  thinPartClamp(limits, OppositeTexels{}, offset, clamp);
+  EXPECT_FLOAT_EQ(clamp[at(5, 5)], float(t));
+
+  // Texel (5, 5) reached the far side, (3, 3) the crossing of its rays, (6, 6) was through
+  // before: only the far side of (5, 5) opens with it.
+  thinPartClamp(limits, opposite, offset, clamp);
+  std::vector<float> before(n, 0.0f), through(n, 0.0f);
+  before[at(6, 6)] = through[at(6, 6)] = kThroughEroded;
+  through[at(5, 5)] = kThroughEroded;
+  through[at(3, 3)] = kThroughEroded;
+  EXPECT_EQ(closeMetWalls(limits, opposite, clamp, before, through), 1u);
+  EXPECT_EQ(through[at(17, 5)], kThroughEroded);
+  EXPECT_EQ(through[at(15, 3)], 0.0f);
+  EXPECT_EQ(through[at(18, 6)], 0.0f);
+  EXPECT_EQ(countValue(through, kThroughEroded), 4u);
+}
+
+}  // namespace
+}  // namespace windworn
