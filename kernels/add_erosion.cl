@@ -1,11 +1,12 @@
 /* add_erosion: updates the displacement map with the filtered erosion map (seed §3.4 step 4).
  * Eroding moves the surface inward: d = d0 + offset grows by E, clamped to [0, max_displacement]
- * (never above the base shell, never through the shell depth) and never past half the part's
- * thickness under the texel (the model's thickness map, limited by the host to grow by at most
- * twice the texel spacing per texel), where the two sides of a thin part
- * meet: a texel that reaches it is eroded through and stays as it is (docs/simulation.md,
- * "Thin parts"). Accumulates what was actually removed and deposited. Valid texels only
- * (gutters are refreshed afterwards). */
+ * (never above the base shell, never through the shell depth) and never past half the clamp
+ * map `thickness`, which the host sets from the model's thickness map after every step (a thin
+ * part's wall left at a quarter of its thickness to the far side as it is now, the part's
+ * middle where no far side was found, short of where the texel's rays cross): a texel that
+ * reaches it is eroded through and stays as it is (docs/simulation.md, "Thin parts").
+ * Accumulates what was actually removed and deposited. Valid texels only (gutters are
+ * refreshed afterwards). */
 #include "common.cl"
 
 __kernel void add_erosion(__constant WwSimParams* params, __global const float* filtered,

@@ -476,12 +476,16 @@ TEST(ThinParts, ErosionStopsWhereTheTwoSidesMeetAndMarksTheTexels) {
   // The clamp uses the thickness limited to grow by twice the texel spacing per texel, so the
   // band's rim tapers instead of ending in a cliff.
   const PlanarImage limited = sim.readMap("thickness");
-  size_t through = 0, rim = 0, elsewhere = 0;
+  // (Texels that broke off the band's rims with a strand, marked kThroughDetached, stopped where
+  // they were.)
+  size_t through = 0, rim = 0, elsewhere = 0, detached = 0;
   for (size_t i = 0; i < n; ++i) {
     if (!m.valid[i]) continue;
     EXPECT_LE(limited.data[i], m.thickness.data[i]);
     EXPECT_LE(state.offset.data[i], 0.5f * limited.data[i]);
-    if (state.eroded_through.data[i] != 0.0f) {
+    if (state.eroded_through.data[i] == kThroughDetached) {
+      ++detached;
+    } else if (state.eroded_through.data[i] != 0.0f) {
       EXPECT_EQ(state.offset.data[i], 0.5f * limited.data[i]);
       if (m.thickness.data[i] == 0.02f)
         ++through;
@@ -493,9 +497,12 @@ TEST(ThinParts, ErosionStopsWhereTheTwoSidesMeetAndMarksTheTexels) {
   }
   EXPECT_GT(through, thin / 2);
   EXPECT_EQ(elsewhere, 0u);
-  std::printf("eroded through: %zu texels of the thin band, %zu on its tapered rim\n", through,
-              rim);
-  EXPECT_EQ(state.info["eroded_through_texels"].get<size_t>(), through);
+  std::printf(
+      "eroded through: %zu texels of the thin band, %zu on its tapered rim, %zu broke off\n",
+      through, rim, detached);
+  EXPECT_LT(detached, through / 10);
+  EXPECT_EQ(state.info["eroded_through_texels"].get<size_t>(), through + rim + detached);
+  EXPECT_EQ(state.info["detached_texels"].get<size_t>(), detached);
 }
 
 TEST(ThinParts, TexelsAreErodedThroughBeforeTheirRaysCross) {

@@ -4,6 +4,7 @@
 
 #include <vector>
 
+#include "test_models.h"
 #include "windworn/bundle.h"
 #include "windworn/thin_parts.h"
 
@@ -123,6 +124,47 @@ TEST(SurfacePieces, SeparateObjectsOfOneModelAllStand) {
   through[at(9, 9)] = 0.0f;
   EXPECT_EQ(pieces.dropDetached(through), 0u);
   EXPECT_EQ(through[at(9, 9)], 0.0f);
+}
+
+std::vector<uint32_t> marked(const std::vector<float>& through) {
+  std::vector<uint32_t> m;
+  for (size_t i = 0; i < through.size(); ++i)
+    if (through[i] != 0.0f) m.push_back(uint32_t(i));
+  return m;
+}
+
+TEST(SurfacePieces, StrandsBreakOffAndCornersRoundByOneTexel) {
+  // A 20 x 20 patch (texels 2..21, clamped gutters) with holes away from its border.
+  const ModelBundle m = testing::flatPatch(24);
+  const SurfacePieces pieces(m);
+  auto hole = [&](int x0, int x1, int y0, int y1, std::vector<float>& through) {
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x) through[at(x, y)] = kThroughEroded;
+  };
+  // A square hole with a strand one texel wide across it (row 10): the strand breaks off texel
+  // by texel, its ends last (each held by the rim and what is left of the strand); a straight
+  // rim holds (five neighbours each), and so do the rim's corners around the hole (seven).
+  std::vector<float> strand(m.valid.size(), 0.0f);
+  hole(6, 15, 6, 15, strand);
+  for (int x = 6; x <= 15; ++x) strand[at(x, 10)] = 0.0f;
+  EXPECT_EQ(pieces.peelStrands(strand, marked(strand)), 10u);
+  for (int x = 6; x <= 15; ++x) EXPECT_EQ(strand[at(x, 10)], kThroughDetached) << x;
+  EXPECT_EQ(strand[at(5, 10)], 0.0f);
+  EXPECT_EQ(strand[at(5, 5)], 0.0f);
+
+  // An L-shaped hole: the material's corner inside the L, held by three, breaks off; the texels
+  // beside it, held by four, do not.
+  std::vector<float> corner(m.valid.size(), 0.0f);
+  hole(12, 17, 6, 17, corner);
+  hole(6, 17, 12, 17, corner);
+  EXPECT_EQ(pieces.peelStrands(corner, marked(corner)), 1u);
+  EXPECT_EQ(corner[at(11, 11)], kThroughDetached);
+  EXPECT_EQ(corner[at(10, 11)], 0.0f);
+  // Only the texels around those listed as changed are looked at.
+  std::vector<float> unlisted(m.valid.size(), 0.0f);
+  hole(12, 17, 6, 17, unlisted);
+  hole(6, 17, 12, 17, unlisted);
+  EXPECT_EQ(pieces.peelStrands(unlisted, {uint32_t(at(17, 17))}), 0u);
 }
 
 TEST(OppositeTexels, PairTheTwoFacesOfAPlate) {

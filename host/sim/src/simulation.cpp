@@ -170,13 +170,13 @@ constexpr double kFocalFraction = 0.95;
 /// cut would open slits into the solid (docs/simulation.md, "Thin parts").
 constexpr double kCutThinness = 8.0;
 
-/// The thickness the erosion clamp uses (docs/simulation.md, "Thin parts"): the model's,
-/// limited so that it grows by at most twice the texel spacing from texel to texel (the clamp
-/// at half of it then has no cliff steeper than 45 degrees where the bake's rays exit
-/// different parts from neighbouring texels; two raster passes of a chamfer transform over the
-/// valid texels), then, in thin parts (kCutThinness), to twice the depth below the rest surface
-/// at which the texel's rays cross their neighbours' (kFocalFraction of focalDepth, less d0): a
-/// texel that gets there is eroded through rather than folded.
+/// What the erosion clamp is made of (docs/simulation.md, "Thin parts"; thinPartClamp combines
+/// them): the model's thickness, limited so that it grows by at most twice the texel spacing
+/// from texel to texel (the clamp then has no cliff steeper than 45 degrees where the bake's
+/// rays exit different parts from neighbouring texels; two raster passes of a chamfer transform
+/// over the valid texels); and, in thin parts (kCutThinness), the cut at twice the depth below
+/// the rest surface at which the texel's rays cross their neighbours' (kFocalFraction of
+/// focalDepth, less d0): a texel that gets there is eroded through rather than folded.
 ThinPartLimits limitedThickness(const ModelBundle& model) {
   const int W = model.width, H = model.height;
   const size_t n = size_t(W) * size_t(H);
@@ -545,7 +545,10 @@ void Simulation::updateThinParts() {
                                 offset.data());
   if (through != through_before_) {  // newly eroded through: walls may have opened, pieces split
     const size_t met = closeMetWalls(thin_limits_, opposite_, thickness_, through_before_, through);
-    const size_t dropped = pieces_->dropDetached(through);
+    std::vector<uint32_t> changed;
+    for (size_t i = 0; i < texels_; ++i)
+      if (through[i] != through_before_[i]) changed.push_back(uint32_t(i));
+    const size_t dropped = pieces_->peelStrands(through, changed) + pieces_->dropDetached(through);
     if (met + dropped > 0)
       cl_.queue().enqueueWriteBuffer(buffer("through"), CL_TRUE, 0, texels_ * sizeof(float),
                                      through.data());

@@ -173,6 +173,17 @@ SurfacePieces::SurfacePieces(const ModelBundle& model)
               seam_edges_.emplace_back(uint32_t(i), e.src[k]);
         }
     }
+  gutter_tap_.assign(n, kNoOpposite);
+  for (size_t j = 0; j < n; ++j) {
+    if (seam_of[j] < 0) continue;
+    const SeamEntry& e = model.seams[size_t(seam_of[j])];
+    float best = 0.0f;
+    for (int k = 0; k < 4; ++k)
+      if (e.weight[k] > best && e.src[k] < n && valid_[e.src[k]]) {
+        best = e.weight[k];
+        gutter_tap_[j] = e.src[k];
+      }
+  }
   area_.assign(n, 0.0f);
   const PlanarImage& sd = model.surface_derivatives;
   if (sd.data.size() >= 6 * n)
@@ -212,6 +223,56 @@ std::vector<uint32_t> SurfacePieces::label(const float* through) const {
   for (size_t i = 0; i < n; ++i)
     if (parent[i] != kNone) parent[i] = find(parent, uint32_t(i));
   return parent;
+}
+
+size_t SurfacePieces::peelStrands(std::vector<float>& through,
+                                  const std::vector<uint32_t>& changed) const {
+  const size_t n = valid_.size(), w = size_t(width_), h = size_t(height_);
+  if (through.size() != n) return 0;
+  auto standing = [&](size_t j) { return valid_[j] && through[j] == 0.0f; };
+  // The distinct texels holding i, its 3x3 neighbourhood with gutters read across, into `out`.
+  std::vector<uint32_t> out;
+  auto neighbours = [&](size_t i) {
+    out.clear();
+    const size_t x = i % w, y = i / w;
+    for (size_t ny = y > 0 ? y - 1 : 0; ny <= std::min(y + 1, h - 1); ++ny)
+      for (size_t nx = x > 0 ? x - 1 : 0; nx <= std::min(x + 1, w - 1); ++nx) {
+        const size_t j = ny * w + nx;
+        if (j == i) continue;
+        if (valid_[j])
+          out.push_back(uint32_t(j));
+        else if (gutter_tap_[j] != kNoOpposite && gutter_tap_[j] != i)
+          out.push_back(gutter_tap_[j]);
+      }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+  };
+  std::vector<uint32_t> queue;
+  std::vector<uint8_t> queued(n, 0);
+  auto enqueue = [&](uint32_t j) {
+    if (standing(j) && !queued[j]) queued[j] = 1, queue.push_back(j);
+  };
+  for (uint32_t c : changed) {
+    if (c >= n || !valid_[c]) continue;
+    neighbours(c);
+    for (uint32_t j : out) enqueue(j);
+  }
+  size_t peeled = 0;
+  while (!queue.empty()) {
+    const uint32_t i = queue.back();
+    queue.pop_back();
+    queued[i] = 0;
+    if (!standing(i)) continue;
+    neighbours(i);
+    int hold = 0;
+    for (uint32_t j : out) hold += standing(j);
+    if (hold > kStrandHold) continue;
+    through[i] = kThroughDetached;
+    ++peeled;
+    const std::vector<uint32_t> around = out;
+    for (uint32_t j : around) enqueue(j);
+  }
+  return peeled;
 }
 
 size_t SurfacePieces::dropDetached(std::vector<float>& through) const {

@@ -72,7 +72,9 @@ struct State {
 void updateGeometry(State& s);
 /// One whole step in the device's order: per sub-step the six kernels and both gutter
 /// refreshes, every geometry_interval sub-steps and at the step's end the curvature update,
-/// followed by sheltering where shelterDue says so.
+/// followed by sheltering where shelterDue says so. The kernels only: the host passes over thin
+/// parts that end Simulation::step (the clamp following the far side, the walls and pieces
+/// that open or fall away) are not mirrored, so `thickness` stays as the state was made.
 void step(State& s);
 /// Whether the sheltering pass runs after the curvature update that ends sub-step `sub`
 /// (0-based) of step `step` (1-based; updates end every `geometry_interval`-th sub-step and the

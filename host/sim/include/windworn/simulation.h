@@ -41,7 +41,7 @@ class Simulation {
   /// refresh; on the simulated clock (docs/simulation.md, "Stability and time") update_normals,
   /// update_curvature and the curvature at the feature size, then the sheltering pass when due
   /// (aeolian model, every shelter_interval units of simulated time). At the step's end, with
-  /// thin parts on, the pieces erosion cut off fall away (a host pass, dropDetachedPieces).
+  /// thin parts on, the host passes of updateThinParts.
   void step();
   int stepIndex() const { return step_; }
 

@@ -13,9 +13,10 @@
 
 namespace windworn {
 
-/// What `eroded_through` holds per texel: 0 standing, kThroughEroded where erosion reached the
-/// middle of a thin part (add_erosion), kThroughDetached where the texel's piece was cut off
-/// from the rest of its part and fell away (SurfacePieces). Consumers test > 0.5.
+/// What `eroded_through` holds per texel: 0 standing, kThroughEroded where erosion took the
+/// texel to its limit in a thin part (add_erosion) or opened the wall under it (closeMetWalls),
+/// kThroughDetached where the texel's piece or strand lost its hold on the model and fell away
+/// (SurfacePieces). Consumers test > 0.5.
 inline constexpr float kThroughEroded = 1.0f;
 inline constexpr float kThroughDetached = 2.0f;
 
@@ -74,6 +75,14 @@ class SurfacePieces {
   /// comes first, so the result depends on `through` alone.
   size_t dropDetached(std::vector<float>& through) const;
 
+  /// Strands and spurs break off: a standing texel next to texels marked in `through` that is
+  /// held by at most kStrandHold standing neighbours of its eight (a gutter position counts as
+  /// the texel across the seam it mostly samples) is marked kThroughDetached, and so on until
+  /// none is (the rest is the unique fixpoint, whatever the order). Looks only around the texels
+  /// listed in `changed` (those marked since the last call). Returns how many it marked.
+  size_t peelStrands(std::vector<float>& through, const std::vector<uint32_t>& changed) const;
+  static constexpr int kStrandHold = 3;
+
   /// The model's own pieces (connected components of its valid texels).
   size_t modelPieces() const { return model_pieces_; }
 
@@ -87,6 +96,9 @@ class SurfacePieces {
   // Across seams: (valid texel, a valid texel that a gutter texel in its 3x3 neighbourhood is
   // sampled from).
   std::vector<std::pair<uint32_t, uint32_t>> seam_edges_;
+  // Per gutter texel, the valid texel it takes most of its value from (kNoOpposite elsewhere):
+  // a gutter position counts as that one neighbour when a texel's hold is counted.
+  std::vector<uint32_t> gutter_tap_;
   std::vector<float> area_;  // rest area |S_u x S_v| per valid texel
   std::vector<uint32_t> model_label_;
   size_t model_pieces_ = 0;
