@@ -214,6 +214,52 @@ void appendRaw(std::string& s, const void* p, size_t n) {
   s.append(static_cast<const char*>(p), n);
 }
 
+/// Vertex components of `faces` (those with keep[f], or all when `keep` is null) by union-find:
+/// per face, its component's smallest vertex index.
+std::vector<uint32_t> faceComponents(const std::vector<std::array<uint32_t, 3>>& faces,
+                                     size_t vertices, const std::vector<uint8_t>* keep) {
+  std::vector<uint32_t> parent(vertices);
+  for (size_t v = 0; v < vertices; ++v) parent[v] = uint32_t(v);
+  auto find = [&](uint32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (size_t f = 0; f < faces.size(); ++f) {
+    if (keep && !(*keep)[f]) continue;
+    for (int k = 1; k < 3; ++k) {
+      const uint32_t a = find(faces[f][0]), b = find(faces[f][size_t(k)]);
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  }
+  std::vector<uint32_t> component(faces.size());
+  for (size_t f = 0; f < faces.size(); ++f) component[f] = find(faces[f][0]);
+  return component;
+}
+
+/// With holes: the kept faces no longer joined to the largest kept part (by face count) of their
+/// piece of the whole surface are dropped too, as the simulation drops what holes cut off
+/// (docs/simulation.md, "Thin parts"): faces over texels the atlas holds only diagonally or
+/// across a seam, which would float as specks. A separate object of the model keeps its largest
+/// part.
+void dropCutOff(const std::vector<std::array<uint32_t, 3>>& faces, size_t vertices,
+                std::vector<uint8_t>& drop) {
+  std::vector<uint8_t> keep(faces.size());
+  for (size_t f = 0; f < faces.size(); ++f) keep[f] = !drop[f];
+  const std::vector<uint32_t> whole = faceComponents(faces, vertices, nullptr);
+  const std::vector<uint32_t> part = faceComponents(faces, vertices, &keep);
+  std::vector<uint32_t> size(vertices, 0), best(vertices, UINT32_MAX);
+  for (size_t f = 0; f < faces.size(); ++f)
+    if (keep[f]) ++size[part[f]];
+  for (size_t f = 0; f < faces.size(); ++f) {
+    if (!keep[f]) continue;
+    uint32_t& b = best[whole[f]];
+    if (b == UINT32_MAX || size[part[f]] > size[b] || (size[part[f]] == size[b] && part[f] < b))
+      b = part[f];
+  }
+  for (size_t f = 0; f < faces.size(); ++f)
+    if (keep[f] && part[f] != best[whole[f]]) drop[f] = 1;
+}
+
 }  // namespace
 
 SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displacement,
@@ -461,6 +507,7 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
       if (change == 0) break;
     }
   }
+  if (holes) dropCutOff(out.faces, out.positions.size(), drop);
   // Normals: area-weighted over the kept faces; a vertex only dropped faces used keeps the
   // normal of the whole surface.
   std::vector<glm::dvec3> n(out.positions.size(), glm::dvec3{0, 0, 0});

@@ -344,6 +344,41 @@ TEST_F(ExportTest, ErodedThroughTexelsBecomeHoles) {
   EXPECT_THROW(displacedSurface(m, nullptr, {}, &small), InputError);
 }
 
+TEST_F(ExportTest, WhatHolesCutOffIsLeftOut) {
+  // A ring of eroded-through texels two wide (x, y in 8..15) around an island (10..13) on the
+  // flat patch: the island's faces no longer touch the rest and are left out with the ring's,
+  // as the simulation lets the piece fall away. With a gap in the ring they stay.
+  const int size = 32;
+  const double texel = 0.01;
+  const ModelBundle m = testing::flatPatch(size, texel);
+  const SurfaceMesh full = displacedSurface(m);
+  auto islandFaces = [&](const SurfaceMesh& s) {
+    size_t inside = 0;
+    for (const auto& f : s.faces) {
+      double tx = 0, ty = 0;
+      for (uint32_t v : f) {
+        tx += s.positions[v][0] / (3 * texel);
+        ty += s.positions[v][1] / (3 * texel);
+      }
+      inside += tx > 10 && tx < 13 && ty > 10 && ty < 13;
+    }
+    return inside;
+  };
+  ASSERT_GT(islandFaces(full), 10u);
+  for (const bool gap : {false, true}) {
+    PlanarImage through(size, size, 1, 0.0f);
+    for (int y = 8; y <= 15; ++y)
+      for (int x = 8; x <= 15; ++x)
+        if (x < 10 || x > 13 || y < 10 || y > 13) through.at(0, x, y) = 1.0f;
+    if (gap)
+      for (int x = 8; x <= 9; ++x)
+        for (int y = 11; y <= 12; ++y) through.at(0, x, y) = 0.0f;
+    const SurfaceMesh holed = displacedSurface(m, nullptr, {}, &through);
+    EXPECT_EQ(islandFaces(holed), gap ? islandFaces(full) : 0u) << "gap " << gap;
+    EXPECT_GT(holed.faces.size(), full.faces.size() / 2) << "gap " << gap;
+  }
+}
+
 TEST_F(ExportTest, StatesExportTheirHolesAndOnlyThem) {
   const ModelBundle& m = *torus_;
   const fs::path model_dir = dir_ / "holes-model";
