@@ -227,6 +227,18 @@ TEST(ThinPartClamp, FollowsTheFarSideAndClosesTheWallWhereTheSidesMet) {
   EXPECT_EQ(through[at(15, 3)], 0.0f);
   EXPECT_EQ(through[at(18, 6)], 0.0f);
   EXPECT_EQ(countValue(through, kThroughEroded), 4u);
+
+  // The faces' grids differ, so the pairing need not be one to one: a far texel whose own
+  // opposite is elsewhere, but which is the opposite of (5, 5), opens with it too.
+  OppositeTexels skew = opposite;
+  skew.texel[at(16, 4)] = uint32_t(at(5, 5));
+  skew.facing[at(16, 4)] = 1.0f;
+  indexOpposites(skew);
+  std::vector<float> skewed(n, 0.0f);
+  skewed[at(5, 5)] = kThroughEroded;
+  EXPECT_EQ(closeMetWalls(limits, skew, clamp, std::vector<float>(n, 0.0f), skewed), 2u);
+  EXPECT_EQ(skewed[at(17, 5)], kThroughEroded);
+  EXPECT_EQ(skewed[at(16, 4)], kThroughEroded);
 }
 
 }  // namespace

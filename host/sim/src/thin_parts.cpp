@@ -109,7 +109,20 @@ OppositeTexels findOppositeTexels(const ModelBundle& model) {
     out.facing[i] = float(facing);
     ++out.paired;
   }
+  indexOpposites(out);
   return out;
+}
+
+void indexOpposites(OppositeTexels& o) {
+  const size_t n = o.texel.size();
+  o.from_offsets.assign(n + 1, 0);
+  for (size_t i = 0; i < n; ++i)
+    if (o.texel[i] != kNoOpposite) ++o.from_offsets[o.texel[i] + 1];
+  for (size_t j = 0; j < n; ++j) o.from_offsets[j + 1] += o.from_offsets[j];
+  o.from.resize(o.from_offsets[n]);
+  std::vector<uint32_t> cursor(o.from_offsets.begin(), o.from_offsets.end() - 1);
+  for (size_t i = 0; i < n; ++i)
+    if (o.texel[i] != kNoOpposite) o.from[cursor[o.texel[i]]++] = uint32_t(i);
 }
 
 void thinPartClamp(const ThinPartLimits& limits, const OppositeTexels& opposite,
@@ -138,9 +151,13 @@ size_t closeMetWalls(const ThinPartLimits& limits, const OppositeTexels& opposit
   std::vector<uint32_t> far;
   for (size_t i = 0; i < n; ++i) {
     const uint32_t j = opposite.texel[i];
-    if (j != kNoOpposite && through[i] == kThroughEroded && before[i] == 0.0f &&
-        clamp[i] < limits.cut[i])
-      far.push_back(j);
+    if (j == kNoOpposite || through[i] != kThroughEroded || before[i] != 0.0f ||
+        !(clamp[i] < limits.cut[i]))
+      continue;
+    far.push_back(j);
+    if (opposite.from_offsets.size() == n + 1)
+      for (uint32_t k = opposite.from_offsets[i]; k < opposite.from_offsets[i + 1]; ++k)
+        far.push_back(opposite.from[k]);
   }
   size_t marked = 0;
   for (uint32_t j : far)

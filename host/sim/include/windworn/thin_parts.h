@@ -34,8 +34,14 @@ struct OppositeTexels {
   std::vector<uint32_t> texel;
   std::vector<float> facing;
   size_t paired = 0;  // texels with an opposite
+  // The other way round (CSR): the texels whose opposite texel is j are
+  // from[from_offsets[j] .. from_offsets[j + 1]). The faces' texel grids differ, so the
+  // pairing is not one to one.
+  std::vector<uint32_t> from_offsets, from;
 };
 OppositeTexels findOppositeTexels(const ModelBundle& model);
+/// Fills `from_offsets` and `from` from `texel` (findOppositeTexels does).
+void indexOpposites(OppositeTexels& opposite);
 
 /// What add_erosion's clamp is made of (docs/simulation.md, "Thin parts"): the model's thickness
 /// limited to grow by at most twice the texel spacing from texel to texel, and the cut where the
@@ -53,9 +59,10 @@ void thinPartClamp(const ThinPartLimits& limits, const OppositeTexels& opposite,
                    const std::vector<float>& offset, std::vector<float>& clamp);
 
 /// The walls whose two sides met since `before`: the opposite texel of every texel that became
-/// eroded through against the far side (clamp below cut) is marked eroded through too, unless
-/// it already was. Returns how many were marked. Decided on `before` and the texels' marks as
-/// add_erosion left them, so the order of the loop does not matter.
+/// eroded through against the far side (clamp below cut), and the texels whose opposite it is,
+/// are marked eroded through too, unless they already were. Returns how many were marked. Decided
+/// on `before` and the texels' marks as add_erosion left them, so the order of the loop does not
+/// matter.
 size_t closeMetWalls(const ThinPartLimits& limits, const OppositeTexels& opposite,
                      const std::vector<float>& clamp, const std::vector<float>& before,
                      std::vector<float>& through);
