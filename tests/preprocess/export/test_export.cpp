@@ -344,6 +344,36 @@ TEST_F(ExportTest, ErodedThroughTexelsBecomeHoles) {
   EXPECT_THROW(displacedSurface(m, nullptr, {}, &small), InputError);
 }
 
+TEST_F(ExportTest, TheRimOfAHoleStandsOnTheTexelsThatStand) {
+  // The flat patch at depth 0.02, a 4 x 4 block of it eroded through at depth 0.05. Without the
+  // mask the vertices beside the block interpolate its depth; with it, the faces left keep the
+  // standing surface's depth (z = 0) and their place in the plane.
+  const int size = 32;
+  const double texel = 0.01;
+  const ModelBundle m = testing::flatPatch(size, texel);
+  PlanarImage d = m.displacement, through(size, size, 1, 0.0f);
+  for (int y = 10; y <= 13; ++y)
+    for (int x = 10; x <= 13; ++x) {
+      d.at(0, x, y) = 0.05f;
+      through.at(0, x, y) = 1.0f;
+    }
+  const SurfaceMesh whole = displacedSurface(m, &d);
+  const SurfaceMesh holed = displacedSurface(m, &d, {}, &through);
+  ASSERT_EQ(holed.positions.size(), whole.positions.size());
+  std::vector<uint8_t> used(holed.positions.size(), 0);
+  for (const auto& f : holed.faces)
+    for (uint32_t v : f) used[v] = 1;
+  size_t rim = 0;
+  for (size_t v = 0; v < holed.positions.size(); ++v) {
+    if (!used[v]) continue;
+    EXPECT_NEAR(holed.positions[v][2], 0.0f, 1e-6f) << "vertex " << v;
+    EXPECT_NEAR(holed.positions[v][0], whole.positions[v][0], 1e-6f);
+    EXPECT_NEAR(holed.positions[v][1], whole.positions[v][1], 1e-6f);
+    rim += whole.positions[v][2] < -1e-4f;  // pulled into the block without the mask
+  }
+  EXPECT_GT(rim, 10u);
+}
+
 TEST_F(ExportTest, WhatHolesCutOffIsLeftOut) {
   // A ring of eroded-through texels two wide (x, y in 8..15) around an island (10..13) on the
   // flat patch: the island's faces no longer touch the rest and are left out with the ring's,
