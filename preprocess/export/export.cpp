@@ -67,7 +67,6 @@ class SurfaceField {
       : W_(m.width), H_(m.height) {
     const size_t n = size_t(W_) * H_;
     P_.assign(n, glm::dvec3{0, 0, 0});
-    B_.assign(n, glm::dvec3{0, 0, 0});
     N_.assign(n, glm::dvec3{0, 0, 0});
     d_.assign(n, 0.0);
     avail_.assign(n, 0);
@@ -76,7 +75,6 @@ class SurfaceField {
       if (!m.valid[i]) continue;
       const float dd = d.plane(0)[i];
       for (int k = 0; k < 3; ++k) {
-        B_[i][size_t(k)] = double(m.base_position.plane(k)[i]);
         N_[i][size_t(k)] = double(m.base_normal.plane(k)[i]);
         P_[i][size_t(k)] =
             double(m.base_position.plane(k)[i]) - double(dd) * double(m.base_normal.plane(k)[i]);
@@ -90,7 +88,6 @@ class SurfaceField {
       if (s.dst >= n || m.valid[s.dst]) continue;
       const float dd = d.plane(0)[s.dst];
       for (int k = 0; k < 3; ++k) {
-        B_[s.dst][size_t(k)] = double(m.base_position.plane(k)[s.dst]);
         N_[s.dst][size_t(k)] = double(m.base_normal.plane(k)[s.dst]);
         P_[s.dst][size_t(k)] = double(m.base_position.plane(k)[s.dst]) -
                                double(dd) * double(m.base_normal.plane(k)[s.dst]);
@@ -137,63 +134,16 @@ class SurfaceField {
 
   /// Bilinear interpolation of P at atlas uv over the available taps of `chart` (renormalized),
   /// else the nearest available texel of that chart; false when none. With holes (setHoles),
-  /// the depth of the interpolation comes from the standing taps alone where there are some:
-  /// the surface that is left stands on the texels that stand (standingDepth).
+  /// where the taps mix standing and eroded-through texels, the interpolated point moves along
+  /// the taps' interpolated base normal to the standing taps' depth: the same base point, so
+  /// the rim keeps its place, on the texels that stand.
   bool sample(double u, double v, uint32_t chart, glm::dvec3& out) const {
-    bool interpolated = false;
-    if (!interpolate(u, v, chart, out, interpolated)) return false;
-    if (holes_ && interpolated) standingDepth(u, v, chart, out);
-    return true;
-  }
-
-  /// With holes: the eroded-through map (valid texels above 0.5), left out of interpolation.
-  void setHoles(const float* holes) { holes_ = holes; }
-
- private:
-  /// With holes, where the bilinear taps mix standing and eroded-through texels of `chart`: the
-  /// point moved to the depth of the standing taps alone, along the taps' interpolated base
-  /// frame (B - d N at the same base point), so the rim keeps its place in the surface.
-  void standingDepth(double u, double v, uint32_t chart, glm::dvec3& out) const {
     const double x = u * W_ - 0.5, y = v * H_ - 0.5;
     const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
     const double fx = x - x0, fy = y - y0;
-    glm::dvec3 b{0, 0, 0}, nb{0, 0, 0};
-    double w = 0, ws = 0, ds = 0, da = 0;
+    glm::dvec3 p{0, 0, 0}, nb{0, 0, 0};
+    double w = 0, w_max = -1, depth = 0, standing_w = 0, standing_depth = 0;
     bool mixed = false;
-    for (int dy = 0; dy < 2; ++dy)
-      for (int dx = 0; dx < 2; ++dx) {
-        const int xx = x0 + dx, yy = y0 + dy;
-        if (xx < 0 || yy < 0 || xx >= W_ || yy >= H_) continue;
-        const size_t i = size_t(yy) * W_ + xx;
-        const double wt = (dx ? fx : 1 - fx) * (dy ? fy : 1 - fy);
-        if (!avail_[i] || chart_[i] != chart || wt <= 0) continue;
-        b = b + wt * B_[i];
-        nb = nb + wt * N_[i];
-        w += wt;
-        da += wt * d_[i];
-        if (avail_[i] == 1 && holes_[i] > 0.5f) {
-          mixed = true;
-          continue;
-        }
-        ws += wt;
-        ds += wt * d_[i];
-      }
-    if (!mixed || ws <= 1e-9 || w <= 1e-9) return;
-    // The point less its interpolated depth along the interpolated frame, plus the standing
-    // taps' depth: the same base point, the standing surface's depth.
-    const double delta = (da / w) - (ds / ws);
-    if (std::abs(delta) <= 1e-12 * (1.0 + std::abs(da / w))) return;  // the taps' depths agree
-    out = out + delta * ((1.0 / w) * nb);
-  }
-
-  /// sample() without the holes; `interpolated` tells whether `out` is the taps' interpolation
-  /// (not the heaviest tap across a discontinuity, nor the nearest texel).
-  bool interpolate(double u, double v, uint32_t chart, glm::dvec3& out, bool& interpolated) const {
-    const double x = u * W_ - 0.5, y = v * H_ - 0.5;
-    const int x0 = int(std::floor(x)), y0 = int(std::floor(y));
-    const double fx = x - x0, fy = y - y0;
-    glm::dvec3 p{0, 0, 0};
-    double w = 0, w_max = -1;
     glm::dvec3 tap[4];
     int taps = 0;
     size_t heaviest = 0;
@@ -208,6 +158,15 @@ class SurfaceField {
         w += wt;
         tap[taps++] = P_[i];
         if (wt > w_max) w_max = wt, heaviest = i;
+        if (!holes_) continue;
+        nb = nb + wt * N_[i];
+        depth += wt * d_[i];
+        if (avail_[i] == 1 && holes_[i] > 0.5f) {
+          mixed = true;
+        } else {
+          standing_w += wt;
+          standing_depth += wt * d_[i];
+        }
       }
     if (w > 1e-9) {
       // Across a discontinuity of the height field (neighbouring rays hit different layers,
@@ -216,8 +175,16 @@ class SurfaceField {
       double spread = 0;
       for (int a = 0; a < taps; ++a)
         for (int b = a + 1; b < taps; ++b) spread = std::max(spread, glm::length(tap[a] - tap[b]));
-      interpolated = spread <= jump_;
-      out = interpolated ? ((1.0 / w) * p) : P_[heaviest];
+      if (spread > jump_) {
+        out = P_[heaviest];
+        return true;
+      }
+      out = (1.0 / w) * p;
+      if (mixed && standing_w > 1e-9) {
+        const double delta = depth / w - standing_depth / standing_w;
+        if (std::abs(delta) > 1e-12 * (1.0 + std::abs(depth / w)))  // else the depths agree
+          out = out + delta * ((1.0 / w) * nb);
+      }
       return true;
     }
     const size_t i = nearest(x, y, chart, false);
@@ -226,7 +193,10 @@ class SurfaceField {
     return true;
   }
 
- public:
+  /// With holes: the eroded-through map (valid texels above 0.5), left out of the depth where
+  /// standing taps remain.
+  void setHoles(const float* holes) { holes_ = holes; }
+
   /// Taps farther apart than this (model units) are a discontinuity, not a surface to
   /// interpolate.
   void setJump(double jump) { jump_ = jump; }
@@ -267,7 +237,7 @@ class SurfaceField {
   }
 
   int W_, H_;
-  std::vector<glm::dvec3> P_, B_, N_;
+  std::vector<glm::dvec3> P_, N_;
   std::vector<double> d_;
   std::vector<uint8_t> avail_;   // 0 none, 1 valid, 2 gutter (from the seam table)
   std::vector<uint32_t> chart_;  // owning chart of available texels

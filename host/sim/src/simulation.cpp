@@ -538,11 +538,9 @@ void Simulation::step() {
 
 void Simulation::updateThinParts() {
   if (!pieces_) return;
-  std::vector<float> through(texels_), offset(texels_);
+  std::vector<float> through(texels_);
   cl_.queue().enqueueReadBuffer(buffer("through"), CL_TRUE, 0, texels_ * sizeof(float),
                                 through.data());
-  cl_.queue().enqueueReadBuffer(buffer("offset"), CL_TRUE, 0, texels_ * sizeof(float),
-                                offset.data());
   if (through != through_before_) {  // newly eroded through: walls may have opened, pieces split
     const size_t met = closeMetWalls(thin_limits_, opposite_, thickness_, through_before_, through);
     std::vector<uint32_t> changed;
@@ -554,7 +552,10 @@ void Simulation::updateThinParts() {
                                      through.data());
     through_before_ = std::move(through);
   }
-  if (opposite_.paired > 0) {
+  if (opposite_.paired > 0) {  // the clamp follows the far sides' offsets
+    std::vector<float> offset(texels_);
+    cl_.queue().enqueueReadBuffer(buffer("offset"), CL_TRUE, 0, texels_ * sizeof(float),
+                                  offset.data());
     thinPartClamp(thin_limits_, opposite_, offset, thickness_);
     cl_.queue().enqueueWriteBuffer(buffer("thickness"), CL_TRUE, 0, texels_ * sizeof(float),
                                    thickness_.data());
