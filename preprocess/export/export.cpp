@@ -296,6 +296,32 @@ void dropCutOff(const std::vector<std::array<uint32_t, 3>>& faces, size_t vertic
     if (keep[f] && part[f] != best[whole[f]]) drop[f] = 1;
 }
 
+/// Drops the faces marked in `drop`, keeping the order of the others, then the vertices no face
+/// uses (the others keep their order).
+void dropFaces(SurfaceMesh& out, const std::vector<uint8_t>& drop) {
+  size_t kept = 0;
+  for (size_t f = 0; f < out.faces.size(); ++f)
+    if (!drop[f]) {
+      out.faces[kept] = out.faces[f];
+      out.face_material[kept] = out.face_material[f];
+      ++kept;
+    }
+  out.faces.resize(kept);
+  out.face_material.resize(kept);
+  std::vector<uint32_t> renumber(out.positions.size(), UINT32_MAX);
+  for (const auto& t : out.faces)
+    for (uint32_t v : t) renumber[v] = 0;
+  uint32_t used = 0;
+  for (uint32_t v = 0; v < renumber.size(); ++v)
+    if (renumber[v] == 0) {
+      renumber[v] = used;
+      out.positions[used++] = out.positions[v];
+    }
+  out.positions.resize(used);
+  for (auto& t : out.faces)
+    for (uint32_t& v : t) v = renumber[v];
+}
+
 }  // namespace
 
 SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displacement,
@@ -544,44 +570,37 @@ SurfaceMesh displacedSurface(const ModelBundle& model, const PlanarImage* displa
       if (change == 0) break;
     }
   }
-  if (holes) dropCutOff(out.faces, out.positions.size(), drop);
-  // Normals: area-weighted over the kept faces; a vertex only dropped faces used keeps the
-  // normal of the whole surface.
-  std::vector<glm::dvec3> n(out.positions.size(), glm::dvec3{0, 0, 0});
-  std::vector<glm::dvec3> n_all;
-  std::vector<uint8_t> kept_use;
+  // The holes: drop the marked faces and what they cut off.
   if (holes) {
-    n_all.assign(out.positions.size(), glm::dvec3{0, 0, 0});
-    kept_use.assign(out.positions.size(), 0);
+    dropCutOff(out.faces, out.positions.size(), drop);
+    dropFaces(out, drop);
   }
-  for (size_t f = 0; f < out.faces.size(); ++f) {
-    const auto& t = out.faces[f];
+  if (options.untangle) {
+    std::vector<uint32_t> crossing;
+    out.folds = untangleFolds(out.positions, out.faces, holes ? &crossing : nullptr);
+    // With holes, where two sheets still pass through each other the part between them is
+    // gone: their faces are cut out as eroded through (and what that cuts off with them).
+    if (!crossing.empty()) {
+      std::vector<uint8_t> cut(out.faces.size(), 0);
+      for (uint32_t f : crossing) cut[f] = 1;
+      dropCutOff(out.faces, out.positions.size(), cut);
+      out.folds.faces_cut = size_t(std::count(cut.begin(), cut.end(), uint8_t(1)));
+      out.folds.pairs_left = 0;
+      dropFaces(out, cut);
+    }
+  }
+  // Normals: area-weighted over the faces.
+  std::vector<glm::dvec3> n(out.positions.size(), glm::dvec3{0, 0, 0});
+  for (const auto& t : out.faces) {
     const glm::dvec3 a = toDvec3(out.positions[t[0]]);
     const glm::dvec3 c =
         glm::cross(toDvec3(out.positions[t[1]]) - a, toDvec3(out.positions[t[2]]) - a);
-    for (uint32_t v : t) {
-      if (holes) n_all[v] = n_all[v] + c;
-      if (holes && drop[f]) continue;
-      n[v] = n[v] + c;
-      if (holes) kept_use[v] = 1;
-    }
+    for (uint32_t v : t) n[v] = n[v] + c;
   }
   out.normals.resize(n.size());
   for (size_t i = 0; i < n.size(); ++i) {
-    const glm::dvec3 u = normalizeOrZero(!holes || kept_use[i] ? n[i] : n_all[i]);
+    const glm::dvec3 u = normalizeOrZero(n[i]);
     out.normals[i] = {float(u[0]), float(u[1]), float(u[2])};
-  }
-  // The holes: drop the marked faces, keeping the order of the others.
-  if (holes) {
-    size_t kept = 0;
-    for (size_t f = 0; f < out.faces.size(); ++f)
-      if (!drop[f]) {
-        out.faces[kept] = out.faces[f];
-        out.face_material[kept] = out.face_material[f];
-        ++kept;
-      }
-    out.faces.resize(kept);
-    out.face_material.resize(kept);
   }
   return out;
 }
@@ -642,26 +661,27 @@ void writeSurface(const SurfaceMesh& mesh, const std::filesystem::path& file) {
   writeFileAtomic(file, s);
 }
 
-void exportSurface(const ModelBundle& model, const PlanarImage* displacement,
-                   const std::filesystem::path& file, const ExportOptions& options,
-                   const PlanarImage* eroded_through) {
+FoldRepair exportSurface(const ModelBundle& model, const PlanarImage* displacement,
+                         const std::filesystem::path& file, const ExportOptions& options,
+                         const PlanarImage* eroded_through) {
   const std::string ext = lowerExtension(file);
   if (ext != ".ply" && ext != ".obj")
     throw InputError(file.string(), fmt::format("unknown output format '{}' (use .ply or .obj)",
                                                 ext.empty() ? std::string("no extension") : ext));
-  writeSurface(displacedSurface(model, displacement, options, eroded_through), file);
+  const SurfaceMesh mesh = displacedSurface(model, displacement, options, eroded_through);
+  writeSurface(mesh, file);
+  return mesh.folds;
 }
 
-void exportSurface(const std::filesystem::path& bundle, const std::filesystem::path& file,
-                   const ExportOptions& options) {
+FoldRepair exportSurface(const std::filesystem::path& bundle, const std::filesystem::path& file,
+                         const ExportOptions& options) {
   const ModelBundle model = readModelBundle(bundle);
   if (isStateBundle(bundle)) {
     const StateData state = readState(bundle, model);
-    exportSurface(model, &state.displacement, file, options,
-                  options.holes ? &state.eroded_through : nullptr);
-  } else {
-    exportSurface(model, nullptr, file, options);
+    return exportSurface(model, &state.displacement, file, options,
+                         options.holes ? &state.eroded_through : nullptr);
   }
+  return exportSurface(model, nullptr, file, options);
 }
 
 }  // namespace windworn

@@ -132,6 +132,15 @@ TEST_F(StateStatsTest, SelfIntersectionsOnlyWhenTheSurfaceCrossesItself) {
   const StateStats crossed = computeStateStats(m, folded, with);
   EXPECT_EQ(*crossed.self_intersections_uneroded, 0u);
   EXPECT_GT(*crossed.self_intersections_eroded, 10u);
+  EXPECT_EQ(*clean.self_intersections_left_eroded, 0u);
+  // Two sheets crossing: the export's relaxation cannot undo it, and with nothing eroded through
+  // it cuts nothing, so the count of what is left says so (also without the flag).
+  EXPECT_GT(*crossed.self_intersections_left_eroded, 0u);
+  EXPECT_LE(*crossed.self_intersections_left_eroded, *crossed.self_intersections_eroded);
+  EXPECT_EQ(crossed.export_folds.pairs_found, *crossed.self_intersections_eroded);
+  EXPECT_EQ(computeStateStats(m, folded).export_folds.pairs_left,
+            *crossed.self_intersections_left_eroded);
+  EXPECT_EQ(clean.export_folds.pairs_found, 0u);
   // The band where the push jumps from 0 to 1.6 is folded along one axis: its faces are turned
   // over. The cap itself passed the centre along both of its axes (the map is -0.6 times the
   // sphere there), which keeps its faces' orientation.
@@ -258,7 +267,8 @@ TEST_F(StatsCommand, PrintsTheFiguresAsTextAndJson) {
   for (const char* label :
        {"eroded volume", "deposited volume", "net volume change", "depth mean", "depth p99",
         "depth max", "windward/lee depth ratio", "normal deviation median, uneroded",
-        "normal deviation p99, eroded", "depth roughness", "texels eroded through", "sub-steps",
+        "normal deviation p99, eroded", "normal deviation p99, export",
+        "folds untangled by the export", "depth roughness", "texels eroded through", "sub-steps",
         "sub-steps per step", "step", "model", "wind from"})
     EXPECT_NE(text.log.find(std::string("\n") + label + " "), std::string::npos) << label;
   EXPECT_NE(text.log.find("model units³"), std::string::npos);
@@ -287,6 +297,10 @@ TEST_F(StatsCommand, PrintsTheFiguresAsTextAndJson) {
   const nlohmann::json c = nlohmann::json::parse(checked.log);
   EXPECT_EQ(c["self_intersections"]["uneroded"], 0);
   EXPECT_EQ(c["self_intersections"]["eroded"], 0);  // a uniform 0.002, with holes
+  EXPECT_EQ(c["self_intersections"]["eroded_left"], 0);
+  EXPECT_EQ(c["export_folds"]["pairs_found"], 0);
+  // The export's surface has holes: its vertices' one-ring is that of the faces kept.
+  EXPECT_GE(c["normal_deviation_deg"]["export"]["p99"].get<double>(), 0.0);
 }
 
 TEST_F(StatsCommand, BadInputIsOneLineAndExitTwo) {

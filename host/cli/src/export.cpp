@@ -3,6 +3,8 @@
 #include <iostream>
 #include <memory>
 
+#include <fmt/format.h>
+
 #include "subcommands.h"
 #include "windworn/export.h"
 
@@ -24,8 +26,21 @@ Subcommand addExportCommand(CLI::App& app) {
   cmd->add_flag(
       "--no-holes", [f](int64_t) { f->options.holes = false; },
       "Keep the faces over eroded-through texels (the model's faces, for comparisons)");
+  cmd->add_flag(
+      "--keep-folds", [f](int64_t) { f->options.untangle = false; },
+      "Write the displaced surface as it is where it folds through itself (no untangling)");
   return {cmd, [f] {
-            exportSurface(fs::path(f->input), fs::path(f->output), f->options);
+            const FoldRepair folds =
+                exportSurface(fs::path(f->input), fs::path(f->output), f->options);
+            if (folds.pairs_found > 0)
+              std::cerr << fmt::format(
+                  "windworn: untangled {} crossing face pairs: {} vertices moved, at most {:.3g} "
+                  "model units; {}\n",
+                  folds.pairs_found, folds.vertices_moved, folds.max_move,
+                  folds.faces_cut > 0
+                      ? fmt::format("{} faces where sheets crossed cut out as eroded through",
+                                    folds.faces_cut)
+                      : fmt::format("{} pairs left", folds.pairs_left));
             std::cerr << "windworn: wrote " << f->output << "\n";
             return 0;
           }};

@@ -169,8 +169,11 @@ StateStats computeStateStats(const ModelBundle& model, const StateData& state,
   // Surfaces: the whole exported surface, uneroded and eroded (same vertices, same faces; the
   // holes `windworn export` cuts where the state is eroded through are not cut here, so every
   // vertex has a depth and a one-ring).
-  const SurfaceMesh base = displacedSurface(model);
-  const SurfaceMesh eroded = displacedSurface(model, &state.displacement);
+  ExportOptions whole;
+  whole.holes = false;
+  whole.untangle = false;
+  const SurfaceMesh base = displacedSurface(model, nullptr, whole);
+  const SurfaceMesh eroded = displacedSurface(model, &state.displacement, whole);
   if (base.positions.size() != eroded.positions.size() || base.faces != eroded.faces)
     throw Error("the eroded surface's vertices differ from the uneroded one's");
   const std::vector<V3> B = filePositions(base), E = filePositions(eroded);
@@ -200,6 +203,13 @@ StateStats computeStateStats(const ModelBundle& model, const StateData& state,
 
   r.deviation_uneroded = ringDeviation(NB, F);
   r.deviation_eroded = ringDeviation(NE, F);
+  {
+    const SurfaceMesh written = displacedSurface(model, &state.displacement, {},
+                                                 has_through ? &state.eroded_through : nullptr);
+    r.deviation_export =
+        ringDeviation(vertexNormals(filePositions(written), written.faces), written.faces);
+    r.export_folds = written.folds;
+  }
 
   r.faces = F.size();
   for (const auto& t : F) {
@@ -230,11 +240,11 @@ StateStats computeStateStats(const ModelBundle& model, const StateData& state,
                           : kNaN;
 
   if (options.self_intersections) {
-    r.self_intersections_uneroded = selfIntersections(base);
-    r.self_intersections_eroded = has_through
-                                      ? selfIntersections(displacedSurface(
-                                            model, &state.displacement, {}, &state.eroded_through))
-                                      : selfIntersections(eroded);
+    const FoldRepair uneroded = displacedSurface(model).folds;
+    r.self_intersections_uneroded = uneroded.pairs_found;
+    r.self_intersections_left_uneroded = uneroded.pairs_left;
+    r.self_intersections_eroded = r.export_folds.pairs_found;
+    r.self_intersections_left_eroded = r.export_folds.pairs_left;
   }
   return r;
 }
@@ -283,7 +293,13 @@ nlohmann::json stateStatsJson(const StateStats& r) {
       {"uneroded",
        {{"median", num(r.deviation_uneroded.median)}, {"p99", num(r.deviation_uneroded.p99)}}},
       {"eroded",
-       {{"median", num(r.deviation_eroded.median)}, {"p99", num(r.deviation_eroded.p99)}}}};
+       {{"median", num(r.deviation_eroded.median)}, {"p99", num(r.deviation_eroded.p99)}}},
+      {"export",
+       {{"median", num(r.deviation_export.median)}, {"p99", num(r.deviation_export.p99)}}}};
+  j["export_folds"] = {
+      {"pairs_found", r.export_folds.pairs_found},        {"pairs_left", r.export_folds.pairs_left},
+      {"vertices_moved", r.export_folds.vertices_moved},  {"max_move", r.export_folds.max_move},
+      {"max_move_rel", num(r.export_folds.max_move / d)}, {"rounds", r.export_folds.rounds}};
   j["depth_roughness"] = num(r.depth_roughness);
   j["faces"] = r.faces;
   j["reversed_faces"] = r.reversed_faces;
@@ -292,7 +308,9 @@ nlohmann::json stateStatsJson(const StateStats& r) {
   j["detached_texels"] = r.detached_texels;
   if (r.self_intersections_eroded)
     j["self_intersections"] = {{"uneroded", *r.self_intersections_uneroded},
-                               {"eroded", *r.self_intersections_eroded}};
+                               {"eroded", *r.self_intersections_eroded},
+                               {"uneroded_left", *r.self_intersections_left_uneroded},
+                               {"eroded_left", *r.self_intersections_left_eroded}};
   return j;
 }
 
@@ -339,6 +357,17 @@ std::string stateStatsText(const StateStats& r) {
   line("normal deviation p99, uneroded", g(r.deviation_uneroded.p99, "{:.3f}") + " deg");
   line("normal deviation median, eroded", g(r.deviation_eroded.median, "{:.3f}") + " deg");
   line("normal deviation p99, eroded", g(r.deviation_eroded.p99, "{:.3f}") + " deg");
+  line("normal deviation median, export", g(r.deviation_export.median, "{:.3f}") + " deg");
+  line("normal deviation p99, export",
+       g(r.deviation_export.p99, "{:.3f}") + " deg (holes cut, folds untangled)");
+  const FoldRepair& folds = r.export_folds;
+  line("folds untangled by the export",
+       folds.pairs_found == 0
+           ? std::string("none")
+           : fmt::format("{} crossing face pairs, {} left, {} faces cut; {} vertices moved, at "
+                         "most {}",
+                         folds.pairs_found, folds.pairs_left, folds.faces_cut, folds.vertices_moved,
+                         length(folds.max_move)));
   line("depth roughness",
        g(r.depth_roughness, "{:.4f}") + " (RMS of depth minus its one-ring mean / RMS depth)");
   line("faces turned over",
@@ -350,8 +379,9 @@ std::string stateStatsText(const StateStats& r) {
                    r.detached_texels));
   if (r.self_intersections_eroded)
     line("self-intersecting face pairs",
-         fmt::format("{} uneroded, {} eroded", *r.self_intersections_uneroded,
-                     *r.self_intersections_eroded));
+         fmt::format("{} uneroded, {} eroded; {} and {} after the export untangles them",
+                     *r.self_intersections_uneroded, *r.self_intersections_eroded,
+                     *r.self_intersections_left_uneroded, *r.self_intersections_left_eroded));
   line("surface vertices", std::to_string(r.vertices));
   return out;
 }

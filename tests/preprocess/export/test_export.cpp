@@ -4,7 +4,8 @@
 // across seams) and watertight with the right Euler characteristic, have outward unit normals;
 // PLY and OBJ files round-trip through the loader (materials too); bundles on disk (model and
 // state) export the state's displacement; a state's eroded-through texels become holes (exactly
-// the faces over them dropped, nothing else changed) and a state without any exports unchanged.
+// the faces over them dropped, with the vertices only they used) and a state without any exports
+// unchanged; folds are untangled, and with holes sheets that pass through each other are cut.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -82,6 +83,25 @@ size_t nearDuplicates(const std::vector<V3>& p, double tol) {
         }
   }
   return pairs;
+}
+
+/// For each vertex of `full`, its index in `holed` (UINT32_MAX when left out), where `holed`'s
+/// vertices are `full`'s in the same order with some left out; empty when they are not.
+std::vector<uint32_t> keptVertices(const SurfaceMesh& full, const SurfaceMesh& holed) {
+  std::vector<uint32_t> at(full.positions.size(), UINT32_MAX);
+  size_t j = 0;
+  for (size_t i = 0; i < full.positions.size() && j < holed.positions.size(); ++i)
+    if (full.positions[i] == holed.positions[j]) at[i] = uint32_t(j++);
+  if (j != holed.positions.size()) return {};
+  return at;
+}
+
+/// Whether every vertex of `s` is used by a face.
+bool allVerticesUsed(const SurfaceMesh& s) {
+  std::vector<uint8_t> used(s.positions.size(), 0);
+  for (const auto& f : s.faces)
+    for (uint32_t v : f) used[v] = 1;
+  return std::find(used.begin(), used.end(), uint8_t(0)) == used.end();
 }
 
 constexpr double kR = 1.0, kr = 0.4;  // ParametricOptions torus defaults
@@ -289,20 +309,20 @@ TEST_F(ExportTest, ErodedThroughTexelsBecomeHoles) {
   for (int y = 0; y < size; ++y)
     for (int x = 0; x < size; ++x) through.at(0, x, y) = marked(x, y) ? 0.9f : 0.4f;
   const SurfaceMesh holed = displacedSurface(m, nullptr, {}, &through);
-  // Same vertices in the same order; the kept faces are the full list minus the dropped ones,
-  // in order.
-  ASSERT_EQ(holed.positions, full.positions);
+  // The vertices are the full surface's in the same order, less those only dropped faces used;
+  // the kept faces are the full list minus the dropped ones, in order.
+  const std::vector<uint32_t> at = keptVertices(full, holed);
+  ASSERT_EQ(at.size(), full.positions.size());
   ASSERT_EQ(holed.face_material.size(), holed.faces.size());
+  EXPECT_TRUE(allVerticesUsed(holed));
   size_t k = 0, dropped = 0, checked = 0, mismatched = 0;
-  std::vector<uint8_t> used(full.positions.size(), 0);
   for (const auto& f : full.faces) {
-    const bool kept = k < holed.faces.size() && holed.faces[k] == f;
-    if (kept) {
+    const std::array<uint32_t, 3> g{at[f[0]], at[f[1]], at[f[2]]};
+    const bool kept = k < holed.faces.size() && holed.faces[k] == g;
+    if (kept)
       ++k;
-      for (uint32_t v : f) used[v] = 1;
-    } else {
+    else
       ++dropped;
-    }
     double tx = 0, ty = 0;
     for (uint32_t v : f) {
       tx += full.positions[v][0] / (3 * texel);
@@ -324,17 +344,9 @@ TEST_F(ExportTest, ErodedThroughTexelsBecomeHoles) {
   EXPECT_GT(double(dropped), 0.6 * 17 * faces_per_texel);
   EXPECT_LT(double(dropped), 1.4 * 17 * faces_per_texel);
   EXPECT_EQ(full.faces.size() - holed.faces.size(), dropped);
-  // Kept vertices have the normals of the kept faces (here all +z); those only dropped faces
-  // used keep the whole surface's normal.
-  size_t unused = 0;
-  for (size_t i = 0; i < holed.normals.size(); ++i) {
-    EXPECT_NEAR(holed.normals[i][2], 1.0f, 1e-5f);
-    if (!used[i]) {
-      ++unused;
-      EXPECT_EQ(holed.normals[i], full.normals[i]);
-    }
-  }
-  EXPECT_GT(unused, 0u);  // the 4x4 block's inner vertices
+  // The 4x4 block's inner vertices are gone; the others have the kept faces' normal (+z).
+  EXPECT_LT(holed.positions.size(), full.positions.size());
+  for (const auto& n : holed.normals) EXPECT_NEAR(n[2], 1.0f, 1e-5f);
   // The holes are open: their rims are boundary edges, and the outer border is one too.
   const Topology t_full = topology(full.faces, full.positions.size());
   const Topology t_holed = topology(holed.faces, holed.positions.size());
@@ -359,17 +371,22 @@ TEST_F(ExportTest, TheRimOfAHoleStandsOnTheTexelsThatStand) {
     }
   const SurfaceMesh whole = displacedSurface(m, &d);
   const SurfaceMesh holed = displacedSurface(m, &d, {}, &through);
-  ASSERT_EQ(holed.positions.size(), whole.positions.size());
-  std::vector<uint8_t> used(holed.positions.size(), 0);
-  for (const auto& f : holed.faces)
-    for (uint32_t v : f) used[v] = 1;
+  // The vertices kept are the whole surface's, in order (the same base points).
+  ASSERT_LT(holed.positions.size(), whole.positions.size());
+  EXPECT_TRUE(allVerticesUsed(holed));
+  std::vector<uint32_t> at(holed.positions.size());
+  {
+    size_t j = 0;
+    for (size_t i = 0; i < whole.positions.size() && j < at.size(); ++i)
+      if (std::abs(whole.positions[i][0] - holed.positions[j][0]) < 1e-9 &&
+          std::abs(whole.positions[i][1] - holed.positions[j][1]) < 1e-9)
+        at[j++] = uint32_t(i);
+    ASSERT_EQ(j, at.size());
+  }
   size_t rim = 0;
   for (size_t v = 0; v < holed.positions.size(); ++v) {
-    if (!used[v]) continue;
     EXPECT_NEAR(holed.positions[v][2], 0.0f, 1e-6f) << "vertex " << v;
-    EXPECT_NEAR(holed.positions[v][0], whole.positions[v][0], 1e-6f);
-    EXPECT_NEAR(holed.positions[v][1], whole.positions[v][1], 1e-6f);
-    rim += whole.positions[v][2] < -1e-4f;  // pulled into the block without the mask
+    rim += whole.positions[at[v]][2] < -1e-4f;  // pulled into the block without the mask
   }
   EXPECT_GT(rim, 10u);
 }
@@ -450,7 +467,8 @@ TEST_F(ExportTest, StatesExportTheirHolesAndOnlyThem) {
   exportSurface(holed_dir, holed_ply);
   const SurfaceMesh full = displacedSurface(m, &state.displacement);
   const SurfaceMesh holed = displacedSurface(m, &state.displacement, {}, &state.eroded_through);
-  EXPECT_EQ(holed.positions, full.positions);
+  EXPECT_EQ(keptVertices(full, holed).size(), full.positions.size());
+  EXPECT_TRUE(allVerticesUsed(holed));
   EXPECT_GT(full.faces.size() - holed.faces.size(), marks);
   EXPECT_LT(full.faces.size() - holed.faces.size(), 4 * marks);
   const fs::path expected_ply = dir_ / "expected-holed.ply";
@@ -465,6 +483,87 @@ TEST_F(ExportTest, StatesExportTheirHolesAndOnlyThem) {
   exportSurface(model_dir, model_ply);
   writeSurface(displacedSurface(m), direct_ply);
   EXPECT_EQ(fileBytes(model_ply), fileBytes(direct_ply));
+}
+
+TEST_F(ExportTest, FoldsAreUntangledAndNothingElseMoves) {
+  // A well 0.6 deep on the torus's outer equator, where the base's rays across the tube meet at
+  // its centre 0.4 in: the well's floor passes the centre and the surface folds through itself
+  // there. The export relaxes the fold until no faces cross, moves no vertex far from the well
+  // and keeps the faces.
+  const ModelBundle& m = *torus_;
+  PlanarImage d = m.displacement;
+  for (size_t i = 0; i < d.pixels(); ++i) {
+    const double nx = m.original_normal.plane(0)[i];
+    if (nx > 0.98 && m.base_position.plane(0)[i] > 1.0f)
+      d.data[i] += float(0.6 * std::pow((nx - 0.98) / 0.02, 2.0));
+  }
+  ExportOptions as_is;
+  as_is.untangle = false;
+  const SurfaceMesh folded = displacedSurface(m, &d, as_is);
+  const size_t crossing = selfIntersections(folded);
+  ASSERT_GT(crossing, 20u);
+  const SurfaceMesh untangled = displacedSurface(m, &d);
+  EXPECT_EQ(untangled.folds.pairs_found, crossing);
+  EXPECT_EQ(untangled.folds.pairs_left, 0u);
+  EXPECT_EQ(untangled.folds.faces_cut, 0u);  // no holes asked for: nothing is cut
+  EXPECT_EQ(selfIntersections(untangled), 0u);
+  EXPECT_EQ(untangled.faces, folded.faces);
+  ASSERT_EQ(untangled.positions.size(), folded.positions.size());
+  size_t moved = 0;
+  double longest = 0;
+  for (size_t v = 0; v < folded.positions.size(); ++v) {
+    const V3 a = folded.positions[v], b = untangled.positions[v];
+    const double move = norm(sub(a, b));
+    if (move == 0) continue;
+    ++moved;
+    longest = std::max(longest, move);
+    // Only around the well (|y| < 0.3 near x = 1.4, z = 0).
+    EXPECT_LT(std::abs(a[1]), 0.3) << "vertex " << v;
+    EXPECT_GT(a[0], 0.8) << "vertex " << v;
+  }
+  EXPECT_EQ(untangled.folds.vertices_moved, moved);
+  EXPECT_NEAR(untangled.folds.max_move, longest, 1e-12);
+  EXPECT_GT(moved, 10u);
+  EXPECT_LT(moved, folded.positions.size() / 50);
+  // Without folds nothing changes.
+  const SurfaceMesh plain = displacedSurface(m);
+  EXPECT_EQ(plain.folds.pairs_found, 0u);
+  EXPECT_EQ(plain.positions, displacedSurface(m, nullptr, as_is).positions);
+}
+
+TEST_F(ExportTest, WhereSheetsPassThroughEachOtherTheHolesCutThem) {
+  // A cap of the sphere (x > 0.2, radius 1) pushed 1.6 inward lands inside-out past the centre,
+  // through the band that joins it to the rest: two sheets crossing, which relaxing each sheet
+  // cannot undo. Without holes the export says what is left; with a state's holes the crossing
+  // faces are cut out as eroded through, and nothing crosses.
+  ParametricOptions o;
+  o.shape = "sphere";
+  o.resolution = 128;
+  o.base_vertices = 2000;
+  const ModelBundle m = makeParametricModel(o);
+  PlanarImage d = m.displacement, through(m.width, m.height, 1, 0.0f);
+  for (size_t i = 0; i < d.pixels(); ++i)
+    if (m.original_normal.plane(0)[i] > 0.2f) d.data[i] += 1.6f;
+  ExportOptions whole;
+  whole.holes = false;
+  const SurfaceMesh kept = displacedSurface(m, &d, whole, &through);
+  EXPECT_GT(kept.folds.pairs_found, 10u);
+  EXPECT_GT(kept.folds.pairs_left, 0u);
+  EXPECT_EQ(kept.folds.faces_cut, 0u);
+  EXPECT_EQ(selfIntersections(kept), kept.folds.pairs_left);
+  // One texel eroded through, on the far side from the cap.
+  size_t far = SIZE_MAX;
+  for (size_t i = 0; i < m.valid.size() && far == SIZE_MAX; ++i)
+    if (m.valid[i] && m.original_normal.plane(0)[i] < -0.9f) far = i;
+  ASSERT_NE(far, SIZE_MAX);
+  through.data[far] = 1.0f;
+  const SurfaceMesh cut = displacedSurface(m, &d, {}, &through);
+  EXPECT_EQ(cut.folds.pairs_found, kept.folds.pairs_found);
+  EXPECT_EQ(cut.folds.pairs_left, 0u);
+  EXPECT_GT(cut.folds.faces_cut, 0u);
+  EXPECT_EQ(selfIntersections(cut), 0u);
+  EXPECT_TRUE(allVerticesUsed(cut));
+  EXPECT_GT(cut.faces.size(), kept.faces.size() / 2);
 }
 
 TEST_F(ExportTest, BadOutputNames) {

@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include "windworn/bundle.h"
+#include "windworn/export.h"
 
 namespace windworn {
 
@@ -45,8 +46,11 @@ struct StateStats {
   double windward_mean_depth = 0, lee_mean_depth = 0, windward_lee_ratio = 0;
 
   // Normal one-ring deviation (degrees): the angle between a vertex normal and the normalized
-  // sum of its neighbours' normals, each neighbour counted once per face the two share.
-  Spread deviation_uneroded, deviation_eroded;
+  // sum of its neighbours' normals, each neighbour counted once per face the two share. Uneroded
+  // and eroded: the whole surfaces above (eroded-through texels at the depth they stopped at);
+  // export: the eroded surface `windworn export` writes, holes cut and folds untangled.
+  Spread deviation_uneroded, deviation_eroded, deviation_export;
+  FoldRepair export_folds;  // what the export's untangleFolds did to the eroded surface
   // Texel-scale depth roughness: RMS(depth − its one-ring mean) / RMS(depth).
   double depth_roughness = 0;
 
@@ -61,9 +65,11 @@ struct StateStats {
                                      //   docs/simulation.md, "Thin parts")
 
   // Pairs of faces that intersect other than along what they share (selfIntersections), on the
-  // surfaces `windworn export` writes: the model's, and the state's with its holes. Only when
-  // asked for (StatsOptions::self_intersections): seconds on a 1024^2 atlas.
+  // surfaces `windworn export` writes, the model's and the state's with its holes: before the
+  // export untangles them, and left after (FoldRepair). Only when asked for
+  // (StatsOptions::self_intersections; the model's costs seconds on a 1024^2 atlas).
   std::optional<size_t> self_intersections_uneroded, self_intersections_eroded;
+  std::optional<size_t> self_intersections_left_uneroded, self_intersections_left_eroded;
 };
 
 struct StatsOptions {
