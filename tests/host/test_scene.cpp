@@ -287,7 +287,8 @@ TEST(Params, AeolianGainKeepsEmaxAtFullWindAndCurvatureOne) {
   const double r1 = reference::erosionResistance(p.materials[0], 1.0);
   EXPECT_NEAR(p.wind_gain * (p.weathering + 1.0) / r1, 100.0, 1e-3);
   // Flat: weathering alone against the open wind, 1 : (1 + w) / w.
-  EXPECT_NEAR(p.wind_gain * p.weathering * p.materials[0].r[3], 0.2 * 4.95 / 1.2 * 42 / 3.95, 1e-3);
+  EXPECT_NEAR(p.wind_gain * p.weathering * p.materials[0].r[3], 0.15 * 4.95 / 1.15 * 42 / 3.95,
+              1e-3);
 }
 
 TEST_F(SceneFile, BadScenesNameTheFileAndField) {

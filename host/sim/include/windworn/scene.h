@@ -28,10 +28,10 @@ struct WindSpec {
                                                   // source ball), any non-zero length
   std::optional<double> basic = 3.95;             // basicW, > Emin/(Emax-Emin); empty = "auto";
                                                   //   default: the seed's figure 3.2 value
-  double strength = 1.0;    // weight of the directional part of the erosion, [0, 10]: 1 =
-                            //   the model's own, 0 = no wind (curvature-driven erosion only)
-  double weathering = 0.2;  // aeolian model: the isotropic part of the erosion, in units of
-                            //   the full wind facing a texel, (0, 10]
+  double strength = 1.0;     // weight of the directional part of the erosion, [0, 10]: 1 =
+                             //   the model's own, 0 = no wind (curvature-driven erosion only)
+  double weathering = 0.15;  // aeolian model: the isotropic part of the erosion, in units of
+                             //   the full wind facing a texel, (0, 10]
   std::optional<double> shelter_distance;  // aeolian model: model units over which shelter
                                            //   grows behind a surface, > 0; empty = "auto":
                                            //   kAutoShelterDistance * bbox diagonal
