@@ -562,6 +562,15 @@ TEST_F(ExportTest, WhereSheetsPassThroughEachOtherTheHolesCutThem) {
   EXPECT_EQ(cut.folds.pairs_left, 0u);
   EXPECT_GT(cut.folds.faces_cut, 0u);
   EXPECT_EQ(selfIntersections(cut), 0u);
+  // As a file reads back (float positions): still nothing crosses.
+  const fs::path file = dir_ / "cut.ply";
+  writeSurface(cut, file);
+  const TriMesh back = loadMesh(file);
+  SurfaceMesh read;
+  read.positions = back.positions;
+  read.faces = back.faces;
+  EXPECT_EQ(read.faces.size(), cut.faces.size());
+  EXPECT_EQ(selfIntersections(read), 0u);
   EXPECT_TRUE(allVerticesUsed(cut));
   EXPECT_GT(cut.faces.size(), kept.faces.size() / 2);
 }
