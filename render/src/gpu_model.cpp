@@ -50,10 +50,10 @@ void uploadAlbedo(const gl::Api& gl, const GpuModel& model, const std::vector<ui
 }
 
 void uploadSurface(const gl::Api& gl, const GpuModel& model, const AtlasMaps& atlas,
-                   const std::vector<glm::vec3>& surface) {
+                   const std::vector<glm::vec3>& surface, const std::vector<uint8_t>* hole) {
   std::vector<glm::vec4> rgba(atlas.texels());
   for (size_t i = 0; i < rgba.size(); ++i)
-    rgba[i] = glm::vec4(surface[i], atlas.has_data[i] ? 1.0f : 0.0f);
+    rgba[i] = glm::vec4(surface[i], atlas.has_data[i] && !(hole && (*hole)[i]) ? 1.0f : 0.0f);
   gl::uploadTexture2D(gl, model.surface, model.width, model.height, GL_RGBA, GL_FLOAT, rgba.data());
 }
 

@@ -39,9 +39,11 @@ GpuModel uploadModel(const gl::Api& gl, const AtlasMaps& atlas, const ReliefMesh
 void uploadHeights(const gl::Api& gl, const GpuModel& model, const Heights& heights);
 void uploadNormals(const gl::Api& gl, const GpuModel& model, const std::vector<glm::vec4>& normals);
 void uploadAlbedo(const gl::Api& gl, const GpuModel& model, const std::vector<uint8_t>& albedo);
-/// Mesh mode's vertex positions (P and the has-data flag).
+/// Mesh mode's vertex positions: P, and 1 where the texel has surface (data, and not eroded
+/// through: `hole`, optional, per texel), else 0. The fragments where it interpolates below 0.5
+/// are discarded, so holes open along that contour.
 void uploadSurface(const gl::Api& gl, const GpuModel& model, const AtlasMaps& atlas,
-                   const std::vector<glm::vec3>& surface);
+                   const std::vector<glm::vec3>& surface, const std::vector<uint8_t>* hole);
 /// Mesh mode's texel triangles, when not built yet.
 void ensureTexelMesh(const gl::Api& gl, GpuModel& model, const AtlasMaps& atlas);
 

@@ -160,7 +160,8 @@ RenderResult Renderer::Impl::render(const Camera& camera,
 
   if (options.mode == RenderMode::kMesh) {
     ensureTexelMesh(gl, *gpu, atlas);
-    if (surface_dirty) uploadSurface(gl, *gpu, atlas, surface);
+    if (surface_dirty)
+      uploadSurface(gl, *gpu, atlas, surface, maps.hole.empty() ? nullptr : &maps.hole);
     surface_dirty = false;
   }
   const FrameContext frame{gl, *programs, options, view, *gpu, targets, bounds};

@@ -55,6 +55,40 @@ TEST(ReliefVsMesh, ErodedTorusDefaultView) {
   EXPECT_GE(c.iou, 0.97);
 }
 
+// Texels eroded through are holes in both modes: the torus cut through at one side (every texel
+// whose base point has x > 0.9) shows the background there, in relief mode and in mesh mode, and
+// the two agree on where.
+TEST(ReliefVsMesh, ErodedThroughTexelsAreHolesInBothModes) {
+  const ModelBundle& model = builtinModel("torus", 512);
+  const PlanarImage d = syntheticErosion(model, kWindFromLeft);
+  PlanarImage holes(model.width, model.height, 1, 0.0f);
+  for (size_t i = 0; i < holes.data.size(); ++i)
+    if (model.base_position.plane(0)[i] > 0.9f) holes.data[i] = 1.0f;
+  RenderOptions o;
+  o.width = o.height = 400;
+  o.wind_marker = false;
+  Renderer r(o);
+  r.setModel(model);
+  auto covered = [](const RenderResult& f) {
+    return size_t(
+        std::count_if(f.coverage.begin(), f.coverage.end(), [](uint8_t c) { return c > 127; }));
+  };
+  RenderResult whole[2], cut[2];
+  for (int mode = 0; mode < 2; ++mode) {
+    o.mode = mode == 0 ? RenderMode::kRelief : RenderMode::kMesh;
+    r.setOptions(o);
+    r.setDisplacement(d);
+    whole[mode] = r.render(Camera{}, kWindFromLeft);
+    r.setDisplacement(d, nullptr, nullptr, &holes);
+    cut[mode] = r.render(Camera{}, kWindFromLeft);
+    dumpFrame(cut[mode], mode == 0 ? "holes_relief" : "holes_mesh");
+    // The slice x > 0.9 is about a tenth of the ring seen from the default view.
+    EXPECT_LT(double(covered(cut[mode])), 0.97 * double(covered(whole[mode]))) << "mode " << mode;
+    EXPECT_GT(double(covered(cut[mode])), 0.6 * double(covered(whole[mode]))) << "mode " << mode;
+  }
+  EXPECT_GE(maskIoU(cut[0].coverage, cut[1].coverage), 0.95);
+}
+
 // Grazing: the ring seen almost edge-on, so most rays cross the shell layer at a shallow angle
 // and the silhouette is the displaced surface's.
 TEST(ReliefVsMesh, ErodedTorusGrazingView) {
