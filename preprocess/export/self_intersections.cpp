@@ -125,6 +125,7 @@ FoldRepair untangleFolds(std::vector<std::array<double, 3>>& positions,
       begin = end;
     }
   };
+  bool whole = true;  // `pairs` are the whole surface's, not only those around the region
   int round = 0;
   for (; round < max_rounds && !pairs.empty(); ++round) {
     for (uint32_t v : region) in[v] = 0;
@@ -167,8 +168,11 @@ FoldRepair untangleFolds(std::vector<std::array<double, 3>>& positions,
     for (const Mesh::Face_index f : local) face_in[f] = 0;
     for (uint32_t v : region) in[v] = 1;  // `region` keeps its flags until the next round
     pairs = crossingPairs(mesh, local);
-    if (pairs.empty()) pairs = crossingPairs(mesh, CGAL::faces(mesh));
+    whole = pairs.empty();
+    if (whole) pairs = crossingPairs(mesh, CGAL::faces(mesh));
   }
+  // The rounds ran out on a local check: what is left anywhere.
+  if (!whole) pairs = crossingPairs(mesh, CGAL::faces(mesh));
   r.rounds = round;
   r.pairs_left = pairs.size();
   if (crossing_left) {
