@@ -128,7 +128,6 @@ FoldRepair untangleFolds(std::vector<std::array<double, 3>>& positions,
   bool whole = true;  // `pairs` are the whole surface's, not only those around the region
   int round = 0;
   for (; round < max_rounds && !pairs.empty(); ++round) {
-    for (uint32_t v : region) in[v] = 0;
     region.clear();
     for (const auto& pr : pairs)
       for (const Mesh::Face_index f : {pr.first, pr.second})
@@ -164,9 +163,8 @@ FoldRepair untangleFolds(std::vector<std::array<double, 3>>& positions,
       for (const Mesh::Face_index f :
            CGAL::faces_around_target(mesh.halfedge(Mesh::Vertex_index(v)), mesh))
         if (f != Mesh::null_face() && !face_in[f]) face_in[f] = 1, local.push_back(f);
-    for (uint32_t v : next) in[v] = 0;
+    for (uint32_t v : next) in[v] = 0;  // `next` holds `region`: all flags clear again
     for (const Mesh::Face_index f : local) face_in[f] = 0;
-    for (uint32_t v : region) in[v] = 1;  // `region` keeps its flags until the next round
     pairs = crossingPairs(mesh, local);
     whole = pairs.empty();
     if (whole) pairs = crossingPairs(mesh, CGAL::faces(mesh));

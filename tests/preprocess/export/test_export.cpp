@@ -122,6 +122,15 @@ V3 torusNormal(const V3& p) {
   return {d[0] / l, d[1] / l, d[2] / l};
 }
 
+/// The built-in unit sphere on a 2000-vertex base at `resolution`².
+ModelBundle sphereModel(int resolution) {
+  ParametricOptions o;
+  o.shape = "sphere";
+  o.resolution = resolution;
+  o.base_vertices = 2000;
+  return makeParametricModel(o);
+}
+
 const double kTorusDiagonal = std::sqrt(2 * 2.8 * 2.8 + 0.8 * 0.8);
 
 class ExportTest : public ::testing::Test {
@@ -195,19 +204,16 @@ TEST_F(ExportTest, TorusIsWeldedAndWatertight) {
 }
 
 TEST_F(ExportTest, SphereChartsAreWeldedAcrossSeams) {
-  ParametricOptions o;
-  o.shape = "sphere";
-  o.resolution = 192;
-  o.base_vertices = 2000;
-  const ModelBundle m = makeParametricModel(o);
+  const ModelBundle m = sphereModel(192);
   const SurfaceMesh s = displacedSurface(m);
   const Topology t = topology(s.faces, s.positions.size());
   EXPECT_EQ(t.bad_edges, 0u);
   EXPECT_EQ(t.euler, 2);  // genus 0
   EXPECT_EQ(nearDuplicates(s.positions, 1e-6), 0u);
   double worst = 0;
-  for (const auto& p : s.positions) worst = std::max(worst, std::abs(norm(p) - o.radius));
-  EXPECT_LT(worst / (2 * std::sqrt(3.0) * o.radius), 5e-4);
+  for (const auto& p : s.positions)
+    worst = std::max(worst, std::abs(norm(p) - ParametricOptions{}.radius));
+  EXPECT_LT(worst / (2 * std::sqrt(3.0) * ParametricOptions{}.radius), 5e-4);
 }
 
 TEST_F(ExportTest, FilesRoundTripThroughTheLoader) {
@@ -536,11 +542,7 @@ TEST_F(ExportTest, WhereSheetsPassThroughEachOtherTheHolesCutThem) {
   // through the band that joins it to the rest: two sheets crossing, which relaxing each sheet
   // cannot undo. Without holes the export says what is left; with a state's holes the crossing
   // faces are cut out as eroded through, and nothing crosses.
-  ParametricOptions o;
-  o.shape = "sphere";
-  o.resolution = 128;
-  o.base_vertices = 2000;
-  const ModelBundle m = makeParametricModel(o);
+  const ModelBundle m = sphereModel(128);
   PlanarImage d = m.displacement, through(m.width, m.height, 1, 0.0f);
   for (size_t i = 0; i < d.pixels(); ++i)
     if (m.original_normal.plane(0)[i] > 0.2f) d.data[i] += 1.6f;
