@@ -2,11 +2,14 @@
 // across a thin part, the clamp that follows the far side, and the walls whose sides met.
 #include <gtest/gtest.h>
 
+#include <array>
+#include <cmath>
 #include <vector>
 
 #include "test_models.h"
 #include "windworn/bundle.h"
 #include "windworn/thin_parts.h"
+#include "windworn/uv_raster.h"
 
 namespace windworn {
 namespace {
@@ -165,6 +168,165 @@ TEST(SurfacePieces, StrandsBreakOffAndCornersRoundByOneTexel) {
   hole(12, 17, 6, 17, unlisted);
   hole(6, 17, 12, 17, unlisted);
   EXPECT_EQ(pieces.peelStrands(unlisted, {uint32_t(at(17, 17))}), 0u);
+}
+
+/// A flat patch of side 0.4 at `size` valid texels per side, with a square hole
+/// [0.1, 0.3)^2 crossed by two horizontal strips of standing surface: one 0.03 wide
+/// (y in [0.13, 0.16)) and one 0.08 wide (y in [0.19, 0.27)). Positions are texel centres.
+struct StripPatch {
+  ModelBundle model;
+  std::vector<float> through;
+  double texel = 0;
+  int size = 0;
+  size_t at(double x, double y) const {
+    const int tx = 2 + int(std::lround(x / texel)), ty = 2 + int(std::lround(y / texel));
+    return size_t(ty) * size_t(size + 4) + size_t(tx);
+  }
+};
+
+StripPatch stripPatch(int size) {
+  StripPatch p;
+  p.size = size;
+  p.texel = 0.4 / size;
+  p.model = testing::flatPatch(size + 4, p.texel);
+  p.through.assign(p.model.valid.size(), 0.0f);
+  auto inside = [](double v, double lo, double hi) { return v > lo - 1e-9 && v < hi - 1e-9; };
+  for (int ty = 0; ty < size; ++ty)
+    for (int tx = 0; tx < size; ++tx) {
+      const double x = tx * p.texel, y = ty * p.texel;
+      const bool hole = inside(x, 0.1, 0.3) && inside(y, 0.1, 0.3) && !inside(y, 0.13, 0.16) &&
+                        !inside(y, 0.19, 0.27);
+      if (hole) p.through[p.at(x, y)] = kThroughEroded;
+    }
+  return p;
+}
+
+TEST(SurfacePieces, StripsNarrowerThanTheWidthBreakOffAtEveryResolution) {
+  // Opening by a disc 0.046 across: the strip 0.03 wide goes, the one 0.08 wide and the rim
+  // around the hole stay, the same at 40 and 80 texels across the patch.
+  size_t marked[2] = {0, 0};
+  for (int r = 0; r < 2; ++r) {
+    StripPatch p = stripPatch(40 << r);
+    const SurfacePieces pieces(p.model);
+    std::vector<float> through = p.through;
+    marked[r] = pieces.openStrips(through, 0.046);
+    for (double x : {0.12, 0.2, 0.27}) {
+      EXPECT_EQ(through[p.at(x, 0.145)], kThroughDetached) << r << " " << x;
+      EXPECT_EQ(through[p.at(x, 0.23)], 0.0f) << r << " " << x;
+    }
+    // The rim: straight edges stay where they are, on every side of the hole.
+    for (double v : {0.12, 0.2, 0.28}) {
+      EXPECT_EQ(through[p.at(0.1 - p.texel, v)], 0.0f) << r << " " << v;
+      EXPECT_EQ(through[p.at(0.3, v)], 0.0f) << r << " " << v;
+      EXPECT_EQ(through[p.at(v, 0.1 - p.texel)], 0.0f) << r << " " << v;
+      EXPECT_EQ(through[p.at(v, 0.3)], 0.0f) << r << " " << v;
+    }
+    // Nothing but the thin strip is marked, and what was marked before stays so.
+    for (size_t i = 0; i < through.size(); ++i) {
+      if (p.through[i] != 0.0f) {
+        EXPECT_EQ(through[i], p.through[i]);
+      } else if (through[i] != 0.0f) {
+        const double y = double(i / size_t(p.size + 4) - 2) * p.texel;
+        EXPECT_TRUE(y > 0.13 - 1e-9 && y < 0.16 - 1e-9) << r << " " << i;
+      }
+    }
+    // Idempotent: the opening of an opening is itself.
+    std::vector<float> again = through;
+    EXPECT_EQ(pieces.openStrips(again, 0.046), 0u) << r;
+    EXPECT_EQ(again, through);
+    // A disc narrower than the thin strip keeps it.
+    std::vector<float> narrow = p.through;
+    pieces.openStrips(narrow, 0.02);
+    EXPECT_EQ(narrow[p.at(0.2, 0.145)], 0.0f) << r;
+  }
+  // The same area breaks off (the thin strip, rounded ends aside): four times the texels at
+  // twice the resolution.
+  const double ratio = double(marked[1]) / (4.0 * double(marked[0]));
+  EXPECT_NEAR(ratio, 1.0, 0.2) << marked[0] << " " << marked[1];
+  // At 40 texels: the thin strip's 20 x 3 texels but for its ends by the rims, nothing else.
+  EXPECT_GE(marked[0], 15u * 3u);
+  EXPECT_LE(marked[0], 20u * 3u);
+}
+
+/// A quarter cylinder of radius 1 (axis z, angles 0..pi/2, z in [0, 1]) as an 8 x 2-quad base
+/// mesh with radial vertex normals, one chart over uv [0.125, 0.875]^2 of a size x size atlas,
+/// its maps baked the way the preprocess bakes them: B the triangle's interpolation, N_B the
+/// normalized interpolation of the vertex normals. Valid: the texels the triangles cover.
+ModelBundle quarterCylinder(int size) {
+  ModelBundle m = allocateModel(size, size, 2);
+  m.bbox = {{0.0, 0.0, 0.0}, {1.0, 1.0, 1.0}};
+  const int na = 8, nz = 2;
+  BaseMesh& mesh = m.base_mesh;
+  for (int j = 0; j <= nz; ++j)
+    for (int i = 0; i <= na; ++i) {
+      const double a = 0.5 * 3.14159265358979 * i / na;
+      mesh.positions.push_back({float(std::cos(a)), float(std::sin(a)), float(double(j) / nz)});
+      mesh.normals.push_back({float(std::cos(a)), float(std::sin(a)), 0.0f});
+      mesh.uvs.push_back({float(0.125 + 0.75 * i / na), float(0.125 + 0.75 * j / nz)});
+    }
+  auto id = [&](int i, int j) { return uint32_t(j * (na + 1) + i); };
+  for (int j = 0; j < nz; ++j)
+    for (int i = 0; i < na; ++i) {
+      const std::array<uint32_t, 3> t0 = {id(i, j), id(i + 1, j), id(i + 1, j + 1)};
+      const std::array<uint32_t, 3> t1 = {id(i, j), id(i + 1, j + 1), id(i, j + 1)};
+      for (const auto& t : {t0, t1}) {
+        mesh.position_indices.push_back(t);
+        mesh.uv_indices.push_back(t);
+      }
+    }
+  for (size_t f = 0; f < mesh.position_indices.size(); ++f) {
+    const auto& t = mesh.position_indices[f];
+    double tx[3], ty[3];
+    for (int k = 0; k < 3; ++k) {
+      tx[k] = uvToTexel(mesh.uvs[t[size_t(k)]][0], size);
+      ty[k] = uvToTexel(mesh.uvs[t[size_t(k)]][1], size);
+    }
+    rasterizeTriangle(tx, ty, size, size, [&](int x, int y, const std::array<double, 3>& b) {
+      double p[3] = {0, 0, 0}, nb[3] = {0, 0, 0};
+      for (int k = 0; k < 3; ++k)
+        for (int c = 0; c < 3; ++c) {
+          p[c] += b[size_t(k)] * mesh.positions[t[size_t(k)]][size_t(c)];
+          nb[c] += b[size_t(k)] * mesh.normals[t[size_t(k)]][size_t(c)];
+        }
+      const double len = std::sqrt(nb[0] * nb[0] + nb[1] * nb[1] + nb[2] * nb[2]);
+      for (int c = 0; c < 3; ++c) {
+        m.base_position.at(c, x, y) = float(p[c]);
+        m.base_normal.at(c, x, y) = float(nb[c] / len);
+      }
+      m.valid[size_t(y) * size_t(size) + size_t(x)] = 1;
+    });
+  }
+  return m;
+}
+
+TEST(FocalDepths, TheBaseMeshsRaysCrossAtTheSameDepthAtEveryResolution) {
+  // The radial normals' rays meet on the axis: at each base vertex, at depth 1. Central
+  // differences over a texel straddle the chords' kinks, where the depth along the normal to
+  // the axis (|B| <= 1) turns; the base triangles' own derivatives do not.
+  for (int size : {64, 128, 256}) {
+    const ModelBundle m = quarterCylinder(size);
+    const std::vector<double> focal = focalDepths(m);
+    size_t checked = 0;
+    for (size_t i = 0; i < focal.size(); ++i) {
+      if (!m.valid[i]) {
+        EXPECT_TRUE(std::isnan(focal[i]));
+        continue;
+      }
+      EXPECT_NEAR(focal[i], 1.0, 1e-4) << size << " " << i;
+      ++checked;
+    }
+    EXPECT_GT(checked, size_t(size * size / 3));
+  }
+  // Where the maps are not the base mesh's interpolation (here: a block of texels on a cylinder
+  // of radius 2, as analytic maps would have it), the texels keep the central differences of
+  // the maps, and the rays cross at twice the depth there.
+  ModelBundle m = quarterCylinder(64);
+  for (int y = 28; y <= 36; ++y)
+    for (int x = 28; x <= 36; ++x)
+      for (int c = 0; c < 2; ++c) m.base_position.at(c, x, y) *= 2.0f;
+  const std::vector<double> focal = focalDepths(m);
+  EXPECT_NEAR(focal[size_t(32) * 64 + 32], 2.0, 0.02);
+  EXPECT_NEAR(focal[size_t(32) * 64 + 40], 1.0, 1e-4);
 }
 
 TEST(OppositeTexels, PairTheTwoFacesOfAPlate) {

@@ -119,47 +119,6 @@ cl::NDRange rowSpanGrid(int width, int height) {
   return cl::NDRange{size_t((width + WW_ROW_SPAN - 1) / WW_ROW_SPAN), size_t(height)};
 }
 
-/// Depth d along the base's rays B - d N_B at which texel i's frame turns over, where its rays
-/// cross their neighbours' (docs/simulation.md, "Thin parts"): the smallest positive root of
-/// N_B . ((B_u - d N_u) x (B_v - d N_v)), a quadratic in d. Central differences over the
-/// neighbours, gutters included (they hold the partner texels across seams, so the focal depth
-/// next to a chart border is that of the surface across it); a neighbour with no direction
-/// (outside every chart and gutter) is left out. Infinity where the rays never cross.
-double focalDepth(const ModelBundle& model, size_t i) {
-  const PlanarImage& b = model.base_position;
-  const PlanarImage& nb = model.base_normal;
-  const size_t w = size_t(model.width), n = w * size_t(model.height);
-  auto load = [](const PlanarImage& m, size_t j) {
-    return glm::dvec3(m.plane(0)[j], m.plane(1)[j], m.plane(2)[j]);
-  };
-  auto has = [&](size_t j) { return j < n && glm::dot(load(nb, j), load(nb, j)) > 0.25; };
-  auto diff = [&](const PlanarImage& m, size_t step, bool at_start, bool at_end) {
-    const bool fwd = !at_end && has(i + step), bwd = !at_start && has(i - step);
-    if (fwd && bwd) return 0.5 * (load(m, i + step) - load(m, i - step));
-    if (fwd) return load(m, i + step) - load(m, i);
-    if (bwd) return load(m, i) - load(m, i - step);
-    return glm::dvec3(0.0);
-  };
-  const size_t x = i % w, y = i / w, rows = size_t(model.height);
-  const glm::dvec3 bu = diff(b, 1, x == 0, x + 1 == w), bv = diff(b, w, y == 0, y + 1 == rows);
-  const glm::dvec3 nu = diff(nb, 1, x == 0, x + 1 == w), nv = diff(nb, w, y == 0, y + 1 == rows);
-  const glm::dvec3 nrm = load(nb, i);
-  // c0 - c1 d + c2 d^2, c0 > 0 (the frame at the base is oriented along N_B).
-  const double c0 = glm::dot(nrm, glm::cross(bu, bv));
-  const double c1 = glm::dot(nrm, glm::cross(bu, nv) + glm::cross(nu, bv));
-  const double c2 = glm::dot(nrm, glm::cross(nu, nv));
-  constexpr double kNever = std::numeric_limits<double>::infinity();
-  if (!(c0 > 0)) return kNever;
-  const double disc = c1 * c1 - 4 * c0 * c2;
-  if (disc < 0) return kNever;
-  // Roots c0 / q and q / c2 with q = (c1 + sign(c1) sqrt(disc)) / 2, without cancellation.
-  const double q = 0.5 * (c1 + std::copysign(std::sqrt(disc), c1));
-  double best = kNever;
-  for (const double r : {q != 0 ? c0 / q : kNever, c2 != 0 ? q / c2 : kNever})
-    if (r > 0 && std::isfinite(r)) best = std::min(best, r);
-  return best;
-}
-
 /// How deep a texel may erode before its rays cross, as a fraction of the depth below the base
 /// at which they do (the surface passes it only by turning inside out).
 constexpr double kFocalFraction = 0.95;
@@ -176,7 +135,7 @@ constexpr double kCutThinness = 8.0;
 /// rays exit different parts from neighbouring texels; two raster passes of a chamfer transform
 /// over the valid texels); and, in thin parts (kCutThinness), the cut at twice the depth below
 /// the rest surface at which the texel's rays cross their neighbours' (kFocalFraction of
-/// focalDepth, less d0): a texel that gets there is eroded through rather than folded.
+/// focalDepths, less d0): a texel that gets there is eroded through rather than folded.
 ThinPartLimits limitedThickness(const ModelBundle& model) {
   const int W = model.width, H = model.height;
   const size_t n = size_t(W) * size_t(H);
@@ -204,9 +163,10 @@ ThinPartLimits limitedThickness(const ModelBundle& model) {
       if (x + 1 < W) relax(i, i + 1);
       if (y + 1 < H) relax(i, i + size_t(W));
     }
+  const std::vector<double> focal_depths = focalDepths(model);
   for (size_t i = 0; i < n; ++i) {
     if (!model.valid[i]) continue;
-    const double focal = focalDepth(model, i);
+    const double focal = focal_depths[i];
     if (!std::isfinite(focal)) continue;
     const double limit = 2.0 * (kFocalFraction * focal - double(model.displacement.data[i]));
     if (double(t[i]) > kCutThinness * limit) continue;  // a thick part: no cut
@@ -542,7 +502,9 @@ void Simulation::updateThinParts() {
   cl_.queue().enqueueReadBuffer(buffer("through"), CL_TRUE, 0, texels_ * sizeof(float),
                                 through.data());
   if (through != through_before_) {  // newly eroded through: walls may have opened, pieces split
-    const size_t met = closeMetWalls(thin_limits_, opposite_, thickness_, through_before_, through);
+    const size_t met =
+        closeMetWalls(thin_limits_, opposite_, thickness_, through_before_, through) +
+        pieces_->openStrips(through, kStripWidthPerFeature * feature_size_);
     std::vector<uint32_t> changed;
     for (size_t i = 0; i < texels_; ++i)
       if (through[i] != through_before_[i]) changed.push_back(uint32_t(i));

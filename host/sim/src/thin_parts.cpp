@@ -4,12 +4,16 @@
 #include "windworn/thin_parts.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <unordered_map>
 #include <utility>
 
 #include <glm/glm.hpp>
+
+#include "windworn/uv_raster.h"
 
 namespace windworn {
 namespace {
@@ -49,7 +53,125 @@ glm::dvec3 load(const PlanarImage& m, size_t i) {
   return {m.plane(0)[i], m.plane(1)[i], m.plane(2)[i]};
 }
 
+/// The smallest positive root of c0 - c1 d + c2 d^2 (c0 > 0), infinity where there is none:
+/// the roots c0 / q and q / c2 with q = (c1 + sign(c1) sqrt(disc)) / 2, without cancellation.
+double smallestPositiveRoot(double c0, double c1, double c2) {
+  constexpr double kNever = std::numeric_limits<double>::infinity();
+  if (!(c0 > 0)) return kNever;
+  const double disc = c1 * c1 - 4 * c0 * c2;
+  if (disc < 0) return kNever;
+  const double q = 0.5 * (c1 + std::copysign(std::sqrt(disc), c1));
+  double best = kNever;
+  for (const double r : {q != 0 ? c0 / q : kNever, c2 != 0 ? q / c2 : kNever})
+    if (r > 0 && std::isfinite(r)) best = std::min(best, r);
+  return best;
+}
+
+/// focalDepths at texel i from the maps: the smallest positive root of
+/// N_B . ((B_u - d N_u) x (B_v - d N_v)), a quadratic in d, with central differences over the
+/// neighbours, gutters included (they hold the partner texels across seams, so the focal depth
+/// next to a chart border is that of the surface across it); a neighbour with no direction
+/// (outside every chart and gutter) is left out. Infinity where the rays never cross.
+double focalDepth(const ModelBundle& model, size_t i) {
+  const PlanarImage& b = model.base_position;
+  const PlanarImage& nb = model.base_normal;
+  const size_t w = size_t(model.width), n = w * size_t(model.height);
+  auto has = [&](size_t j) { return j < n && glm::dot(load(nb, j), load(nb, j)) > 0.25; };
+  auto diff = [&](const PlanarImage& m, size_t step, bool at_start, bool at_end) {
+    const bool fwd = !at_end && has(i + step), bwd = !at_start && has(i - step);
+    if (fwd && bwd) return 0.5 * (load(m, i + step) - load(m, i - step));
+    if (fwd) return load(m, i + step) - load(m, i);
+    if (bwd) return load(m, i) - load(m, i - step);
+    return glm::dvec3(0.0);
+  };
+  const size_t x = i % w, y = i / w, rows = size_t(model.height);
+  const glm::dvec3 bu = diff(b, 1, x == 0, x + 1 == w), bv = diff(b, w, y == 0, y + 1 == rows);
+  const glm::dvec3 nu = diff(nb, 1, x == 0, x + 1 == w), nv = diff(nb, w, y == 0, y + 1 == rows);
+  const glm::dvec3 nrm = load(nb, i);
+  // c0 - c1 d + c2 d^2, c0 > 0 (the frame at the base is oriented along N_B).
+  const double c0 = glm::dot(nrm, glm::cross(bu, bv));
+  const double c1 = glm::dot(nrm, glm::cross(bu, nv) + glm::cross(nu, bv));
+  const double c2 = glm::dot(nrm, glm::cross(nu, nv));
+  return smallestPositiveRoot(c0, c1, c2);
+}
+
+/// The depth at which the base's rays cross within one triangle, at its corner k: the roots of
+/// the quadratic of focalDepth with the triangle's own derivatives (B affine, N_B the normalized
+/// interpolation of the vertex normals). Any affine parameterization gives the same roots (the
+/// quadratic scales by its Jacobian's determinant; a negative one flips every sign).
+double triangleFocalDepth(const std::array<glm::dvec3, 3>& p, const std::array<glm::dvec3, 3>& nv,
+                          int k) {
+  const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
+  const glm::dvec3 dn1 = nv[1] - nv[0], dn2 = nv[2] - nv[0];
+  const glm::dvec3 nb = nv[size_t(k)];
+  const double len = glm::length(nb);
+  if (!(len > 0)) return std::numeric_limits<double>::infinity();
+  const glm::dvec3 nrm = nb / len;
+  // d/db1 and d/db2 of N_B = nb / |nb|: the tangential part of the interpolated normal's
+  // derivative, over its length.
+  const glm::dvec3 nu = (dn1 - glm::dot(nrm, dn1) * nrm) / len;
+  const glm::dvec3 nw = (dn2 - glm::dot(nrm, dn2) * nrm) / len;
+  double c0 = glm::dot(nrm, glm::cross(e1, e2));
+  double c1 = glm::dot(nrm, glm::cross(e1, nw) + glm::cross(nu, e2));
+  double c2 = glm::dot(nrm, glm::cross(nu, nw));
+  if (c0 < 0) c0 = -c0, c1 = -c1, c2 = -c2;
+  return smallestPositiveRoot(c0, c1, c2);
+}
+
 }  // namespace
+
+std::vector<double> focalDepths(const ModelBundle& model) {
+  const int w = model.width, h = model.height;
+  const size_t n = size_t(w) * size_t(h);
+  std::vector<double> out(n, std::numeric_limits<double>::quiet_NaN());
+  std::vector<uint8_t> done(n, 0);
+  const BaseMesh& mesh = model.base_mesh;
+  auto vec = [](const std::array<float, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
+  if (mesh.normals.size() == mesh.positions.size()) {
+    std::vector<double> curvature(mesh.positions.size(), 0.0);
+    for (const auto& f : mesh.position_indices) {
+      const std::array<glm::dvec3, 3> p = {vec(mesh.positions[f[0]]), vec(mesh.positions[f[1]]),
+                                           vec(mesh.positions[f[2]])};
+      const std::array<glm::dvec3, 3> nv = {vec(mesh.normals[f[0]]), vec(mesh.normals[f[1]]),
+                                            vec(mesh.normals[f[2]])};
+      for (int k = 0; k < 3; ++k) {
+        double& c = curvature[f[size_t(k)]];
+        c = std::max(c, 1.0 / triangleFocalDepth(p, nv, k));
+      }
+    }
+    const double tolerance = 1e-5 * model.diagonal();
+    for (size_t f = 0; f < mesh.position_indices.size(); ++f) {
+      const auto& pi = mesh.position_indices[f];
+      const auto& ti = mesh.uv_indices[f];
+      double tx[3], ty[3];
+      for (int k = 0; k < 3; ++k) {
+        tx[k] = uvToTexel(mesh.uvs[ti[size_t(k)]][0], w);
+        ty[k] = uvToTexel(mesh.uvs[ti[size_t(k)]][1], h);
+      }
+      rasterizeTriangle(tx, ty, w, h, [&](int x, int y, const std::array<double, 3>& b) {
+        const size_t i = size_t(y) * size_t(w) + size_t(x);
+        if (done[i] || !model.valid[i]) return;
+        glm::dvec3 pb(0.0), nb(0.0);
+        double c = 0;
+        for (int k = 0; k < 3; ++k) {
+          pb += b[size_t(k)] * vec(mesh.positions[pi[size_t(k)]]);
+          nb += b[size_t(k)] * vec(mesh.normals[pi[size_t(k)]]);
+          c += b[size_t(k)] * curvature[pi[size_t(k)]];
+        }
+        // The maps must be this triangle's interpolation at the texel, else central differences.
+        const double len = glm::length(nb);
+        if (!(len > 0) || glm::length(pb - load(model.base_position, i)) > tolerance ||
+            glm::dot(nb / len, load(model.base_normal, i)) < 1 - 1e-6)
+          return;
+        out[i] = c > 0 ? 1.0 / c : std::numeric_limits<double>::infinity();
+        done[i] = 1;
+      });
+    }
+  }
+  for (size_t i = 0; i < n; ++i)
+    if (model.valid[i] && !done[i]) out[i] = focalDepth(model, i);
+  return out;
+}
 
 OppositeTexels findOppositeTexels(const ModelBundle& model) {
   const size_t n = size_t(model.width) * size_t(model.height);
@@ -202,13 +324,22 @@ SurfacePieces::SurfacePieces(const ModelBundle& model)
       }
   }
   area_.assign(n, 0.0f);
+  spacing_.assign(n, 0.0f);
+  rest_.assign(n, glm::vec3(0.0f));
   const PlanarImage& sd = model.surface_derivatives;
   if (sd.data.size() >= 6 * n)
     for (size_t i = 0; i < n; ++i) {
       const glm::dvec3 su(sd.plane(0)[i], sd.plane(1)[i], sd.plane(2)[i]);
       const glm::dvec3 sv(sd.plane(3)[i], sd.plane(4)[i], sd.plane(5)[i]);
       area_[i] = float(glm::length(glm::cross(su, sv)));
+      spacing_[i] = float(0.5 * (glm::length(su) + glm::length(sv)));
     }
+  if (model.base_position.data.size() == 3 * n && model.base_normal.data.size() == 3 * n &&
+      model.displacement.data.size() == n)
+    for (size_t i = 0; i < n; ++i)
+      if (valid_[i])
+        rest_[i] = glm::vec3(load(model.base_position, i) -
+                             double(model.displacement.data[i]) * load(model.base_normal, i));
   model_label_ = label(nullptr);
   model_pieces_ = compact(model_label_);
 }
@@ -242,28 +373,31 @@ std::vector<uint32_t> SurfacePieces::label(const float* through) const {
   return parent;
 }
 
+void SurfacePieces::neighbours(size_t i, std::vector<uint32_t>& out) const {
+  const size_t w = size_t(width_), h = size_t(height_);
+  out.clear();
+  const size_t x = i % w, y = i / w;
+  for (size_t ny = y > 0 ? y - 1 : 0; ny <= std::min(y + 1, h - 1); ++ny)
+    for (size_t nx = x > 0 ? x - 1 : 0; nx <= std::min(x + 1, w - 1); ++nx) {
+      const size_t j = ny * w + nx;
+      if (j == i) continue;
+      if (valid_[j])
+        out.push_back(uint32_t(j));
+      else if (gutter_tap_[j] != kNoOpposite && gutter_tap_[j] != i)
+        out.push_back(gutter_tap_[j]);
+    }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
 size_t SurfacePieces::peelStrands(std::vector<float>& through,
                                   const std::vector<uint32_t>& changed) const {
-  const size_t n = valid_.size(), w = size_t(width_), h = size_t(height_);
+  const size_t n = valid_.size();
   if (through.size() != n) return 0;
   auto standing = [&](size_t j) { return valid_[j] && through[j] == 0.0f; };
-  // The distinct texels holding i, its 3x3 neighbourhood with gutters read across, into `out`.
+  // The distinct texels holding i, its 3x3 neighbourhood with gutters read across.
   std::vector<uint32_t> out;
-  auto neighbours = [&](size_t i) {
-    out.clear();
-    const size_t x = i % w, y = i / w;
-    for (size_t ny = y > 0 ? y - 1 : 0; ny <= std::min(y + 1, h - 1); ++ny)
-      for (size_t nx = x > 0 ? x - 1 : 0; nx <= std::min(x + 1, w - 1); ++nx) {
-        const size_t j = ny * w + nx;
-        if (j == i) continue;
-        if (valid_[j])
-          out.push_back(uint32_t(j));
-        else if (gutter_tap_[j] != kNoOpposite && gutter_tap_[j] != i)
-          out.push_back(gutter_tap_[j]);
-      }
-    std::sort(out.begin(), out.end());
-    out.erase(std::unique(out.begin(), out.end()), out.end());
-  };
+  auto neighbours = [&](size_t i) { this->neighbours(i, out); };
   std::vector<uint32_t> queue;
   std::vector<uint8_t> queued(n, 0);
   auto enqueue = [&](uint32_t j) {
@@ -290,6 +424,80 @@ size_t SurfacePieces::peelStrands(std::vector<float>& through,
     for (uint32_t j : around) enqueue(j);
   }
   return peeled;
+}
+
+size_t SurfacePieces::openStrips(std::vector<float>& through, double width) const {
+  const size_t n = valid_.size();
+  if (through.size() != n || !(width > 0)) return 0;
+  const double r = 0.5 * width;
+  auto standing = [&](size_t j) { return valid_[j] && through[j] == 0.0f; };
+  auto length = [&](uint32_t a, uint32_t b) { return double(glm::length(rest_[a] - rest_[b])); };
+  using Entry = std::pair<double, uint32_t>;  // (distance, texel), nearest first
+  std::vector<Entry> heap;
+  auto push = [&](double d, uint32_t j) {
+    heap.emplace_back(d, j);
+    std::push_heap(heap.begin(), heap.end(), std::greater<>());
+  };
+  std::vector<uint32_t> out;
+  // Shortest rest-surface paths over standing texels from the sources in `heap`, into `dist`,
+  // as far as reach(j) for each texel j.
+  auto spread = [&](std::vector<double>& dist, auto&& reach) {
+    while (!heap.empty()) {
+      std::pop_heap(heap.begin(), heap.end(), std::greater<>());
+      const auto [d, i] = heap.back();
+      heap.pop_back();
+      if (d > dist[i]) continue;
+      neighbours(i, out);
+      for (const uint32_t j : out) {
+        if (!standing(j)) continue;
+        const double nd = d + length(i, j);
+        if (nd < dist[j] && nd <= reach(j)) {
+          dist[j] = nd;
+          push(nd, j);
+        }
+      }
+    }
+  };
+  constexpr double kFar = std::numeric_limits<double>::infinity();
+  // Distance from the marked texels (their centres) to the standing ones near them.
+  std::vector<double> hole(n, kFar);
+  for (size_t i = 0; i < n; ++i) {
+    if (!valid_[i] || through[i] == 0.0f) continue;
+    neighbours(i, out);
+    for (const uint32_t j : out)
+      if (standing(j)) {
+        hole[i] = 0;
+        push(0.0, uint32_t(i));
+        break;
+      }
+  }
+  if (heap.empty()) return 0;
+  auto centre = [&](size_t j) { return r + 0.5 * double(spacing_[j]); };
+  spread(hole, centre);
+  // The core: standing texels a disc of radius r fits around (their cells' edges at least r
+  // from the marked cells'); the band: the standing texels nearer.
+  auto band = [&](size_t j) { return standing(j) && hole[j] < centre(j); };
+  std::vector<double> core(n, kFar);
+  for (size_t i = 0; i < n; ++i) {
+    if (!standing(i) || band(i)) continue;
+    neighbours(i, out);
+    for (const uint32_t j : out)
+      if (band(j)) {
+        core[i] = 0;
+        push(0.0, uint32_t(i));
+        break;
+      }
+  }
+  // The discs' centres sit on texel centres, up to a spacing off the continuous opening's: the
+  // reach is r plus the spacing, so that a straight edge stays where it is.
+  spread(core, [&](size_t j) { return band(j) ? r + double(spacing_[j]) : -1.0; });
+  size_t marked = 0;
+  for (size_t i = 0; i < n; ++i)
+    if (band(i) && core[i] == kFar) {
+      through[i] = kThroughDetached;
+      ++marked;
+    }
+  return marked;
 }
 
 size_t SurfacePieces::dropDetached(std::vector<float>& through) const {

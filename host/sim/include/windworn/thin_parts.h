@@ -9,6 +9,8 @@
 #include <utility>
 #include <vector>
 
+#include <glm/vec3.hpp>
+
 #include "windworn/bundle.h"
 
 namespace windworn {
@@ -23,6 +25,11 @@ inline constexpr float kThroughDetached = 2.0f;
 /// A wall gives way when erosion has thinned it to this fraction of its thickness: its two sides
 /// would otherwise come closer than the texels can keep apart (docs/simulation.md, "Thin parts").
 inline constexpr double kWallBreak = 0.25;
+
+/// Strips of standing surface narrower than this fraction of the feature size break off where
+/// holes leave them (SurfacePieces::openStrips): the curvature, measured at the feature size,
+/// resolves nothing that narrow (docs/simulation.md, "Thin parts").
+inline constexpr double kStripWidthPerFeature = 0.25;
 
 inline constexpr uint32_t kNoOpposite = 0xffffffffu;
 
@@ -42,6 +49,19 @@ struct OppositeTexels {
 OppositeTexels findOppositeTexels(const ModelBundle& model);
 /// Fills `from_offsets` and `from` from `texel` (findOppositeTexels does).
 void indexOpposites(OppositeTexels& opposite);
+
+/// Per texel, the depth d along the base's rays B - d N_B at which they cross their neighbours'
+/// (docs/simulation.md, "Thin parts"): the smallest positive root of
+/// N_B . ((B_u - d N_u) x (B_v - d N_v)), infinity where the rays never cross, NaN for invalid
+/// texels. Where the maps are the base mesh's interpolation (B affine and N_B the normalized
+/// interpolation of its vertex normals over each triangle, as the bake writes them), from the
+/// triangles' own derivatives: each base vertex takes the shallowest crossing of its triangles
+/// at it, and a texel the interpolation of their inverses (the rays' focal curvature) over its
+/// triangle, so the depth is the same at every atlas resolution, continuous across triangles
+/// and seams, and at the corners never deeper than the triangles' own crossings. Elsewhere (the
+/// parametric shapes' analytic maps, texels no triangle covers) from central differences of the
+/// maps over the texel's neighbours, gutters included.
+std::vector<double> focalDepths(const ModelBundle& model);
 
 /// What add_erosion's clamp is made of (docs/simulation.md, "Thin parts"): the model's thickness
 /// limited to grow by at most twice the texel spacing from texel to texel, and the cut where the
@@ -90,6 +110,16 @@ class SurfacePieces {
   size_t peelStrands(std::vector<float>& through, const std::vector<uint32_t>& changed) const;
   static constexpr int kStrandHold = 3;
 
+  /// Strips narrower than `width` (model units) break off wherever holes leave them: a
+  /// morphological opening of the standing texels by a disc of diameter `width`, in rest-surface
+  /// distances over the texel graph (across seams too). A standing texel stays if it lies within
+  /// width / 2 plus its spacing of a texel at least width / 2 plus half its spacing from every
+  /// texel marked in `through` (a disc of that diameter around it lies on standing surface);
+  /// the others are marked kThroughDetached. A physical width, so that the same strips go at
+  /// every atlas resolution, where peelStrands's rule is one texel wide. Idempotent, and the
+  /// result depends on `through` alone. Returns how many it marked.
+  size_t openStrips(std::vector<float>& through, double width) const;
+
   /// The model's own pieces (connected components of its valid texels).
   size_t modelPieces() const { return model_pieces_; }
 
@@ -106,7 +136,13 @@ class SurfacePieces {
   // Per gutter texel, the valid texel it takes most of its value from (kNoOpposite elsewhere):
   // a gutter position counts as that one neighbour when a texel's hold is counted.
   std::vector<uint32_t> gutter_tap_;
-  std::vector<float> area_;  // rest area |S_u x S_v| per valid texel
+  std::vector<float> area_;      // rest area |S_u x S_v| per valid texel
+  std::vector<glm::vec3> rest_;  // rest point S = B - d0 N_B per valid texel
+  std::vector<float> spacing_;   // (|S_u| + |S_v|) / 2 per valid texel
+
+  /// The distinct texels of i's 3x3 neighbourhood, i left out, a gutter position read as the
+  /// texel across the seam that it mostly samples, into `out`.
+  void neighbours(size_t i, std::vector<uint32_t>& out) const;
   std::vector<uint32_t> model_label_;
   size_t model_pieces_ = 0;
 };
