@@ -754,9 +754,13 @@ TEST(ThinParts, APlateErodedFromOneSideStandsUntilTheWallIsThinThenOpensOnBothFa
   scene.simulation.model = ErosionModel::Aeolian;
   scene.simulation.erosion_scale = 1e-4;
   Simulation sim(context(), m, scene);
-  size_t past_middle = 0, holes = 0, one_sided = 0;
+  size_t past_middle = 0, holes = 0, one_sided = 0, lasting = 0;
   double thinnest_standing = 1.0;
-  for (int s = 0; s < 80 && holes < 50; ++s) {
+  std::vector<uint8_t> was_one_sided(n, 0);
+  // Until 50 holes are through, and a step more: a top texel can go through (a strip or strand
+  // of the top face falling away) a step before the face under it, whose clamp then follows the
+  // top's offset, but not longer.
+  for (int s = 0, after = 0; s < 80 && after < 2; ++s) {
     sim.step();
     const StateData state = sim.state();
     holes = one_sided = 0;
@@ -766,21 +770,26 @@ TEST(ThinParts, APlateErodedFromOneSideStandsUntilTheWallIsThinThenOpensOnBothFa
       const float e_top = state.offset.data[i], e_far = state.offset.data[j];
       if (state.eroded_through.data[i] != 0.0f) {
         ++holes;
-        one_sided += state.eroded_through.data[j] == 0.0f;
+        const bool alone = state.eroded_through.data[j] == 0.0f;
+        one_sided += alone;
+        lasting += alone && was_one_sided[i];
+        was_one_sided[i] = alone;
         continue;
       }
       if (e_top > 0.55 * t) ++past_middle;
       thinnest_standing =
           std::min(thinnest_standing, t - double(e_top) - double(std::max(e_far, 0.0f)));
     }
+    if (holes >= 50) ++after;
   }
   std::printf(
-      "plate: %zu texel-steps standing past the middle, %zu holes through the plate, "
-      "thinnest wall left standing %.4f (of %.2f)\n",
-      past_middle, holes, thinnest_standing, t);
+      "plate: %zu texel-steps standing past the middle, %zu holes through the plate (%zu through "
+      "the top face only), thinnest wall left standing %.4f (of %.2f)\n",
+      past_middle, holes, one_sided, thinnest_standing, t);
   EXPECT_GT(past_middle, 100u);
   EXPECT_GE(holes, 50u);
-  EXPECT_EQ(one_sided, 0u);
+  EXPECT_EQ(lasting, 0u);
+  EXPECT_LE(one_sided, holes / 100);
   EXPECT_GT(thinnest_standing, 0.9 * kWallBreak * t);
 }
 

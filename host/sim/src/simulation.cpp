@@ -502,13 +502,15 @@ void Simulation::updateThinParts() {
   cl_.queue().enqueueReadBuffer(buffer("through"), CL_TRUE, 0, texels_ * sizeof(float),
                                 through.data());
   if (through != through_before_) {  // newly eroded through: walls may have opened, pieces split
-    const size_t met =
-        closeMetWalls(thin_limits_, opposite_, thickness_, through_before_, through) +
-        pieces_->openStrips(through, kStripWidthPerFeature * feature_size_);
+    // In this order (each pass marks `through`): the walls whose sides met, the strips that are
+    // too narrow, the strands, the pieces cut off.
+    const size_t met = closeMetWalls(thin_limits_, opposite_, thickness_, through_before_, through);
+    size_t dropped = pieces_->openStrips(through, kStripWidthPerFeature * feature_size_);
     std::vector<uint32_t> changed;
     for (size_t i = 0; i < texels_; ++i)
       if (through[i] != through_before_[i]) changed.push_back(uint32_t(i));
-    const size_t dropped = pieces_->peelStrands(through, changed) + pieces_->dropDetached(through);
+    dropped += pieces_->peelStrands(through, changed);
+    dropped += pieces_->dropDetached(through);
     if (met + dropped > 0)
       cl_.queue().enqueueWriteBuffer(buffer("through"), CL_TRUE, 0, texels_ * sizeof(float),
                                      through.data());

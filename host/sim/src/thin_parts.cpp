@@ -53,6 +53,12 @@ glm::dvec3 load(const PlanarImage& m, size_t i) {
   return {m.plane(0)[i], m.plane(1)[i], m.plane(2)[i]};
 }
 
+/// How much shallower than its own triangle's crossing the interpolated shallowest crossings may
+/// put a texel's (focalDepths): a triangle with a vertex on a sharp rim takes that rim's shallow
+/// crossing over its face otherwise, and on a coarse base a flat face of a thick part is cut
+/// open far from the rim (the corpus elk's body plate lost its windward face).
+constexpr double kFocalCap = 2.0;
+
 /// The smallest positive root of c0 - c1 d + c2 d^2 (c0 > 0), infinity where there is none:
 /// the roots c0 / q and q / c2 with q = (c1 + sign(c1) sqrt(disc)) / 2, without cancellation.
 double smallestPositiveRoot(double c0, double c1, double c2) {
@@ -95,15 +101,15 @@ double focalDepth(const ModelBundle& model, size_t i) {
   return smallestPositiveRoot(c0, c1, c2);
 }
 
-/// The depth at which the base's rays cross within one triangle, at its corner k: the roots of
-/// the quadratic of focalDepth with the triangle's own derivatives (B affine, N_B the normalized
-/// interpolation of the vertex normals). Any affine parameterization gives the same roots (the
-/// quadratic scales by its Jacobian's determinant; a negative one flips every sign).
+/// The depth at which the base's rays cross within one triangle, at the point where the
+/// interpolated vertex normal is `nb`: the roots of the quadratic of focalDepth with the
+/// triangle's own derivatives (B affine, N_B the normalized interpolation of the vertex normals
+/// nv). Any affine parameterization gives the same roots (the quadratic scales by its Jacobian's
+/// determinant; a negative one flips every sign).
 double triangleFocalDepth(const std::array<glm::dvec3, 3>& p, const std::array<glm::dvec3, 3>& nv,
-                          int k) {
+                          const glm::dvec3& nb) {
   const glm::dvec3 e1 = p[1] - p[0], e2 = p[2] - p[0];
   const glm::dvec3 dn1 = nv[1] - nv[0], dn2 = nv[2] - nv[0];
-  const glm::dvec3 nb = nv[size_t(k)];
   const double len = glm::length(nb);
   if (!(len > 0)) return std::numeric_limits<double>::infinity();
   const glm::dvec3 nrm = nb / len;
@@ -128,21 +134,26 @@ std::vector<double> focalDepths(const ModelBundle& model) {
   const BaseMesh& mesh = model.base_mesh;
   auto vec = [](const std::array<float, 3>& a) { return glm::dvec3(a[0], a[1], a[2]); };
   if (mesh.normals.size() == mesh.positions.size()) {
+    auto corners = [&](const std::array<uint32_t, 3>& f) {
+      return std::make_pair(
+          std::array<glm::dvec3, 3>{vec(mesh.positions[f[0]]), vec(mesh.positions[f[1]]),
+                                    vec(mesh.positions[f[2]])},
+          std::array<glm::dvec3, 3>{vec(mesh.normals[f[0]]), vec(mesh.normals[f[1]]),
+                                    vec(mesh.normals[f[2]])});
+    };
     std::vector<double> curvature(mesh.positions.size(), 0.0);
     for (const auto& f : mesh.position_indices) {
-      const std::array<glm::dvec3, 3> p = {vec(mesh.positions[f[0]]), vec(mesh.positions[f[1]]),
-                                           vec(mesh.positions[f[2]])};
-      const std::array<glm::dvec3, 3> nv = {vec(mesh.normals[f[0]]), vec(mesh.normals[f[1]]),
-                                            vec(mesh.normals[f[2]])};
-      for (int k = 0; k < 3; ++k) {
-        double& c = curvature[f[size_t(k)]];
-        c = std::max(c, 1.0 / triangleFocalDepth(p, nv, k));
+      const auto [p, nv] = corners(f);
+      for (size_t k = 0; k < 3; ++k) {
+        double& c = curvature[f[k]];
+        c = std::max(c, 1.0 / triangleFocalDepth(p, nv, nv[k]));
       }
     }
     const double tolerance = 1e-5 * model.diagonal();
     for (size_t f = 0; f < mesh.position_indices.size(); ++f) {
       const auto& pi = mesh.position_indices[f];
       const auto& ti = mesh.uv_indices[f];
+      const auto [p, nv] = corners(pi);
       double tx[3], ty[3];
       for (int k = 0; k < 3; ++k) {
         tx[k] = uvToTexel(mesh.uvs[ti[size_t(k)]][0], w);
@@ -153,17 +164,18 @@ std::vector<double> focalDepths(const ModelBundle& model) {
         if (done[i] || !model.valid[i]) return;
         glm::dvec3 pb(0.0), nb(0.0);
         double c = 0;
-        for (int k = 0; k < 3; ++k) {
-          pb += b[size_t(k)] * vec(mesh.positions[pi[size_t(k)]]);
-          nb += b[size_t(k)] * vec(mesh.normals[pi[size_t(k)]]);
-          c += b[size_t(k)] * curvature[pi[size_t(k)]];
+        for (size_t k = 0; k < 3; ++k) {
+          pb += b[k] * p[k];
+          nb += b[k] * nv[k];
+          c += b[k] * curvature[pi[k]];
         }
         // The maps must be this triangle's interpolation at the texel, else central differences.
         const double len = glm::length(nb);
         if (!(len > 0) || glm::length(pb - load(model.base_position, i)) > tolerance ||
             glm::dot(nb / len, load(model.base_normal, i)) < 1 - 1e-6)
           return;
-        out[i] = c > 0 ? 1.0 / c : std::numeric_limits<double>::infinity();
+        const double shallowest = c > 0 ? 1.0 / c : std::numeric_limits<double>::infinity();
+        out[i] = std::max(shallowest, triangleFocalDepth(p, nv, nb) / kFocalCap);
         done[i] = 1;
       });
     }

@@ -57,8 +57,9 @@ void indexOpposites(OppositeTexels& opposite);
 /// interpolation of its vertex normals over each triangle, as the bake writes them), from the
 /// triangles' own derivatives: each base vertex takes the shallowest crossing of its triangles
 /// at it, and a texel the interpolation of their inverses (the rays' focal curvature) over its
-/// triangle, so the depth is the same at every atlas resolution, continuous across triangles
-/// and seams, and at the corners never deeper than the triangles' own crossings. Elsewhere (the
+/// triangle, never shallower than half the texel's own triangle's crossing: the same at every
+/// atlas resolution, continuous across triangles and seams but where that bound holds it, and at
+/// the corners never deeper than the triangles' own crossings. Elsewhere (the
 /// parametric shapes' analytic maps, texels no triangle covers) from central differences of the
 /// maps over the texel's neighbours, gutters included.
 std::vector<double> focalDepths(const ModelBundle& model);
