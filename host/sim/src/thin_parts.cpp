@@ -346,8 +346,9 @@ SurfacePieces::SurfacePieces(const ModelBundle& model)
       area_[i] = float(glm::length(glm::cross(su, sv)));
       spacing_[i] = float(0.5 * (glm::length(su) + glm::length(sv)));
     }
-  if (model.base_position.data.size() == 3 * n && model.base_normal.data.size() == 3 * n &&
-      model.displacement.data.size() == n)
+  has_rest_ = model.base_position.data.size() == 3 * n && model.base_normal.data.size() == 3 * n &&
+              model.displacement.data.size() == n && sd.data.size() >= 6 * n;
+  if (has_rest_)
     for (size_t i = 0; i < n; ++i)
       if (valid_[i])
         rest_[i] = glm::vec3(load(model.base_position, i) -
@@ -440,7 +441,7 @@ size_t SurfacePieces::peelStrands(std::vector<float>& through,
 
 size_t SurfacePieces::openStrips(std::vector<float>& through, double width) const {
   const size_t n = valid_.size();
-  if (through.size() != n || !(width > 0)) return 0;
+  if (through.size() != n || !(width > 0) || !has_rest_) return 0;
   const double r = 0.5 * width;
   auto standing = [&](size_t j) { return valid_[j] && through[j] == 0.0f; };
   auto length = [&](uint32_t a, uint32_t b) { return double(glm::length(rest_[a] - rest_[b])); };

@@ -140,6 +140,7 @@ class SurfacePieces {
   std::vector<float> area_;      // rest area |S_u x S_v| per valid texel
   std::vector<glm::vec3> rest_;  // rest point S = B - d0 N_B per valid texel
   std::vector<float> spacing_;   // (|S_u| + |S_v|) / 2 per valid texel
+  bool has_rest_ = false;        // the maps rest_ and spacing_ come from are there
 
   /// The distinct texels of i's 3x3 neighbourhood, i left out, a gutter position read as the
   /// texel across the seam that it mostly samples, into `out`.
