@@ -387,18 +387,11 @@ std::vector<uint32_t> SurfacePieces::label(const float* through) const {
 }
 
 void SurfacePieces::neighbours(size_t i, std::vector<uint32_t>& out) const {
-  const size_t w = size_t(width_), h = size_t(height_);
   out.clear();
-  const size_t x = i % w, y = i / w;
-  for (size_t ny = y > 0 ? y - 1 : 0; ny <= std::min(y + 1, h - 1); ++ny)
-    for (size_t nx = x > 0 ? x - 1 : 0; nx <= std::min(x + 1, w - 1); ++nx) {
-      const size_t j = ny * w + nx;
-      if (j == i) continue;
-      if (valid_[j])
-        out.push_back(uint32_t(j));
-      else if (gutter_tap_[j] != kNoOpposite && gutter_tap_[j] != i)
-        out.push_back(gutter_tap_[j]);
-    }
+  anyNeighbour(i, [&](uint32_t j) {
+    out.push_back(j);
+    return false;
+  });
   std::sort(out.begin(), out.end());
   out.erase(std::unique(out.begin(), out.end()), out.end());
 }
@@ -472,18 +465,18 @@ size_t SurfacePieces::openStrips(std::vector<float>& through, double width) cons
     }
   };
   constexpr double kFar = std::numeric_limits<double>::infinity();
+  // The texels that `source` admits with a neighbour that `other` admits, at distance 0.
+  auto seed = [&](std::vector<double>& dist, auto&& source, auto&& other) {
+    for (size_t i = 0; i < n; ++i)
+      if (source(i) && anyNeighbour(i, other)) {
+        dist[i] = 0;
+        push(0.0, uint32_t(i));
+      }
+  };
   // Distance from the marked texels (their centres) to the standing ones near them.
   std::vector<double> hole(n, kFar);
-  for (size_t i = 0; i < n; ++i) {
-    if (!valid_[i] || through[i] == 0.0f) continue;
-    neighbours(i, out);
-    for (const uint32_t j : out)
-      if (standing(j)) {
-        hole[i] = 0;
-        push(0.0, uint32_t(i));
-        break;
-      }
-  }
+  seed(
+      hole, [&](size_t i) { return valid_[i] && through[i] != 0.0f; }, standing);
   if (heap.empty()) return 0;
   auto centre = [&](size_t j) { return r + 0.5 * double(spacing_[j]); };
   spread(hole, centre);
@@ -491,16 +484,8 @@ size_t SurfacePieces::openStrips(std::vector<float>& through, double width) cons
   // from the marked cells'); the band: the standing texels nearer.
   auto band = [&](size_t j) { return standing(j) && hole[j] < centre(j); };
   std::vector<double> core(n, kFar);
-  for (size_t i = 0; i < n; ++i) {
-    if (!standing(i) || band(i)) continue;
-    neighbours(i, out);
-    for (const uint32_t j : out)
-      if (band(j)) {
-        core[i] = 0;
-        push(0.0, uint32_t(i));
-        break;
-      }
-  }
+  seed(
+      core, [&](size_t i) { return standing(i) && !band(i); }, band);
   // The discs' centres sit on texel centres, up to a spacing off the continuous opening's: the
   // reach is r plus the spacing, so that a straight edge stays where it is.
   spread(core, [&](size_t j) { return band(j) ? r + double(spacing_[j]) : -1.0; });

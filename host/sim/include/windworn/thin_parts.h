@@ -4,6 +4,7 @@
 // of a model that erosion cuts off falls away instead of floating in the air.
 #pragma once
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <utility>
@@ -142,8 +143,25 @@ class SurfacePieces {
   std::vector<float> spacing_;   // (|S_u| + |S_v|) / 2 per valid texel
   bool has_rest_ = false;        // the maps rest_ and spacing_ come from are there
 
-  /// The distinct texels of i's 3x3 neighbourhood, i left out, a gutter position read as the
-  /// texel across the seam that it mostly samples, into `out`.
+  /// Whether a texel of i's 3x3 neighbourhood (i left out, a gutter position read as the texel
+  /// across the seam that it mostly samples) satisfies `pred`; visits them in raster order and
+  /// stops at the first that does.
+  template <class Pred>
+  bool anyNeighbour(size_t i, Pred&& pred) const {
+    const size_t w = size_t(width_), h = size_t(height_);
+    const size_t x = i % w, y = i / w;
+    for (size_t ny = y > 0 ? y - 1 : 0; ny <= std::min(y + 1, h - 1); ++ny)
+      for (size_t nx = x > 0 ? x - 1 : 0; nx <= std::min(x + 1, w - 1); ++nx) {
+        const size_t j = ny * w + nx;
+        if (j == i) continue;
+        if (valid_[j]
+                ? pred(uint32_t(j))
+                : gutter_tap_[j] != kNoOpposite && gutter_tap_[j] != i && pred(gutter_tap_[j]))
+          return true;
+      }
+    return false;
+  }
+  /// The distinct texels anyNeighbour visits, ascending, into `out`.
   void neighbours(size_t i, std::vector<uint32_t>& out) const;
   std::vector<uint32_t> model_label_;
   size_t model_pieces_ = 0;
